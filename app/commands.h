@@ -1,0 +1,32 @@
+#pragma once
+// The quicksand sub-commands, callable from main() and from tests.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace qs {
+
+struct RunOptions {
+  std::vector<std::string> sets;  // key=value assignments
+  bool quiet = false;
+};
+
+struct BenchOptions {
+  std::string bed = "examples/beds/bed8k_settled.data";
+  int tile = 1;          // side-by-side copies of the bed (3 gives the 24,000-particle, 0.72 m bed)
+  std::int64_t steps = 3000;
+  int repeat = 3;
+  std::string law = "hertz";
+  bool rolling = false;
+  double rho_p = 49.0;   // bed density, kg/m^3
+};
+
+int cmd_run(const RunOptions& o);
+int cmd_bench(const BenchOptions& o);
+int cmd_keys();
+
+/// Peak resident memory of this process (VmHWM), bytes; 0 if unknown.
+std::int64_t peak_rss_bytes();
+
+}  // namespace qs

@@ -1,0 +1,63 @@
+#include "app/lammps_data.h"
+
+#include <fstream>
+#include <sstream>
+
+#include "sim/core.h"
+
+namespace qs {
+
+LammpsData read_lammps_data(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ParameterError(path + ": cannot open the LAMMPS data file");
+  LammpsData d;
+  long natoms = -1;
+  std::string line;
+  long lineno = 0;
+  auto bad = [&](const std::string& what) {
+    throw ParameterError(path + ":" + std::to_string(lineno) + ": " + what);
+  };
+  std::getline(in, line);  // title line
+  ++lineno;
+  bool in_atoms = false;
+  while (std::getline(in, line)) {
+    ++lineno;
+    const auto hash = line.find('#');
+    std::string body = line.substr(0, hash);
+    std::istringstream ls(body);
+    std::string first;
+    if (!(ls >> first)) continue;
+    if (in_atoms) {
+      if (first == "Velocities" || first == "Bonds" || first == "Masses") break;
+      LammpsAtom a{};
+      std::istringstream as(body);
+      double z = 0;
+      if (!(as >> a.id >> a.type >> a.diameter >> a.density >> a.x >> a.y >> z))
+        bad("expected 'id type diameter density x y z' (atom_style sphere)");
+      if (!(a.diameter > 0)) bad("diameter must be > 0");
+      if (!(a.density > 0)) bad("density must be > 0");
+      d.atoms.push_back(a);
+      if (static_cast<long>(d.atoms.size()) == natoms) break;
+      continue;
+    }
+    if (line.find("atoms") != std::string::npos && line.find("types") == std::string::npos) {
+      natoms = std::stol(first);
+    } else if (line.find("xlo xhi") != std::string::npos) {
+      std::istringstream(body) >> d.xlo >> d.xhi;
+    } else if (line.find("ylo yhi") != std::string::npos) {
+      std::istringstream(body) >> d.ylo >> d.yhi;
+    } else if (first == "Atoms") {
+      if (line.find("sphere") == std::string::npos && hash != std::string::npos)
+        bad("only atom_style sphere is supported ('Atoms # sphere')");
+      in_atoms = true;
+    }
+  }
+  if (natoms < 0) throw ParameterError(path + ": no 'N atoms' header line");
+  if (static_cast<long>(d.atoms.size()) != natoms)
+    throw ParameterError(path + ": header says " + std::to_string(natoms) + " atoms, found " +
+                         std::to_string(d.atoms.size()));
+  if (!(d.xhi > d.xlo)) throw ParameterError(path + ": xlo xhi must satisfy xlo < xhi");
+  return d;
+}
+
+}  // namespace qs

@@ -1,0 +1,49 @@
+// quicksand: a heavy sphere sinking into a granular bed, by DEM. Command-line entry point.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "app/commands.h"
+#include "sim/core.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"quicksand: a heavy sphere (the intruder) released onto a granular bed, simulated by DEM"};
+  app.require_subcommand(1);
+
+  qs::RunOptions run;
+  auto* run_cmd = app.add_subcommand("run", "run the built-in default scene (a small bed settling) and print a summary");
+  run_cmd->add_option("--set", run.sets, "override a scene parameter, key=value (see `quicksand keys`)");
+  run_cmd->add_flag("-q,--quiet", run.quiet, "only the summary");
+
+  qs::BenchOptions bench;
+  auto* bench_cmd = app.add_subcommand("bench", "step the benchmark bed with the intruder released; print particle-steps/s");
+  bench_cmd->add_option("--bed", bench.bed, "LAMMPS data file (atom_style sphere) holding a settled bed")->capture_default_str();
+  bench_cmd->add_option("--tile", bench.tile, "side-by-side copies of the bed (3: 24,000 particles, 0.72 m)")->capture_default_str();
+  bench_cmd->add_option("--steps", bench.steps, "steps per repeat")->capture_default_str();
+  bench_cmd->add_option("--repeat", bench.repeat, "repeats (the median is reported)")->capture_default_str();
+  bench_cmd->add_option("--law", bench.law, "hertz | linear")->check(CLI::IsMember({"hertz", "linear"}))->capture_default_str();
+  bench_cmd->add_flag("--rolling", bench.rolling, "add rolling resistance");
+  bench_cmd->add_option("--rho-p", bench.rho_p, "bed density, kg/m^3")->capture_default_str();
+
+  auto* keys_cmd = app.add_subcommand("keys", "list the scene parameter keys");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (*run_cmd) return qs::cmd_run(run);
+    if (*bench_cmd) return qs::cmd_bench(bench);
+    if (*keys_cmd) return qs::cmd_keys();
+  } catch (const qs::ParameterError& e) {
+    std::fprintf(stderr, "quicksand: error: %s\n", e.what());
+    return 2;
+  } catch (const qs::NumericalFailure& e) {
+    std::fprintf(stderr, "quicksand: numerical failure: %s\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quicksand: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

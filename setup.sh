@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# quicksand set-up: installs the Debian 12 packages the build and the tests need.
+# Idempotent: only what is missing is installed. As root it runs apt-get itself;
+# otherwise it prints the exact command to run.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev        # small fixed-size linear algebra
+  libosmesa6-dev       # off-screen OpenGL (renderer)
+  libegl-dev libegl-mesa0 libgles-dev  # EGL surfaceless backend (renderer)
+  libpng-dev           # PNG frames
+  libhdf5-dev          # HDF5 / H5MD output
+  libgtest-dev libgmock-dev  # tests
+  libbenchmark-dev     # micro-benchmarks
+  libtomlplusplus-dev  # scene files
+  libcli11-dev         # command line
+  libfmt-dev           # formatting
+  python3 python3-h5py python3-numpy  # optional format round-trip tests
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+cmd="apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends ${missing[*]}"
+if [ "$(id -u)" -ne 0 ]; then
+  echo "setup: missing packages: ${missing[*]}" >&2
+  echo "setup: run as root:  $cmd" >&2
+  exit 1
+fi
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,8 @@
+# sim: the physics. No OpenGL, no files on disk.
+add_library(qs_sim STATIC
+  material.cpp
+  restitution.cpp
+  world.cpp
+  bed.cpp
+)
+target_link_libraries(qs_sim PUBLIC qs_flags)

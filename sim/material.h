@@ -1,0 +1,34 @@
+#pragma once
+// Materials and their pairwise mixing.
+//
+// Design note: each particle type (bed, intruder, ...) and each wall carries a Material. The
+// contact between two materials uses coefficients mixed once, at set-up, into a PairCoeffs
+// table indexed by the two material indices: effective moduli by the usual series rules, and
+// geometric means for restitution and friction (the rule LAMMPS' pair granular uses). The
+// damping coefficient alpha is not mixed: it is calibrated (restitution.h) so that a binary
+// collision of the pair rebounds with exactly the mixed restitution e.
+
+#include <string>
+#include <string_view>
+
+namespace qs {
+
+struct Material {
+  std::string name = "material";
+  double E = 3.37e9;             // Young's modulus, Pa; > 0
+  double nu = 0.15;              // Poisson ratio; in (-1, 0.5)
+  double rho = 49.0;             // density, kg/m^3; > 0 (ignored for walls)
+  double restitution = 0.5;      // normal coefficient of restitution; in (0, 1]
+  double friction = 0.5;         // Coulomb sliding friction mu; >= 0
+  double rolling_friction = 0.0; // rolling resistance mu_r (dimensionless); >= 0
+};
+
+/// Throws ParameterError naming `where` (e.g. "material 'bed'") and the key if out of range.
+void validate_material(const Material& m, std::string_view where, bool needs_density = true);
+
+/// Effective Young's modulus E* = 1 / ((1-nu1^2)/E1 + (1-nu2^2)/E2)  [Johnson 1985, eq. 4.22].
+double effective_modulus(const Material& a, const Material& b);
+/// Effective shear modulus G* = 1 / ((2-nu1)/G1 + (2-nu2)/G2), G = E / (2 (1 + nu))  [Mindlin 1949].
+double effective_shear_modulus(const Material& a, const Material& b);
+
+}  // namespace qs

@@ -1,0 +1,63 @@
+#pragma once
+// Particle store: structure of arrays.
+//
+// Design note: every per-particle field is its own contiguous std::vector, indexed by the
+// particle's current slot i in [0, N). Slots are reordered by cell from time to time (for cache
+// locality); `id` is the persistent identity that survives reordering. Hot loops touch only the
+// arrays they need. Units are SI; shapes are [N] or [D][N] / [R][N] with R = rot_dof<D>.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "sim/core.h"
+
+namespace qs {
+
+template <int D, class T>
+struct Particles {
+  static constexpr int R = rot_dof<D>;
+  using Field = std::vector<T>;
+
+  std::vector<std::uint32_t> id;  // persistent id, [N]
+  std::vector<std::uint8_t> type; // material index, [N]
+  Field radius;                   // m, [N]
+  Field mass;                     // kg, [N] (sphere: 4/3 pi r^3 rho, also in 2D)
+  Field inv_mass;                 // 1/kg, [N]
+  Field inv_inertia;              // 1/(kg m^2), [N] (sphere: I = 2/5 m r^2)
+  std::array<Field, D> x;         // position, m, [D][N]
+  std::array<Field, D> v;         // velocity, m/s, [D][N]
+  std::array<Field, D> f;         // force, N, [D][N]
+  std::array<Field, R> w;         // angular velocity, rad/s, [R][N]
+  std::array<Field, R> tq;        // torque, N m, [R][N]
+  std::array<Field, D> x_build;   // position at the last neighbour-list build, m, [D][N]
+
+  std::size_t size() const { return id.size(); }
+
+  void resize(std::size_t n) {
+    id.resize(n);
+    type.resize(n);
+    for (Field* p : {&radius, &mass, &inv_mass, &inv_inertia}) p->resize(n);
+    for (int d = 0; d < D; ++d)
+      for (Field* p : {&x[d], &v[d], &f[d], &x_build[d]}) p->resize(n);
+    for (int r = 0; r < R; ++r)
+      for (Field* p : {&w[r], &tq[r]}) p->resize(n);
+  }
+
+  /// Applies new_slot -> old_slot permutation `perm` to every field.
+  void permute(const std::vector<std::uint32_t>& perm) {
+    auto apply = [&](auto& vec) {
+      auto tmp = vec;
+      for (std::size_t i = 0; i < perm.size(); ++i) vec[i] = tmp[perm[i]];
+    };
+    apply(id);
+    apply(type);
+    for (Field* p : {&radius, &mass, &inv_mass, &inv_inertia}) apply(*p);
+    for (int d = 0; d < D; ++d)
+      for (Field* p : {&x[d], &v[d], &f[d], &x_build[d]}) apply(*p);
+    for (int r = 0; r < R; ++r)
+      for (Field* p : {&w[r], &tq[r]}) apply(*p);
+  }
+};
+
+}  // namespace qs
