@@ -31,6 +31,8 @@ struct Particles {
   std::array<Field, R> w;         // angular velocity, rad/s, [R][N]
   std::array<Field, R> tq;        // torque, N m, [R][N]
   std::array<Field, D> x_build;   // position at the last neighbour-list build, m, [D][N]
+  std::array<Field, D> vp;        // predicted velocity v(t+dt) = v(t) + dt a(t), m/s, [D][N]
+  std::array<Field, R> wp;        // predicted angular velocity, rad/s, [R][N]
 
   std::size_t size() const { return id.size(); }
 
@@ -39,9 +41,9 @@ struct Particles {
     type.resize(n);
     for (Field* p : {&radius, &mass, &inv_mass, &inv_inertia}) p->resize(n);
     for (int d = 0; d < D; ++d)
-      for (Field* p : {&x[d], &v[d], &f[d], &x_build[d]}) p->resize(n);
+      for (Field* p : {&x[d], &v[d], &f[d], &x_build[d], &vp[d]}) p->resize(n);
     for (int r = 0; r < R; ++r)
-      for (Field* p : {&w[r], &tq[r]}) p->resize(n);
+      for (Field* p : {&w[r], &tq[r], &wp[r]}) p->resize(n);
   }
 
   /// Applies new_slot -> old_slot permutation `perm` to every field.
@@ -54,9 +56,9 @@ struct Particles {
     apply(type);
     for (Field* p : {&radius, &mass, &inv_mass, &inv_inertia}) apply(*p);
     for (int d = 0; d < D; ++d)
-      for (Field* p : {&x[d], &v[d], &f[d], &x_build[d]}) apply(*p);
+      for (Field* p : {&x[d], &v[d], &f[d], &x_build[d], &vp[d]}) apply(*p);
     for (int r = 0; r < R; ++r)
-      for (Field* p : {&w[r], &tq[r]}) apply(*p);
+      for (Field* p : {&w[r], &tq[r], &wp[r]}) apply(*p);
   }
 };
 

@@ -117,9 +117,11 @@ void World<D, T>::validate_and_build(const WorldSpec<D>& spec) {
       p_.v[d][i] = static_cast<T>(ps.v[d]);
       p_.f[d][i] = 0;
       p_.x_build[d][i] = p_.x[d][i];
+      p_.vp[d][i] = p_.v[d][i];
     }
     for (int r = 0; r < R; ++r) {
       p_.w[r][i] = static_cast<T>(ps.w[r]);
+      p_.wp[r][i] = p_.w[r][i];
       p_.tq[r][i] = 0;
     }
   }
@@ -510,7 +512,7 @@ void World<D, T>::body_forces() {
   for (int d = 0; d < D; ++d) {
     T* f = p_.f[d].data();
     const T* m = p_.mass.data();
-    const T* v = p_.v[d].data();
+    const T* v = p_.vp[d].data();
     const T g = gravity_[d];
     if (c > 0)
       for (std::size_t i = 0; i < n; ++i) f[i] = m[i] * (g - c * v[i]);
@@ -526,9 +528,9 @@ void World<D, T>::pair_kernel(T dt_hist) {
   const std::size_t n = p_.size();
   const T* __restrict X = p_.x[0].data();
   const T* __restrict Y = p_.x[1].data();
-  const T* __restrict VX = p_.v[0].data();
-  const T* __restrict VY = p_.v[1].data();
-  const T* __restrict W = p_.w[0].data();
+  const T* __restrict VX = p_.vp[0].data();
+  const T* __restrict VY = p_.vp[1].data();
+  const T* __restrict W = p_.wp[0].data();
   const T* __restrict Rad = p_.radius.data();
   const T* __restrict IM = p_.inv_mass.data();
   const std::uint8_t* __restrict Ty = p_.type.data();
@@ -620,7 +622,7 @@ void World<D, T>::wall_kernel(T dt_hist) {
       worst_j_ = static_cast<std::int64_t>(k);
       worst_is_wall_ = true;
     }
-    const T vx = p_.v[0][i], vy = p_.v[1][i], wi = p_.w[0][i];
+    const T vx = p_.vp[0][i], vy = p_.vp[1][i], wi = p_.wp[0][i];
     const T vn = vx * nx + vy * ny;
     const T vt = -vx * ny + vy * nx - wi * ri;
     const T vr = kRolling ? ri * wi : T(0);
@@ -696,11 +698,18 @@ void World<D, T>::step(bool record) {
     const T* __restrict II = p_.inv_inertia.data();
     const T* __restrict XB = p_.x_build[0].data();
     const T* __restrict YB = p_.x_build[1].data();
+    T* __restrict VPX = p_.vp[0].data();
+    T* __restrict VPY = p_.vp[1].data();
+    T* __restrict WP = p_.wp[0].data();
     T md2 = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      VX[i] += half * FX[i] * IM[i];
-      VY[i] += half * FY[i] * IM[i];
-      W[i] += half * TQ[i] * II[i];
+      const T ax = half * FX[i] * IM[i], ay = half * FY[i] * IM[i], aw = half * TQ[i] * II[i];
+      VX[i] += ax;
+      VY[i] += ay;
+      W[i] += aw;
+      VPX[i] = VX[i] + ax;
+      VPY[i] = VY[i] + ay;
+      WP[i] = W[i] + aw;
       X[i] += dt * VX[i];
       Y[i] += dt * VY[i];
       const T ex = X[i] - XB[i], ey = Y[i] - YB[i];
