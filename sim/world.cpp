@@ -298,6 +298,21 @@ void World<D, T>::choose_time_step() {
 }
 
 template <int D, class T>
+void World<D, T>::set_velocity(std::uint32_t id, const VecD<D>& v, const std::array<double, R>& w) {
+  const std::size_t i = slot_of(id);
+  for (int d = 0; d < D; ++d) {
+    if (!std::isfinite(v[d])) refuse("velocity", v[d], "finite (m/s)");
+    p_.v[d][i] = p_.vp[d][i] = static_cast<T>(v[d]);
+  }
+  for (int r = 0; r < R; ++r) {
+    if (!std::isfinite(w[r])) refuse("angular velocity", w[r], "finite (rad/s)");
+    p_.w[r][i] = p_.wp[r][i] = static_cast<T>(w[r]);
+  }
+  energy_ref_set_ = false;
+  if (cfg_.energy_check_every > 0) check_energy();
+}
+
+template <int D, class T>
 void World<D, T>::set_density(int material, double rho) {
   if (material < 0 || material >= nmat_)
     throw ParameterError("set_density: material " + std::to_string(material) + " does not exist");
@@ -787,7 +802,7 @@ void World<D, T>::check_overlap_failure() {
 
 template <int D, class T>
 void World<D, T>::check_energy() {
-  const double e = energy().total();
+  const double e = energy().conserved();
   if (!energy_ref_set_) {
     energy_ref_ = e;
     energy_ref_set_ = true;
@@ -832,14 +847,16 @@ EnergyReport World<D, T>::energy() const {
     rep.rotational += 0.5 * double(p_.w[0][i]) * p_.w[0][i] / p_.inv_inertia[i];
     rep.gravitational += pe;
   }
-  auto elastic = [&](const PairCoeffs<T>& c, T Reff, T delta, T xi) {
-    double u = cfg_.normal == NormalLaw::hertz ? HertzNormal<T>::energy(c, Reff, delta)
-                                               : LinearNormal<T>::energy(c, Reff, delta);
+  auto add_elastic = [&](const PairCoeffs<T>& c, T Reff, T delta, T xi) {
     T fe, S;
-    if (cfg_.normal == NormalLaw::hertz) HertzNormal<T>::eval(c, Reff, delta, fe, S);
-    else LinearNormal<T>::eval(c, Reff, delta, fe, S);
-    u += 0.5 * double(c.kt_factor * S) * xi * xi;  // tangential spring
-    return u;
+    if (cfg_.normal == NormalLaw::hertz) {
+      HertzNormal<T>::eval(c, Reff, delta, fe, S);
+      rep.elastic += HertzNormal<T>::energy(c, Reff, delta);
+    } else {
+      LinearNormal<T>::eval(c, Reff, delta, fe, S);
+      rep.elastic += LinearNormal<T>::energy(c, Reff, delta);
+    }
+    rep.tangential += 0.5 * double(c.kt_factor * S) * xi * xi;
   };
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t k = nb_start_[i]; k < nb_start_[i + 1]; ++k) {
@@ -848,8 +865,7 @@ EnergyReport World<D, T>::energy() const {
       const T r2 = dx * dx + dy * dy;
       if (r2 >= rs * rs) continue;
       const T delta = rs - std::sqrt(r2);
-      rep.elastic += elastic(coeffs_[p_.type[i] * nmat_ + p_.type[j]], p_.radius[i] * p_.radius[j] / rs, delta,
-                             hist_xi_[k]);
+      add_elastic(coeffs_[p_.type[i] * nmat_ + p_.type[j]], p_.radius[i] * p_.radius[j] / rs, delta, hist_xi_[k]);
     }
   const std::size_t nw = walls_.size();
   for (const std::uint32_t packed : near_wall_) {
@@ -859,8 +875,7 @@ EnergyReport World<D, T>::energy() const {
     for (int d = 0; d < D; ++d) s += (double(p_.x[d][i]) - w.point[d]) * w.normal[d];
     const double delta = p_.radius[i] - s;
     if (delta <= 0) continue;
-    rep.elastic += elastic(coeffs_[p_.type[i] * nmat_ + w.material], p_.radius[i], static_cast<T>(delta),
-                           wall_xi_[packed]);
+    add_elastic(coeffs_[p_.type[i] * nmat_ + w.material], p_.radius[i], static_cast<T>(delta), wall_xi_[packed]);
   }
   return rep;
 }

@@ -93,9 +93,13 @@ struct ContactRecord {
   T delta;                   // overlap, m
 };
 
+/// Energies in J. `tangential` is the energy in the tangential springs: with the LAMMPS slip
+/// rule (the spring is reset so that spring + dashpot equal the Coulomb cap) it is not a true
+/// potential energy, so the energy-growth check leaves it out (conserved()).
 struct EnergyReport {
-  double kinetic = 0, rotational = 0, gravitational = 0, elastic = 0;
-  double total() const { return kinetic + rotational + gravitational + elastic; }
+  double kinetic = 0, rotational = 0, gravitational = 0, elastic = 0, tangential = 0;
+  double conserved() const { return kinetic + rotational + gravitational + elastic; }
+  double total() const { return conserved() + tangential; }
 };
 
 inline constexpr int kNumStages = 7;
@@ -158,6 +162,9 @@ class World {
   T pair_history(std::uint32_t id_a, std::uint32_t id_b) const;
   /// Forces an immediate neighbour rebuild (optionally with reordering). For tests.
   void rebuild_neighbours(bool reorder);
+  /// Sets a particle's velocity and angular velocity (by persistent id); the energy-growth
+  /// check takes the new state as its reference.
+  void set_velocity(std::uint32_t id, const VecD<D>& v, const std::array<double, R>& w);
   /// Changes a material's density and updates every particle's mass and inertia.
   void set_density(int material, double rho);
 
