@@ -4,7 +4,6 @@ project(quicksand VERSION 0.1.0 LANGUAGES CXX)
 # Options, namespaced and documented.
 option(QS_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(QS_BUILD_TESTS "Build the test suite" ON)
-option(QS_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(QS_NATIVE "Tune for this CPU (-march=native); changes results across machines" OFF)
 
 set(CMAKE_CXX_STANDARD 20)

@@ -56,26 +56,30 @@ std::int64_t peak_rss_bytes() {
 }
 
 int cmd_keys() {
-  for (const SceneKey& k : settle_scene_keys()) std::printf("%-28s %-7s %s\n", k.key.c_str(), k.type.c_str(), k.help.c_str());
+  for (const SceneKey& k : settle_scene_keys())
+    std::printf("%-28s %-7s %s\n", k.key.c_str(), k.type.c_str(), k.help.c_str());
   return 0;
 }
 
 int cmd_run(const RunOptions& o) {
   SettleScene scene;
   for (const std::string& s : o.sets) apply_setting(scene, s);
-  if (!(scene.max_time > 0)) throw ParameterError("time.max = " + std::to_string(scene.max_time) + " is out of range; allowed: > 0 (s)");
+  if (!(scene.max_time > 0))
+    throw ParameterError("time.max = " + std::to_string(scene.max_time) + " is out of range; allowed: > 0 (s)");
   if (!(scene.settle_speed > 0))
-    throw ParameterError("settle.speed = " + std::to_string(scene.settle_speed) + " is out of range; allowed: > 0 (m/s)");
+    throw ParameterError("settle.speed = " + std::to_string(scene.settle_speed) +
+                         " is out of range; allowed: > 0 (m/s)");
   World<2, double> world(make_world_spec(scene));
   const auto n = world.particles().size();
   if (!o.quiet) {
     std::printf("quicksand: default scene: %zu particles (d_p = %.3g m +- %.0f %%) settling in a %.3g m wide box\n", n,
                 scene.bed.diameter, 100 * scene.bed.spread, scene.bed.width);
-    std::printf("contact law: %s%s; e = %.3g, mu = %.3g; time step dt = %.4g s (%s rule, fraction %.3g; Rayleigh time %.4g s, "
-                "stability limit %.4g s)\n",
-                scene.law == "hertz" ? "Hertz-Mindlin" : "linear spring-dashpot", scene.rolling ? " + rolling resistance" : "",
-                scene.bed_material.restitution, scene.bed_material.friction, world.dt(), scene.dt_rule.c_str(),
-                scene.dt_fraction, world.limits().rayleigh_min, world.limits().dt_limit);
+    std::printf(
+        "contact law: %s%s; e = %.3g, mu = %.3g; time step dt = %.4g s (%s rule, fraction %.3g; Rayleigh time %.4g s, "
+        "stability limit %.4g s)\n",
+        scene.law == "hertz" ? "Hertz-Mindlin" : "linear spring-dashpot", scene.rolling ? " + rolling resistance" : "",
+        scene.bed_material.restitution, scene.bed_material.friction, world.dt(), scene.dt_rule.c_str(),
+        scene.dt_fraction, world.limits().rayleigh_min, world.limits().dt_limit);
   }
   const bool tty = isatty(STDOUT_FILENO);
   const auto t0 = Clock::now();
@@ -95,7 +99,8 @@ int cmd_run(const RunOptions& o) {
         const double rate = world.step_count() / wall;
         const double eta = (scene.max_time - world.time()) / world.dt() / rate;
         std::printf("%st = %.4f s  steps %lld  %.3g steps/s  max speed %.3g m/s  ETA <= %.0f s%s", tty ? "\r" : "",
-                    world.time(), static_cast<long long>(world.step_count()), rate, max_speed(world), eta, tty ? "   " : "\n");
+                    world.time(), static_cast<long long>(world.step_count()), rate, max_speed(world), eta,
+                    tty ? "   " : "\n");
         std::fflush(stdout);
       }
     }
@@ -109,12 +114,12 @@ int cmd_run(const RunOptions& o) {
   for (std::size_t i = 0; i < n; ++i) top = std::max(top, double(p.x[1][i] + p.radius[i]));
   const auto e = world.energy();
   std::printf("%s after %.4f s simulated (%lld steps, max speed %.3g m/s, criterion %.3g m/s)\n",
-              settled ? "settled" : "NOT settled (time limit)", world.time(), static_cast<long long>(world.step_count()),
-              max_speed(world), scene.settle_speed);
-  std::printf("bed top %.4f m; contacts %zu (coordination %.2f incl. walls); neighbour builds %lld\n", top, world.contact_count(),
-              2.0 * world.contact_count() / n, static_cast<long long>(world.neighbour_builds()));
-  std::printf("energy: kinetic %.4g J, rotational %.4g J, gravitational %.4g J, elastic %.4g J\n", e.kinetic, e.rotational,
-              e.gravitational, e.elastic);
+              settled ? "settled" : "NOT settled (time limit)", world.time(),
+              static_cast<long long>(world.step_count()), max_speed(world), scene.settle_speed);
+  std::printf("bed top %.4f m; contacts %zu (coordination %.2f incl. walls); neighbour builds %lld\n", top,
+              world.contact_count(), 2.0 * world.contact_count() / n, static_cast<long long>(world.neighbour_builds()));
+  std::printf("energy: kinetic %.4g J, rotational %.4g J, gravitational %.4g J, elastic %.4g J\n", e.kinetic,
+              e.rotational, e.gravitational, e.elastic);
   std::printf("wall time %.2f s, %.3g particle-steps/s, peak memory %.1f MiB\n", wall, n * world.step_count() / wall,
               peak_rss_bytes() / 1048576.0);
   print_stages(world, world.stage_times().total());
@@ -163,9 +168,9 @@ int cmd_bench(const BenchOptions& o) {
   spec.config.dt.allow_unstable = true;  // the bench step is LAMMPS' (0.2 t_R at R = 2.5 mm), above our 0.2 t_R(r_min)
 
   const std::size_t n = spec.particles.size();
-  std::printf("bench: %zu particles (%s x %d, W = %.3f m), dt = %.5g s, %lld steps, %s%s, %d repeats\n", n, o.bed.c_str(),
-              o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(), o.rolling ? "+rolling" : "",
-              o.repeat);
+  std::printf("bench: %zu particles (%s x %d, W = %.3f m), dt = %.5g s, %lld steps, %s%s, %d repeats\n", n,
+              o.bed.c_str(), o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(),
+              o.rolling ? "+rolling" : "", o.repeat);
   std::vector<double> rates;
   for (int r = 0; r < o.repeat; ++r) {
     World<2, double> world(spec);
@@ -176,15 +181,19 @@ int cmd_bench(const BenchOptions& o) {
     rates.push_back(rate);
     const auto& p = world.particles();
     const std::size_t ii = world.slot_of(static_cast<std::uint32_t>(n - 1));
-    std::printf("run %d: %.3f s, particle_steps_per_s=%.4g; neighbour builds %lld, pairs %zu, contacts %zu, intruder depth %.3g mm\n",
-                r + 1, wall, rate, static_cast<long long>(world.neighbour_builds()), world.neighbour_pairs(),
-                world.contact_count(), 1e3 * (y0 - p.x[1][ii]));
+    std::printf(
+        "run %d: %.3f s, particle_steps_per_s=%.4g; neighbour builds %lld, pairs %zu, contacts %zu, intruder depth "
+        "%.3g mm\n",
+        r + 1, wall, rate, static_cast<long long>(world.neighbour_builds()), world.neighbour_pairs(),
+        world.contact_count(), 1e3 * (y0 - p.x[1][ii]));
     if (r == o.repeat - 1) print_stages(world, wall);
   }
   std::sort(rates.begin(), rates.end());
-  std::printf("quicksand threads=1 particles=%zu steps=%lld median particle_steps_per_s=%.4g (min %.4g, max %.4g) peak_memory_MiB=%.1f\n",
-              n, static_cast<long long>(o.steps), rates[rates.size() / 2], rates.front(), rates.back(),
-              peak_rss_bytes() / 1048576.0);
+  std::printf(
+      "quicksand threads=1 particles=%zu steps=%lld median particle_steps_per_s=%.4g (min %.4g, max %.4g) "
+      "peak_memory_MiB=%.1f\n",
+      n, static_cast<long long>(o.steps), rates[rates.size() / 2], rates.front(), rates.back(),
+      peak_rss_bytes() / 1048576.0);
   return 0;
 }
 

@@ -14,12 +14,12 @@ struct RunOptions {
 
 struct BenchOptions {
   std::string bed = "examples/beds/bed8k_settled.data";
-  int tile = 1;          // side-by-side copies of the bed (3 gives the 24,000-particle, 0.72 m bed)
+  int tile = 1;  // side-by-side copies of the bed (3 gives the 24,000-particle, 0.72 m bed)
   std::int64_t steps = 3000;
   int repeat = 3;
   std::string law = "hertz";
   bool rolling = false;
-  double rho_p = 49.0;   // bed density, kg/m^3
+  double rho_p = 49.0;  // bed density, kg/m^3
 };
 
 int cmd_run(const RunOptions& o);

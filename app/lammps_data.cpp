@@ -14,9 +14,7 @@ LammpsData read_lammps_data(const std::string& path) {
   long natoms = -1;
   std::string line;
   long lineno = 0;
-  auto bad = [&](const std::string& what) {
-    throw ParameterError(path + ":" + std::to_string(lineno) + ": " + what);
-  };
+  auto bad = [&](const std::string& what) { throw ParameterError(path + ":" + std::to_string(lineno) + ": " + what); };
   std::getline(in, line);  // title line
   ++lineno;
   bool in_atoms = false;

@@ -10,17 +10,23 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   qs::RunOptions run;
-  auto* run_cmd = app.add_subcommand("run", "run the built-in default scene (a small bed settling) and print a summary");
+  auto* run_cmd =
+      app.add_subcommand("run", "run the built-in default scene (a small bed settling) and print a summary");
   run_cmd->add_option("--set", run.sets, "override a scene parameter, key=value (see `quicksand keys`)");
   run_cmd->add_flag("-q,--quiet", run.quiet, "only the summary");
 
   qs::BenchOptions bench;
-  auto* bench_cmd = app.add_subcommand("bench", "step the benchmark bed with the intruder released; print particle-steps/s");
-  bench_cmd->add_option("--bed", bench.bed, "LAMMPS data file (atom_style sphere) holding a settled bed")->capture_default_str();
-  bench_cmd->add_option("--tile", bench.tile, "side-by-side copies of the bed (3: 24,000 particles, 0.72 m)")->capture_default_str();
+  auto* bench_cmd =
+      app.add_subcommand("bench", "step the benchmark bed with the intruder released; print particle-steps/s");
+  bench_cmd->add_option("--bed", bench.bed, "LAMMPS data file (atom_style sphere) holding a settled bed")
+      ->capture_default_str();
+  bench_cmd->add_option("--tile", bench.tile, "side-by-side copies of the bed (3: 24,000 particles, 0.72 m)")
+      ->capture_default_str();
   bench_cmd->add_option("--steps", bench.steps, "steps per repeat")->capture_default_str();
   bench_cmd->add_option("--repeat", bench.repeat, "repeats (the median is reported)")->capture_default_str();
-  bench_cmd->add_option("--law", bench.law, "hertz | linear")->check(CLI::IsMember({"hertz", "linear"}))->capture_default_str();
+  bench_cmd->add_option("--law", bench.law, "hertz | linear")
+      ->check(CLI::IsMember({"hertz", "linear"}))
+      ->capture_default_str();
   bench_cmd->add_flag("--rolling", bench.rolling, "add rolling resistance");
   bench_cmd->add_option("--rho-p", bench.rho_p, "bed density, kg/m^3")->capture_default_str();
 

@@ -46,9 +46,9 @@ std::string parse_choice(const std::string& key, const std::string& v, std::init
 
 void add_material_keys(std::vector<SceneKey>& keys, const std::string& prefix, Material SettleScene::*m) {
   auto real = [&](const char* name, double Material::*f, const char* help) {
-    keys.push_back({prefix + "." + name, "real", help, [m, f, k = prefix + "." + name](SettleScene& s, const std::string& v) {
-                      (s.*m).*f = parse_real(k, v);
-                    }});
+    keys.push_back(
+        {prefix + "." + name, "real", help,
+         [m, f, k = prefix + "." + name](SettleScene& s, const std::string& v) { (s.*m).*f = parse_real(k, v); }});
   };
   real("E", &Material::E, "Young's modulus, Pa (> 0)");
   real("nu", &Material::nu, "Poisson ratio (-1, 0.5)");
@@ -67,7 +67,8 @@ const std::vector<SceneKey>& settle_scene_keys() {
       k.push_back({key, "real", help, [f, key](SettleScene& s, const std::string& v) { s.*f = parse_real(key, v); }});
     };
     auto bedreal = [&](const std::string& key, double BedGenSpec::*f, const char* help) {
-      k.push_back({key, "real", help, [f, key](SettleScene& s, const std::string& v) { s.bed.*f = parse_real(key, v); }});
+      k.push_back(
+          {key, "real", help, [f, key](SettleScene& s, const std::string& v) { s.bed.*f = parse_real(key, v); }});
     };
     k.push_back({"bed.count", "int", "number of bed particles (>= 1)", [](SettleScene& s, const std::string& v) {
                    const long n = parse_int("bed.count", v);
@@ -85,16 +86,17 @@ const std::vector<SceneKey>& settle_scene_keys() {
                  }});
     add_material_keys(k, "bed.material", &SettleScene::bed_material);
     add_material_keys(k, "wall.material", &SettleScene::wall_material);
-    k.push_back({"contact.law", "string", "normal contact law: hertz | linear", [](SettleScene& s, const std::string& v) {
-                   s.law = parse_choice("contact.law", v, {"hertz", "linear"});
-                 }});
-    k.push_back({"contact.rolling", "bool", "rolling resistance on/off", [](SettleScene& s, const std::string& v) {
-                   s.rolling = parse_bool("contact.rolling", v);
-                 }});
+    k.push_back(
+        {"contact.law", "string", "normal contact law: hertz | linear", [](SettleScene& s, const std::string& v) {
+           s.law = parse_choice("contact.law", v, {"hertz", "linear"});
+         }});
+    k.push_back({"contact.rolling", "bool", "rolling resistance on/off",
+                 [](SettleScene& s, const std::string& v) { s.rolling = parse_bool("contact.rolling", v); }});
     real("contact.skin", &SettleScene::skin, "Verlet skin, m (> 0)");
-    k.push_back({"time.rule", "string", "time-step rule: rayleigh | contact | fixed", [](SettleScene& s, const std::string& v) {
-                   s.dt_rule = parse_choice("time.rule", v, {"rayleigh", "contact", "fixed"});
-                 }});
+    k.push_back(
+        {"time.rule", "string", "time-step rule: rayleigh | contact | fixed", [](SettleScene& s, const std::string& v) {
+           s.dt_rule = parse_choice("time.rule", v, {"rayleigh", "contact", "fixed"});
+         }});
     real("time.dt_fraction", &SettleScene::dt_fraction, "fraction of the Rayleigh time / contact duration (0, 1]");
     k.push_back({"time.dt", "real", "fixed time step, s (> 0); implies time.rule = fixed",
                  [](SettleScene& s, const std::string& v) {
@@ -113,8 +115,7 @@ const std::vector<SceneKey>& settle_scene_keys() {
 
 void apply_setting(SettleScene& s, const std::string& assignment) {
   const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw ParameterError("--set '" + assignment + "': expected key=value");
+  if (eq == std::string::npos || eq == 0) throw ParameterError("--set '" + assignment + "': expected key=value");
   const std::string key = assignment.substr(0, eq), value = assignment.substr(eq + 1);
   for (const SceneKey& k : settle_scene_keys())
     if (k.key == key) {

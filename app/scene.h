@@ -19,17 +19,17 @@ struct SettleScene {
   BedGenSpec bed{.count = 600, .diameter = 5e-3, .spread = 0.1, .width = 0.1};
   Material bed_material{"bed", 3.37e9, 0.15, 140.0, 0.5, 0.5, 0.0};
   Material wall_material{"wall", 3.37e9, 0.15, 140.0, 0.5, 0.5, 0.0};
-  std::string law = "hertz";       // hertz | linear
+  std::string law = "hertz";  // hertz | linear
   bool rolling = false;
   std::string dt_rule = "rayleigh";  // rayleigh | contact | fixed
-  double dt_fraction = 0.2;        // of the Rayleigh time or contact duration
-  double dt = 0.0;                 // s, for dt_rule = fixed
-  double impact_speed = 1.0;       // m/s, for dt_rule = contact
-  double skin = 1e-3;              // m
-  double damping = 20.0;           // background damping while settling, 1/s
-  double settle_speed = 1e-3;      // stop when every particle is slower, m/s
-  double max_time = 1.0;           // simulated-time limit, s
-  double gravity = 9.81;           // m/s^2
+  double dt_fraction = 0.2;          // of the Rayleigh time or contact duration
+  double dt = 0.0;                   // s, for dt_rule = fixed
+  double impact_speed = 1.0;         // m/s, for dt_rule = contact
+  double skin = 1e-3;                // m
+  double damping = 20.0;             // background damping while settling, 1/s
+  double settle_speed = 1e-3;        // stop when every particle is slower, m/s
+  double max_time = 1.0;             // simulated-time limit, s
+  double gravity = 9.81;             // m/s^2
 };
 
 struct SceneKey {

@@ -98,8 +98,8 @@ inline T rolling_force(T& psi, T vr, T dt, T kr, T eta_r, T mu_r, T fn) {
 /// Full contact: composes the pieces in the fixed order. delta > 0 is the overlap, vn the normal
 /// relative velocity (negative when approaching), vt the tangential one, vr the rolling one.
 template <class T, class Normal, bool kRolling>
-inline ContactForce<T> contact_force(const PairCoeffs<T>& c, T Reff, T meff, T delta, T vn, T vt,
-                                     T vr, T dt, T& xi, T& psi) {
+inline ContactForce<T> contact_force(const PairCoeffs<T>& c, T Reff, T meff, T delta, T vn, T vt, T vr, T dt, T& xi,
+                                     T& psi) {
   ContactForce<T> out;
   T S;
   Normal::eval(c, Reff, delta, out.fne, S);

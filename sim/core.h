@@ -28,8 +28,7 @@ struct ParameterError : std::runtime_error {
 
 /// A run that went numerically wrong (non-finite value, excessive overlap, energy growth).
 struct NumericalFailure : std::runtime_error {
-  NumericalFailure(const std::string& what, std::int64_t step_, std::int64_t particle_id_,
-                   std::string kind_)
+  NumericalFailure(const std::string& what, std::int64_t step_, std::int64_t particle_id_, std::string kind_)
       : std::runtime_error(what), step(step_), particle_id(particle_id_), kind(std::move(kind_)) {}
   std::int64_t step;         // step at which it was detected
   std::int64_t particle_id;  // persistent id of the offending particle (-1 if none)

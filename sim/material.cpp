@@ -8,8 +8,7 @@
 namespace qs {
 
 namespace {
-[[noreturn]] void refuse(std::string_view where, std::string_view key, double value,
-                         std::string_view allowed) {
+[[noreturn]] void refuse(std::string_view where, std::string_view key, double value, std::string_view allowed) {
   std::ostringstream os;
   os << where << ": " << key << " = " << value << " is out of range; allowed: " << allowed;
   throw ParameterError(os.str());
@@ -19,12 +18,9 @@ namespace {
 void validate_material(const Material& m, std::string_view where, bool needs_density) {
   if (!(m.E > 0) || !std::isfinite(m.E)) refuse(where, "E", m.E, "E > 0 (Pa)");
   if (!(m.nu > -1.0 && m.nu < 0.5)) refuse(where, "nu", m.nu, "-1 < nu < 0.5");
-  if (needs_density && (!(m.rho > 0) || !std::isfinite(m.rho)))
-    refuse(where, "rho", m.rho, "rho > 0 (kg/m^3)");
-  if (!(m.restitution > 0 && m.restitution <= 1))
-    refuse(where, "restitution", m.restitution, "0 < e <= 1");
-  if (!(m.friction >= 0) || !std::isfinite(m.friction))
-    refuse(where, "friction", m.friction, "mu >= 0");
+  if (needs_density && (!(m.rho > 0) || !std::isfinite(m.rho))) refuse(where, "rho", m.rho, "rho > 0 (kg/m^3)");
+  if (!(m.restitution > 0 && m.restitution <= 1)) refuse(where, "restitution", m.restitution, "0 < e <= 1");
+  if (!(m.friction >= 0) || !std::isfinite(m.friction)) refuse(where, "friction", m.friction, "mu >= 0");
   if (!(m.rolling_friction >= 0) || !std::isfinite(m.rolling_friction))
     refuse(where, "rolling_friction", m.rolling_friction, "mu_r >= 0");
 }

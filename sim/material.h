@@ -15,12 +15,12 @@ namespace qs {
 
 struct Material {
   std::string name = "material";
-  double E = 3.37e9;             // Young's modulus, Pa; > 0
-  double nu = 0.15;              // Poisson ratio; in (-1, 0.5)
-  double rho = 49.0;             // density, kg/m^3; > 0 (ignored for walls)
-  double restitution = 0.5;      // normal coefficient of restitution; in (0, 1]
-  double friction = 0.5;         // Coulomb sliding friction mu; >= 0
-  double rolling_friction = 0.0; // rolling resistance mu_r (dimensionless); >= 0
+  double E = 3.37e9;              // Young's modulus, Pa; > 0
+  double nu = 0.15;               // Poisson ratio; in (-1, 0.5)
+  double rho = 49.0;              // density, kg/m^3; > 0 (ignored for walls)
+  double restitution = 0.5;       // normal coefficient of restitution; in (0, 1]
+  double friction = 0.5;          // Coulomb sliding friction mu; >= 0
+  double rolling_friction = 0.0;  // rolling resistance mu_r (dimensionless); >= 0
 };
 
 /// Throws ParameterError naming `where` (e.g. "material 'bed'") and the key if out of range.

@@ -19,20 +19,20 @@ struct Particles {
   static constexpr int R = rot_dof<D>;
   using Field = std::vector<T>;
 
-  std::vector<std::uint32_t> id;  // persistent id, [N]
-  std::vector<std::uint8_t> type; // material index, [N]
-  Field radius;                   // m, [N]
-  Field mass;                     // kg, [N] (sphere: 4/3 pi r^3 rho, also in 2D)
-  Field inv_mass;                 // 1/kg, [N]
-  Field inv_inertia;              // 1/(kg m^2), [N] (sphere: I = 2/5 m r^2)
-  std::array<Field, D> x;         // position, m, [D][N]
-  std::array<Field, D> v;         // velocity, m/s, [D][N]
-  std::array<Field, D> f;         // force, N, [D][N]
-  std::array<Field, R> w;         // angular velocity, rad/s, [R][N]
-  std::array<Field, R> tq;        // torque, N m, [R][N]
-  std::array<Field, D> x_build;   // position at the last neighbour-list build, m, [D][N]
-  std::array<Field, D> vp;        // predicted velocity v(t+dt) = v(t) + dt a(t), m/s, [D][N]
-  std::array<Field, R> wp;        // predicted angular velocity, rad/s, [R][N]
+  std::vector<std::uint32_t> id;   // persistent id, [N]
+  std::vector<std::uint8_t> type;  // material index, [N]
+  Field radius;                    // m, [N]
+  Field mass;                      // kg, [N] (sphere: 4/3 pi r^3 rho, also in 2D)
+  Field inv_mass;                  // 1/kg, [N]
+  Field inv_inertia;               // 1/(kg m^2), [N] (sphere: I = 2/5 m r^2)
+  std::array<Field, D> x;          // position, m, [D][N]
+  std::array<Field, D> v;          // velocity, m/s, [D][N]
+  std::array<Field, D> f;          // force, N, [D][N]
+  std::array<Field, R> w;          // angular velocity, rad/s, [R][N]
+  std::array<Field, R> tq;         // torque, N m, [R][N]
+  std::array<Field, D> x_build;    // position at the last neighbour-list build, m, [D][N]
+  std::array<Field, D> vp;         // predicted velocity v(t+dt) = v(t) + dt a(t), m/s, [D][N]
+  std::array<Field, R> wp;         // predicted angular velocity, rad/s, [R][N]
 
   std::size_t size() const { return id.size(); }
 

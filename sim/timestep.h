@@ -43,9 +43,9 @@ enum class TimeStepMode {
 
 struct TimeStepRule {
   TimeStepMode mode = TimeStepMode::rayleigh;
-  double value = 0.2;          // seconds (fixed) or fraction (rayleigh, contact)
-  double impact_speed = 1.0;   // m/s, for mode = contact
-  bool allow_unstable = false; // skip the stability check (to exercise failure detection)
+  double value = 0.2;           // seconds (fixed) or fraction (rayleigh, contact)
+  double impact_speed = 1.0;    // m/s, for mode = contact
+  bool allow_unstable = false;  // skip the stability check (to exercise failure detection)
 };
 
 }  // namespace qs

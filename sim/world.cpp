@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <tuple>
 
 #include "sim/restitution.h"
 
@@ -43,7 +44,7 @@ World<D, T>::World(const WorldSpec<D>& spec) {
   build_coeffs();
   choose_time_step();
   neighbour_build(cfg_.reorder_every > 0);
-  compute_forces(T(0), false);  // forces at t = 0 for the first half kick; history untouched
+  compute_forces(T(0), false);                      // forces at t = 0 for the first half kick; history untouched
   if (cfg_.energy_check_every > 0) check_energy();  // sets the reference energy
 }
 
@@ -70,19 +71,16 @@ void World<D, T>::validate_and_build(const WorldSpec<D>& spec) {
     refuse("dt_fraction", cfg_.dt.value, "0 < fraction <= 1");
   if (cfg_.dt.mode == TimeStepMode::contact && !(cfg_.dt.impact_speed > 0))
     refuse("dt_impact_speed", cfg_.dt.impact_speed, "> 0 (m/s)");
-  if (!(cfg_.tangential_damping_ratio >= 0))
-    refuse("tangential_damping_ratio", cfg_.tangential_damping_ratio, ">= 0");
+  if (!(cfg_.tangential_damping_ratio >= 0)) refuse("tangential_damping_ratio", cfg_.tangential_damping_ratio, ">= 0");
   if (!(cfg_.linear_kt_ratio >= 0)) refuse("linear_kt_ratio", cfg_.linear_kt_ratio, ">= 0");
   if (!(cfg_.linear_kn >= 0)) refuse("linear_kn", cfg_.linear_kn, ">= 0 (N/m; 0 = derived)");
   if (!(cfg_.linear_v_ref > 0)) refuse("linear_v_ref", cfg_.linear_v_ref, "> 0 (m/s)");
-  if (!(cfg_.background_damping >= 0))
-    refuse("background_damping", cfg_.background_damping, ">= 0 (1/s)");
+  if (!(cfg_.background_damping >= 0)) refuse("background_damping", cfg_.background_damping, ">= 0 (1/s)");
   if (!(cfg_.max_overlap_fraction > 0 && cfg_.max_overlap_fraction < 1))
     refuse("max_overlap_fraction", cfg_.max_overlap_fraction, "0 < f < 1");
   if (cfg_.reorder_every < 0) refuse("reorder_every", cfg_.reorder_every, ">= 0");
   if (cfg_.energy_check_every < 0) refuse("energy_check_every", cfg_.energy_check_every, ">= 0");
-  if (!(cfg_.energy_growth_tolerance > 0))
-    refuse("energy_growth_tolerance", cfg_.energy_growth_tolerance, "> 0");
+  if (!(cfg_.energy_growth_tolerance > 0)) refuse("energy_growth_tolerance", cfg_.energy_growth_tolerance, "> 0");
   if (!(cfg_.large_radius_factor >= 1)) refuse("large_radius_factor", cfg_.large_radius_factor, ">= 1");
   for (int d = 0; d < D; ++d)
     if (!std::isfinite(cfg_.gravity[d])) refuse("gravity", cfg_.gravity[d], "finite (m/s^2)");
@@ -90,15 +88,14 @@ void World<D, T>::validate_and_build(const WorldSpec<D>& spec) {
   // particles
   const std::size_t n = spec.particles.size();
   if (n == 0) throw ParameterError("particles: at least one particle is required");
-  if (n >= std::numeric_limits<std::uint32_t>::max() / 4)
-    throw ParameterError("particles: too many particles");
+  if (n >= std::numeric_limits<std::uint32_t>::max() / 4) throw ParameterError("particles: too many particles");
   p_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const auto& ps = spec.particles[i];
     const std::string where = "particle " + std::to_string(i);
     if (ps.material < 0 || ps.material >= nmat_)
-      throw ParameterError(where + ": material = " + std::to_string(ps.material) +
-                           " is out of range; allowed: 0.." + std::to_string(nmat_ - 1));
+      throw ParameterError(where + ": material = " + std::to_string(ps.material) + " is out of range; allowed: 0.." +
+                           std::to_string(nmat_ - 1));
     if (!(ps.radius > 0) || !std::isfinite(ps.radius)) refuse(where + ": radius", ps.radius, "> 0 (m)");
     for (int d = 0; d < D; ++d) {
       if (!std::isfinite(ps.x[d])) refuse(where + ": position", ps.x[d], "finite (m)");
@@ -131,8 +128,8 @@ void World<D, T>::validate_and_build(const WorldSpec<D>& spec) {
     const auto& ws = spec.walls[k];
     const std::string where = "wall '" + ws.name + "'";
     if (ws.material < 0 || ws.material >= nmat_)
-      throw ParameterError(where + ": material = " + std::to_string(ws.material) +
-                           " is out of range; allowed: 0.." + std::to_string(nmat_ - 1));
+      throw ParameterError(where + ": material = " + std::to_string(ws.material) + " is out of range; allowed: 0.." +
+                           std::to_string(nmat_ - 1));
     double len = 0;
     for (int d = 0; d < D; ++d) len += ws.normal[d] * ws.normal[d];
     len = std::sqrt(len);
@@ -226,9 +223,7 @@ void World<D, T>::choose_time_step() {
   for (std::size_t i = 0; i < p_.size(); ++i)
     rmin[p_.type[i]] = std::min(rmin[p_.type[i]], static_cast<double>(p_.radius[i]));
   auto present = [&](int m) { return rmin[m] < std::numeric_limits<double>::max(); };
-  auto mass = [&](int m) {
-    return 4.0 / 3.0 * std::numbers::pi * rmin[m] * rmin[m] * rmin[m] * materials_[m].rho;
-  };
+  auto mass = [&](int m) { return 4.0 / 3.0 * std::numbers::pi * rmin[m] * rmin[m] * rmin[m] * materials_[m].rho; };
 
   limits_ = {};
   limits_.rayleigh_min = std::numeric_limits<double>::max();
@@ -285,14 +280,19 @@ void World<D, T>::choose_time_step() {
   }
 
   switch (cfg_.dt.mode) {
-    case TimeStepMode::fixed: dt_ = cfg_.dt.value; break;
-    case TimeStepMode::rayleigh: dt_ = cfg_.dt.value * limits_.rayleigh_min; break;
-    case TimeStepMode::contact: dt_ = cfg_.dt.value * limits_.contact_min; break;
+    case TimeStepMode::fixed:
+      dt_ = cfg_.dt.value;
+      break;
+    case TimeStepMode::rayleigh:
+      dt_ = cfg_.dt.value * limits_.rayleigh_min;
+      break;
+    case TimeStepMode::contact:
+      dt_ = cfg_.dt.value * limits_.contact_min;
+      break;
   }
   if (dt_ > limits_.dt_limit && !cfg_.dt.allow_unstable) {
-    throw ParameterError("dt = " + fmt_g(dt_) + " s is above the stability limit " +
-                         fmt_g(limits_.dt_limit) + " s (" + limits_.limit_reason +
-                         "); allowed: 0 < dt <= " + fmt_g(limits_.dt_limit) +
+    throw ParameterError("dt = " + fmt_g(dt_) + " s is above the stability limit " + fmt_g(limits_.dt_limit) + " s (" +
+                         limits_.limit_reason + "); allowed: 0 < dt <= " + fmt_g(limits_.dt_limit) +
                          " s, e.g. dt_fraction = 0.2 of the Rayleigh time");
   }
 }
@@ -643,17 +643,15 @@ void World<D, T>::wall_kernel(T dt_hist) {
     const T vr = kRolling ? ri * wi : T(0);
     T psi_dummy = 0;
     T& psi = kRolling ? wall_psi_[packed] : psi_dummy;
-    const ContactForce<T> cf = contact_force<T, Normal, kRolling>(coeffs_[p_.type[i] * nmat_ + w.material], ri,
-                                                                  p_.mass[i], delta, vn, vt, vr, dt_hist,
-                                                                  wall_xi_[packed], psi);
+    const ContactForce<T> cf = contact_force<T, Normal, kRolling>(
+        coeffs_[p_.type[i] * nmat_ + w.material], ri, p_.mass[i], delta, vn, vt, vr, dt_hist, wall_xi_[packed], psi);
     const T Fx = cf.fn * nx - cf.ft * ny, Fy = cf.fn * ny + cf.ft * nx;
     p_.f[0][i] += Fx;
     p_.f[1][i] += Fy;
     p_.tq[0][i] += -ri * cf.ft + (kRolling ? ri * cf.fr : T(0));
     wall_force_[k][0] -= Fx;
     wall_force_[k][1] -= Fy;
-    if constexpr (kRecord)
-      records_.push_back({p_.id[i], static_cast<std::uint32_t>(k), true, cf.fn, cf.ft, delta});
+    if constexpr (kRecord) records_.push_back({p_.id[i], static_cast<std::uint32_t>(k), true, cf.fn, cf.ft, delta});
   }
 }
 
@@ -664,21 +662,29 @@ void World<D, T>::contacts_and_walls(T dt_hist, bool record) {
     constexpr bool kRolling = decltype(rolling_tag)::value;
     {
       StageTimer t{times_.seconds[3]};
-      if (record) pair_kernel<Normal, kRolling, true>(dt_hist);
-      else pair_kernel<Normal, kRolling, false>(dt_hist);
+      if (record)
+        pair_kernel<Normal, kRolling, true>(dt_hist);
+      else
+        pair_kernel<Normal, kRolling, false>(dt_hist);
     }
     {
       StageTimer t{times_.seconds[4]};
-      if (record) wall_kernel<Normal, kRolling, true>(dt_hist);
-      else wall_kernel<Normal, kRolling, false>(dt_hist);
+      if (record)
+        wall_kernel<Normal, kRolling, true>(dt_hist);
+      else
+        wall_kernel<Normal, kRolling, false>(dt_hist);
     }
   };
   if (record) records_.clear();
   const bool hertz = cfg_.normal == NormalLaw::hertz;
-  if (hertz && cfg_.rolling) run(HertzNormal<T>{}, std::true_type{});
-  else if (hertz) run(HertzNormal<T>{}, std::false_type{});
-  else if (cfg_.rolling) run(LinearNormal<T>{}, std::true_type{});
-  else run(LinearNormal<T>{}, std::false_type{});
+  if (hertz && cfg_.rolling)
+    run(HertzNormal<T>{}, std::true_type{});
+  else if (hertz)
+    run(HertzNormal<T>{}, std::false_type{});
+  else if (cfg_.rolling)
+    run(LinearNormal<T>{}, std::true_type{});
+  else
+    run(LinearNormal<T>{}, std::false_type{});
 }
 
 template <int D, class T>
@@ -697,6 +703,8 @@ void World<D, T>::compute_forces(T dt_hist, bool record) {
 template <int D, class T>
 void World<D, T>::step(bool record) {
   const std::size_t n = p_.size();
+  ++step_;  // the step being computed; failures name it
+  time_ += dt_;
   const T dt = static_cast<T>(dt_), half = T(0.5) * dt;
   {
     // integrate: half kick and drift; track the largest displacement since the last build
@@ -759,18 +767,20 @@ void World<D, T>::step(bool record) {
       W[i] += half * TQ[i] * II[i];
       acc += VX[i] * T(0) + VY[i] * T(0) + W[i] * T(0);  // NaN/inf propagate into acc
     }
-    if (!std::isfinite(acc) || acc != acc) {
-      for (std::size_t i = 0; i < n; ++i)
-        if (!std::isfinite(VX[i]) || !std::isfinite(VY[i]) || !std::isfinite(W[i]) ||
-            !std::isfinite(p_.x[0][i]) || !std::isfinite(p_.x[1][i]))
-          fail("non-finite", i,
-               "non-finite velocity or position of particle " + std::to_string(p_.id[i]) +
-                   "; likely cause: time step too large for this stiffness (dt = " + fmt_g(dt_) +
-                   " s, stability limit " + fmt_g(limits_.dt_limit) + " s)");
+    if (!std::isfinite(acc)) {
+      // name the origin: a non-finite position came from this step's drift, so look there first
+      std::size_t bad = n;
+      for (std::size_t i = 0; i < n && bad == n; ++i)
+        if (!std::isfinite(p_.x[0][i]) || !std::isfinite(p_.x[1][i])) bad = i;
+      for (std::size_t i = 0; i < n && bad == n; ++i)
+        if (!std::isfinite(VX[i]) || !std::isfinite(VY[i]) || !std::isfinite(W[i])) bad = i;
+      const std::size_t i = bad < n ? bad : 0;
+      fail("non-finite", i,
+           "non-finite velocity or position of particle " + std::to_string(p_.id[i]) +
+               "; likely cause: time step too large for this stiffness (dt = " + fmt_g(dt_) + " s, stability limit " +
+               fmt_g(limits_.dt_limit) + " s)");
     }
   }
-  ++step_;
-  time_ += dt_;
   {
     StageTimer t{times_.seconds[6]};
     if (cfg_.energy_check_every > 0 && step_ % cfg_.energy_check_every == 0) check_energy();
@@ -783,16 +793,15 @@ void World<D, T>::step(bool record) {
 template <int D, class T>
 void World<D, T>::fail(const std::string& kind, std::size_t slot, const std::string& msg) const {
   const std::int64_t id = slot < p_.size() ? static_cast<std::int64_t>(p_.id[slot]) : -1;
-  throw NumericalFailure("step " + std::to_string(step_) + " (t = " + fmt_g(time_) + " s): " + msg, step_, id,
-                         kind);
+  throw NumericalFailure("step " + std::to_string(step_) + " (t = " + fmt_g(time_) + " s): " + msg, step_, id, kind);
 }
 
 template <int D, class T>
 void World<D, T>::check_overlap_failure() {
   if (worst_i_ < 0) return;
   const std::size_t i = static_cast<std::size_t>(worst_i_);
-  const std::string other = worst_is_wall_ ? "wall '" + walls_[worst_j_].name + "'"
-                                           : "particle " + std::to_string(p_.id[worst_j_]);
+  const std::string other =
+      worst_is_wall_ ? "wall '" + walls_[worst_j_].name + "'" : "particle " + std::to_string(p_.id[worst_j_]);
   fail("overlap", i,
        "particle " + std::to_string(p_.id[i]) + " overlaps " + other + " by " + fmt_g(worst_overlap_) +
            " of the smaller radius (limit max_overlap_fraction = " + fmt_g(cfg_.max_overlap_fraction) +
@@ -809,11 +818,11 @@ void World<D, T>::check_energy() {
     return;
   }
   if (e > energy_ref_ + cfg_.energy_growth_tolerance * std::max(std::abs(energy_ref_), 1e-300)) {
-    // name the particle with the largest kinetic energy: the usual seat of an instability
+    // name the fastest particle: the usual seat of an instability
     std::size_t worst = 0;
     double kmax = -1;
     for (std::size_t i = 0; i < p_.size(); ++i) {
-      const double k = p_.mass[i] * (p_.v[0][i] * p_.v[0][i] + p_.v[1][i] * p_.v[1][i]);
+      const double k = p_.v[0][i] * p_.v[0][i] + p_.v[1][i] * p_.v[1][i];
       if (k > kmax) {
         kmax = k;
         worst = i;
@@ -914,6 +923,22 @@ T World<D, T>::pair_history(std::uint32_t id_a, std::uint32_t id_b) const {
   for (std::uint32_t k = nb_start_[b]; k < nb_start_[b + 1]; ++k)
     if (nb_j_[k] == a) return hist_xi_[k];
   return T(0);
+}
+
+template <int D, class T>
+std::vector<typename World<D, T>::PairHistory> World<D, T>::pair_histories() const {
+  std::vector<PairHistory> out;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    for (std::uint32_t k = nb_start_[i]; k < nb_start_[i + 1]; ++k) {
+      const T xi = hist_xi_[k], psi = cfg_.rolling ? hist_psi_[k] : T(0);
+      if (xi == 0 && psi == 0) continue;
+      const std::uint32_t a = p_.id[i], b = p_.id[nb_j_[k]];
+      out.push_back(a < b ? PairHistory{a, b, xi, psi} : PairHistory{b, a, xi, -psi});
+    }
+  std::sort(out.begin(), out.end(), [](const PairHistory& x, const PairHistory& y) {
+    return std::tie(x.id_a, x.id_b) < std::tie(y.id_a, y.id_b);
+  });
+  return out;
 }
 
 template class World<2, double>;

@@ -37,11 +37,11 @@ using VecD = std::array<double, D>;
 
 template <int D>
 struct ParticleSpec {
-  VecD<D> x{};            // position, m
-  VecD<D> v{};            // velocity, m/s
+  VecD<D> x{};                         // position, m
+  VecD<D> v{};                         // velocity, m/s
   std::array<double, rot_dof<D>> w{};  // angular velocity, rad/s
-  double radius = 2.5e-3; // m
-  int material = 0;       // index into WorldSpec::materials
+  double radius = 2.5e-3;              // m
+  int material = 0;                    // index into WorldSpec::materials
 };
 
 /// A rigid plane wall: points p with (p - point) . normal >= 0 are inside.
@@ -56,24 +56,24 @@ struct WallSpec {
 template <int D>
 struct SimConfig {
   NormalLaw normal = NormalLaw::hertz;
-  bool rolling = false;                  // rolling resistance piece on/off
+  bool rolling = false;  // rolling resistance piece on/off
   VecD<D> gravity = [] {
     VecD<D> g{};
     g[1] = -9.81;
     return g;
-  }();                                   // m/s^2
-  double skin = 1e-3;                    // Verlet skin, m
+  }();                 // m/s^2
+  double skin = 1e-3;  // Verlet skin, m
   TimeStepRule dt;
-  double tangential_damping_ratio = 1.0; // eta_t / eta_n (LAMMPS mindlin damping 1.0)
-  double linear_kt_ratio = 2.0 / 7.0;    // k_t / k_n for the linear law
-  double linear_kn = 0.0;                // N/m; 0 = matched to the Hertz duration at linear_v_ref
-  double linear_v_ref = 1.0;             // m/s
-  double background_damping = 0.0;       // F -= c m v, 1/s (bed settling)
-  double max_overlap_fraction = 0.05;    // of the smaller radius; beyond it the run stops
-  int reorder_every = 10;                // neighbour builds between reorders; 0 = never
-  int energy_check_every = 1000;         // steps between energy-growth checks; 0 = off
-  double energy_growth_tolerance = 0.02; // relative growth of total energy that stops the run
-  double large_radius_factor = 2.0;      // r > factor * median radius: searched outside the cells
+  double tangential_damping_ratio = 1.0;  // eta_t / eta_n (LAMMPS mindlin damping 1.0)
+  double linear_kt_ratio = 2.0 / 7.0;     // k_t / k_n for the linear law
+  double linear_kn = 0.0;                 // N/m; 0 = matched to the Hertz duration at linear_v_ref
+  double linear_v_ref = 1.0;              // m/s
+  double background_damping = 0.0;        // F -= c m v, 1/s (bed settling)
+  double max_overlap_fraction = 0.05;     // of the smaller radius; beyond it the run stops
+  int reorder_every = 10;                 // neighbour builds between reorders; 0 = never
+  int energy_check_every = 1000;          // steps between energy-growth checks; 0 = off
+  double energy_growth_tolerance = 0.02;  // relative growth of total energy that stops the run
+  double large_radius_factor = 2.0;       // r > factor * median radius: searched outside the cells
 };
 
 template <int D>
@@ -103,8 +103,8 @@ struct EnergyReport {
 };
 
 inline constexpr int kNumStages = 7;
-inline constexpr std::array<const char*, kNumStages> kStageNames = {
-    "integrate", "neighbours", "forces", "contacts", "walls", "integrate2", "record"};
+inline constexpr std::array<const char*, kNumStages> kStageNames = {"integrate", "neighbours", "forces", "contacts",
+                                                                    "walls",     "integrate2", "record"};
 
 struct StageTimes {
   std::array<double, kNumStages> seconds{};  // accumulated wall time per stage
@@ -116,10 +116,10 @@ struct StageTimes {
 };
 
 struct StepLimits {
-  double dt_limit = 0;        // stability limit, s
-  double rayleigh_min = 0;    // smallest Rayleigh time among particle materials, s
-  double contact_min = 0;     // shortest contact duration at the rule's impact speed, s
-  std::string limit_reason;   // which pair/material sets the limit
+  double dt_limit = 0;       // stability limit, s
+  double rayleigh_min = 0;   // smallest Rayleigh time among particle materials, s
+  double contact_min = 0;    // shortest contact duration at the rule's impact speed, s
+  std::string limit_reason;  // which pair/material sets the limit
 };
 
 template <int D = kDefaultDim, class T = DefaultReal>
@@ -158,6 +158,13 @@ class World {
   const std::vector<Material>& materials() const { return materials_; }
   std::size_t num_walls() const { return walls_.size(); }
 
+  struct PairHistory {
+    std::uint32_t id_a, id_b;  // id_a < id_b
+    T xi, psi;                 // tangential and rolling history (psi oriented from id_a to id_b)
+    bool operator==(const PairHistory&) const = default;
+  };
+  /// Every non-zero pair history, sorted by (id_a, id_b).
+  std::vector<PairHistory> pair_histories() const;
   /// Tangential history of the pair (id_a, id_b), 0 when not in the list. For tests.
   T pair_history(std::uint32_t id_a, std::uint32_t id_b) const;
   /// Forces an immediate neighbour rebuild (optionally with reordering). For tests.
@@ -203,15 +210,15 @@ class World {
   StepLimits limits_;
 
   // neighbour list: half list in CSR form; row i holds partners j of slot i
-  std::vector<std::uint32_t> nb_start_;  // [N+1]
-  std::vector<std::uint32_t> nb_j_;      // [pairs]
-  std::vector<T> hist_xi_;               // tangential history per list entry, m [pairs]
-  std::vector<T> hist_psi_;              // rolling history per list entry, m [pairs] (rolling only)
-  std::vector<std::uint32_t> near_wall_; // (slot, wall) pairs packed as slot * nwalls + wall
-  std::vector<T> wall_xi_, wall_psi_;    // wall history [N * nwalls], indexed slot * nwalls + wall
-  std::vector<std::uint8_t> large_;      // [N] 1 if searched outside the cell grid
+  std::vector<std::uint32_t> nb_start_;   // [N+1]
+  std::vector<std::uint32_t> nb_j_;       // [pairs]
+  std::vector<T> hist_xi_;                // tangential history per list entry, m [pairs]
+  std::vector<T> hist_psi_;               // rolling history per list entry, m [pairs] (rolling only)
+  std::vector<std::uint32_t> near_wall_;  // (slot, wall) pairs packed as slot * nwalls + wall
+  std::vector<T> wall_xi_, wall_psi_;     // wall history [N * nwalls], indexed slot * nwalls + wall
+  std::vector<std::uint8_t> large_;       // [N] 1 if searched outside the cell grid
   T r_small_max_ = 0;
-  T max_disp2_ = 0;                      // largest squared displacement since the last build
+  T max_disp2_ = 0;  // largest squared displacement since the last build
   std::int64_t builds_ = 0;
   std::vector<std::uint32_t> cell_of_, cell_start_, cell_list_;  // scratch
 

@@ -1,0 +1,138 @@
+// Verification 6: stability at the extremes, and failure detection.
+#include <gtest/gtest.h>
+
+#include "sim/bed.h"
+#include "tests/helpers.h"
+
+namespace qs {
+namespace {
+
+// The paper's stiffest-lightest case: rho_p = 14 kg/m^3 bed particles, the rho = 4900 intruder
+// arriving at 2 m/s.
+WorldSpec<2> light_bed_impact(int count) {
+  WorldSpec<2> s;
+  s.materials = {test::bed_material(14.0, 0.5, 0.5), test::intruder_material(0.5, 0.5)};
+  BedGenSpec b;
+  b.count = count;
+  b.width = 0.06;
+  b.seed = 3;
+  s.particles = generate_bed(b);
+  s.walls = box_walls(b.width, 0.0, 0);
+  double top = 0;
+  for (const auto& p : s.particles) top = std::max(top, p.x[1] + p.radius);
+  ParticleSpec<2> q;
+  q.radius = 5e-3;
+  q.material = 1;
+  q.x = {0.5 * b.width, top + q.radius + 1e-6};
+  q.v = {0.0, -2.0};
+  s.particles.push_back(q);
+  return s;
+}
+
+TEST(Stability, LightestBedParticleHitAt2MetresPerSecondRebounds) {
+  // two bodies: the outcome has a closed form, v_b' = (1 + e) m_i v / (m_i + m_b)
+  WorldSpec<2> s;
+  s.config = test::no_gravity();
+  s.materials = {test::bed_material(14.0, 0.5, 0.5), test::intruder_material(0.5, 0.5)};
+  ParticleSpec<2> b, q;
+  b.radius = 2.5e-3;
+  q.radius = 5e-3;
+  q.material = 1;
+  q.x = {0.0, 7.5e-3 + 1e-7};
+  q.v = {0.0, -2.0};
+  s.particles = {b, q};
+  World<2, double> w(s);
+  EXPECT_DOUBLE_EQ(w.dt(), 0.2 * w.limits().rayleigh_min);  // the automatic step
+  w.run(200);                                               // the contact lasts about 30 steps
+  const double mb = test::sphere_mass(2.5e-3, 14.0), mi = test::sphere_mass(5e-3, 4900.0);
+  const double e = 0.5, vb = -(1 + e) * mi * 2.0 / (mi + mb), vi = -2.0 + (1 + e) * mb * 2.0 / (mi + mb);
+  const auto& p = w.particles();
+  EXPECT_NEAR(p.v[1][w.slot_of(0)], vb, 0.01 * std::abs(vb));
+  EXPECT_NEAR(p.v[1][w.slot_of(1)], vi, 1e-4 * std::abs(vi));
+}
+
+TEST(Stability, LightBedImpactRunsStablyAtTheAutomaticStep) {
+  World<2, double> w(light_bed_impact(400));
+  const double e0 = w.energy().conserved();
+  ASSERT_NO_THROW(w.run(100000));  // 17 ms of impact: penetration, splash, bounce-back
+  // the run dissipates: its energy stays below the initial one (the check allows +2 %)
+  EXPECT_LT(w.energy().conserved(), e0);
+  const auto& p = w.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) ASSERT_TRUE(std::isfinite(p.v[1][i]));
+}
+
+TEST(Stability, ThreeTimesTheStabilityLimitIsDetectedNotLeftToProduceNaN) {
+  WorldSpec<2> s = light_bed_impact(400);
+  const double limit = World<2, double>(s).limits().dt_limit;
+  s.config.dt.mode = TimeStepMode::fixed;
+  s.config.dt.value = 3 * limit;
+  s.config.dt.allow_unstable = true;  // get past the set-up check to exercise the run-time one
+  World<2, double> w(s);
+  try {
+    w.run(200000);
+    FAIL() << "a step of 3x the stability limit ran to the end";
+  } catch (const NumericalFailure& f) {
+    const std::string what = f.what();
+    EXPECT_GE(f.particle_id, 0);
+    EXPECT_GT(f.step, 0);
+    EXPECT_NE(what.find("step " + std::to_string(f.step)), std::string::npos) << what;
+    EXPECT_NE(what.find("particle " + std::to_string(f.particle_id)), std::string::npos) << what;
+    EXPECT_NE(what.find("time step too large"), std::string::npos) << what;
+    const auto& p = w.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) EXPECT_TRUE(std::isfinite(p.x[1][i])) << "stopped before any NaN";
+  }
+}
+
+TEST(Stability, SetUpRefusesAStepAboveTheLimit) {
+  WorldSpec<2> s = light_bed_impact(50);
+  const double limit = World<2, double>(s).limits().dt_limit;
+  s.config.dt.mode = TimeStepMode::fixed;
+  s.config.dt.value = 3 * limit;
+  try {
+    World<2, double> w(s);
+    FAIL() << "accepted dt above the stability limit";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("stability limit"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Stability, NonFiniteValueIsCaughtWithParticleAndStep) {
+  WorldSpec<2> s = light_bed_impact(50);
+  World<2, double> w(s);
+  w.run(10);
+  w.particles_mut().v[0][5] = std::numeric_limits<double>::quiet_NaN();
+  w.particles_mut().vp[0][5] = std::numeric_limits<double>::quiet_NaN();
+  const auto id = w.particles().id[5];
+  try {
+    w.run(10);
+    FAIL() << "NaN not caught";
+  } catch (const NumericalFailure& f) {
+    EXPECT_EQ(f.kind, "non-finite");
+    EXPECT_EQ(f.step, 11);
+    EXPECT_EQ(f.particle_id, static_cast<std::int64_t>(id));
+  }
+}
+
+TEST(Stability, EnergyGrowthInAnUndampedSystemIsCaught) {
+  // e = 1, no friction: inject energy by hand behind the check's back and see it stop
+  WorldSpec<2> s = light_bed_impact(50);
+  s.materials[0].restitution = s.materials[1].restitution = 1.0;
+  s.materials[0].friction = s.materials[1].friction = 0.0;
+  s.config.energy_check_every = 10;
+  World<2, double> w(s);
+  w.run(100);
+  auto& p = w.particles_mut();
+  p.v[1][3] = p.vp[1][3] = 50.0;  // not through set_velocity: the reference is not reset
+  const auto id = p.id[3];
+  try {
+    w.run(1000);
+    FAIL() << "energy growth not caught";
+  } catch (const NumericalFailure& f) {
+    EXPECT_EQ(f.kind, "energy-growth");
+    EXPECT_EQ(f.particle_id, static_cast<std::int64_t>(id));
+    EXPECT_EQ(f.step, 110);
+  }
+}
+
+}  // namespace
+}  // namespace qs

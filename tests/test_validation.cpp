@@ -1,0 +1,140 @@
+// Verification 7: bad parameters are refused with a message naming the parameter and its
+// allowed range, in the library and on the command line (non-zero exit).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <functional>
+
+#include "app/scene.h"
+#include "tests/helpers.h"
+
+namespace qs {
+namespace {
+
+WorldSpec<2> valid_spec() {
+  WorldSpec<2> s;
+  s.materials = {test::bed_material(), test::intruder_material()};
+  ParticleSpec<2> p;
+  p.x = {0.0, 2.5e-3};
+  s.particles = {p};
+  s.walls = {WallSpec<2>{"floor", {0.0, 0.0}, {0.0, 1.0}, 0}};
+  return s;
+}
+
+void expect_refused(const std::function<void(WorldSpec<2>&)>& spoil, const std::string& key,
+                    const std::string& allowed) {
+  WorldSpec<2> s = valid_spec();
+  spoil(s);
+  try {
+    World<2, double> w(s);
+    ADD_FAILURE() << "accepted a bad " << key;
+  } catch (const ParameterError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(key), std::string::npos) << what;
+    EXPECT_NE(what.find("allowed: " + allowed), std::string::npos) << what;
+  }
+}
+
+TEST(Validation, ValidSpecIsAccepted) { EXPECT_NO_THROW((World<2, double>(valid_spec()))); }
+
+TEST(Validation, MaterialRanges) {
+  expect_refused([](auto& s) { s.materials[0].E = 0; }, "material 'bed': E = 0", "E > 0");
+  expect_refused([](auto& s) { s.materials[0].E = -3e9; }, "E = -3e+09", "E > 0");
+  expect_refused([](auto& s) { s.materials[0].nu = 0.5; }, "nu = 0.5", "-1 < nu < 0.5");
+  expect_refused([](auto& s) { s.materials[1].nu = -1.0; }, "material 'intruder': nu = -1", "-1 < nu < 0.5");
+  expect_refused([](auto& s) { s.materials[0].restitution = 0; }, "restitution = 0", "0 < e <= 1");
+  expect_refused([](auto& s) { s.materials[0].restitution = 1.2; }, "restitution = 1.2", "0 < e <= 1");
+  expect_refused([](auto& s) { s.materials[0].friction = -0.1; }, "friction = -0.1", "mu >= 0");
+  expect_refused([](auto& s) { s.materials[0].rolling_friction = -1; }, "rolling_friction = -1", "mu_r >= 0");
+  expect_refused([](auto& s) { s.materials[0].rho = 0; }, "rho = 0", "rho > 0");
+}
+
+TEST(Validation, ParticleAndWallRanges) {
+  expect_refused([](auto& s) { s.particles[0].radius = 0; }, "particle 0: radius = 0", "> 0");
+  expect_refused([](auto& s) { s.particles[0].radius = -1e-3; }, "radius = -0.001", "> 0");
+  expect_refused([](auto& s) { s.particles[0].material = 7; }, "particle 0: material = 7", "0..1");
+  expect_refused([](auto& s) { s.walls[0].normal = {0.0, 0.0}; }, "wall 'floor': |normal| = 0", "a non-zero");
+  expect_refused([](auto& s) { s.config.skin = 0; }, "skin = 0", "skin > 0");
+  expect_refused([](auto& s) { s.config.max_overlap_fraction = 1.5; }, "max_overlap_fraction", "0 < f < 1");
+}
+
+TEST(Validation, TimeStepRanges) {
+  expect_refused(
+      [](auto& s) {
+        s.config.dt.mode = TimeStepMode::fixed;
+        s.config.dt.value = -1e-7;
+      },
+      "dt = -1e-07", "> 0");
+  expect_refused([](auto& s) { s.config.dt.value = 1.5; }, "dt_fraction = 1.5", "0 < fraction <= 1");
+  expect_refused(
+      [](auto& s) {
+        s.config.dt.mode = TimeStepMode::fixed;
+        s.config.dt.value = 1e-4;
+      },
+      "above the stability limit", "0 < dt <= ");
+}
+
+TEST(Validation, DensityDependsOnlyOnParticleMaterials) {
+  // a wall-only material needs no density
+  WorldSpec<2> s = valid_spec();
+  s.materials.push_back(Material{"steel-wall", 200e9, 0.3, 0.0, 0.5, 0.5, 0.0});
+  s.walls[0].material = 2;
+  EXPECT_NO_THROW((World<2, double>(s)));
+}
+
+TEST(Validation, SceneKeysRefuseUnknownKeysAndBadValues) {
+  SettleScene sc;
+  auto refused = [&](const std::string& set, const std::string& expect) {
+    try {
+      apply_setting(sc, set);
+      ADD_FAILURE() << "accepted " << set;
+    } catch (const ParameterError& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+  };
+  refused("bed.colour=red", "unknown key 'bed.colour'");
+  refused("bed.count=many", "bed.count = 'many' is not an integer");
+  refused("bed.count=0", "allowed: 1 ..");
+  refused("bed.material.E=soft", "is not a finite real number");
+  refused("contact.law=jkr", "allowed: hertz, linear");
+  refused("contact.rolling=maybe", "allowed: true, false");
+  refused("noequals", "expected key=value");
+}
+
+// The command line: the same refusals, a non-zero exit and the message on stderr.
+int run_cli(const std::string& args, std::string& err) {
+  const std::string cmd = std::string(QS_BINARY) + " " + args + " 2>&1 >/dev/null";
+  FILE* f = popen(cmd.c_str(), "r");
+  err.clear();
+  char buf[4096];
+  while (fgets(buf, sizeof buf, f)) err += buf;
+  const int status = pclose(f);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(Validation, CommandLineExitsNonZeroNamingTheParameter) {
+  struct Case {
+    const char* set;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"bed.material.E=-1", "material 'bed': E = -1 is out of range; allowed: E > 0"},
+      {"bed.material.nu=0.7", "nu = 0.7 is out of range; allowed: -1 < nu < 0.5"},
+      {"wall.material.restitution=0", "material 'wall': restitution = 0 is out of range; allowed: 0 < e <= 1"},
+      {"bed.material.friction=-0.2", "friction = -0.2 is out of range; allowed: mu >= 0"},
+      {"bed.material.rho=0", "rho = 0 is out of range; allowed: rho > 0"},
+      {"bed.diameter=-0.005", "bed.diameter"},
+      {"time.dt=1e-3", "above the stability limit"},
+      {"bed.typo=1", "unknown key 'bed.typo'"},
+  };
+  for (const Case& c : cases) {
+    std::string err;
+    const int code = run_cli(std::string("run -q --set ") + c.set, err);
+    EXPECT_EQ(code, 2) << c.set << ": " << err;
+    EXPECT_NE(err.find(c.expect), std::string::npos) << c.set << ": " << err;
+  }
+}
+
+}  // namespace
+}  // namespace qs
