@@ -146,6 +146,8 @@ int cmd_bench(const BenchOptions& o) {
       ps.material = 0;
       spec.particles.push_back(ps);
     }
+  if (!o.write_data.empty()) write_lammps_data(o.write_data, spec.particles, W, data.yhi - data.ylo, o.rho_p);
+
   // intruder touching the free surface above x = W/2
   const double Ri = 0.005, xc = 0.5 * W;
   double y0 = 0;

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/world.h"
+
 namespace qs {
 
 struct LammpsAtom {
@@ -21,5 +23,10 @@ struct LammpsData {
 
 /// Throws ParameterError naming the file and line on malformed input.
 LammpsData read_lammps_data(const std::string& path);
+
+/// Writes bed particles (type 1, density rho) as an atom_style sphere data file with a box
+/// [0, width] x [0, height]. Refuses to overwrite an existing file.
+void write_lammps_data(const std::string& path, const std::vector<ParticleSpec<2>>& particles, double width,
+                       double height, double rho);
 
 }  // namespace qs

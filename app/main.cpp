@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--rolling", bench.rolling, "add rolling resistance");
   bench_cmd->add_option("--rho-p", bench.rho_p, "bed density, kg/m^3")->capture_default_str();
 
+  bench_cmd->add_option("--write-data", bench.write_data, "also write the (tiled) bed as a LAMMPS data file");
+
   auto* keys_cmd = app.add_subcommand("keys", "list the scene parameter keys");
 
   try {
