@@ -19,7 +19,7 @@ struct BenchOptions {
   int repeat = 3;
   std::string law = "hertz";
   bool rolling = false;
-  double rho_p = 49.0;    // bed density, kg/m^3
+  double rho_p = 49.0;     // bed density, kg/m^3
   std::string write_data;  // if set: write the (tiled) bed as a LAMMPS data file, for LAMMPS to step
 };
 

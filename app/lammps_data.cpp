@@ -64,11 +64,12 @@ void write_lammps_data(const std::string& path, const std::vector<ParticleSpec<2
   std::ofstream out(path);
   if (!out) throw ParameterError(path + ": cannot write");
   out.precision(17);
-  out << "LAMMPS data file written by quicksand bench\n\n" << particles.size() << " atoms\n2 atom types\n\n0 " << width
-      << " xlo xhi\n0 " << height << " ylo yhi\n-0.01 0.01 zlo zhi\n\nAtoms # sphere\n\n";
+  out << "LAMMPS data file written by quicksand bench\n\n"
+      << particles.size() << " atoms\n2 atom types\n\n0 " << width << " xlo xhi\n0 " << height
+      << " ylo yhi\n-0.01 0.01 zlo zhi\n\nAtoms # sphere\n\n";
   for (std::size_t i = 0; i < particles.size(); ++i)
-    out << i + 1 << " 1 " << 2 * particles[i].radius << ' ' << rho << ' ' << particles[i].x[0] << ' ' << particles[i].x[1]
-        << " 0 0 0 0\n";
+    out << i + 1 << " 1 " << 2 * particles[i].radius << ' ' << rho << ' ' << particles[i].x[0] << ' '
+        << particles[i].x[1] << " 0 0 0 0\n";
   if (!out) throw ParameterError(path + ": write failed");
 }
 

@@ -1,8 +1,8 @@
 #pragma once
 // Particle store: structure of arrays.
 //
-// Design note: every per-particle field is its own contiguous std::vector, indexed by the
-// particle's current slot i in [0, N). Slots are reordered by cell from time to time (for cache
+// Design note: every per-particle field of the state is its own contiguous std::vector, indexed
+// by the particle's current slot i in [0, N). Slots are reordered by cell from time to time (for cache
 // locality); `id` is the persistent identity that survives reordering. Hot loops touch only the
 // arrays they need. Units are SI; shapes are [N] or [D][N] / [R][N] with R = rot_dof<D>.
 
@@ -13,6 +13,24 @@
 #include "sim/core.h"
 
 namespace qs {
+
+/// What the contact kernels read of a particle, packed into one 64-byte cache line (double):
+/// gathering partner j then costs one line instead of one per field. Written by the first
+/// integrate stage each step from the state arrays; velocities are the predicted v(t + dt).
+template <class T>
+struct alignas(8 * sizeof(T)) KernelParticle {
+  T x, y;       // position, m
+  T vx, vy, w;  // predicted velocity, m/s, and angular velocity, rad/s
+  T r;          // radius, m
+  T im;         // inverse mass, 1/kg
+  std::uint32_t type;
+};
+
+/// Force and torque accumulated on a particle in a step (N, N, N m), packed for the same reason.
+template <class T>
+struct alignas(4 * sizeof(T)) ForceAcc {
+  T fx, fy, tq, pad;
+};
 
 template <int D, class T>
 struct Particles {
@@ -27,12 +45,8 @@ struct Particles {
   Field inv_inertia;               // 1/(kg m^2), [N] (sphere: I = 2/5 m r^2)
   std::array<Field, D> x;          // position, m, [D][N]
   std::array<Field, D> v;          // velocity, m/s, [D][N]
-  std::array<Field, D> f;          // force, N, [D][N]
   std::array<Field, R> w;          // angular velocity, rad/s, [R][N]
-  std::array<Field, R> tq;         // torque, N m, [R][N]
   std::array<Field, D> x_build;    // position at the last neighbour-list build, m, [D][N]
-  std::array<Field, D> vp;         // predicted velocity v(t+dt) = v(t) + dt a(t), m/s, [D][N]
-  std::array<Field, R> wp;         // predicted angular velocity, rad/s, [R][N]
 
   std::size_t size() const { return id.size(); }
 
@@ -41,9 +55,9 @@ struct Particles {
     type.resize(n);
     for (Field* p : {&radius, &mass, &inv_mass, &inv_inertia}) p->resize(n);
     for (int d = 0; d < D; ++d)
-      for (Field* p : {&x[d], &v[d], &f[d], &x_build[d], &vp[d]}) p->resize(n);
+      for (Field* p : {&x[d], &v[d], &x_build[d]}) p->resize(n);
     for (int r = 0; r < R; ++r)
-      for (Field* p : {&w[r], &tq[r], &wp[r]}) p->resize(n);
+      for (Field* p : {&w[r]}) p->resize(n);
   }
 
   /// Applies new_slot -> old_slot permutation `perm` to every field.
@@ -56,9 +70,9 @@ struct Particles {
     apply(type);
     for (Field* p : {&radius, &mass, &inv_mass, &inv_inertia}) apply(*p);
     for (int d = 0; d < D; ++d)
-      for (Field* p : {&x[d], &v[d], &f[d], &x_build[d], &vp[d]}) apply(*p);
+      for (Field* p : {&x[d], &v[d], &x_build[d]}) apply(*p);
     for (int r = 0; r < R; ++r)
-      for (Field* p : {&w[r], &tq[r], &wp[r]}) apply(*p);
+      for (Field* p : {&w[r]}) apply(*p);
   }
 };
 

@@ -43,6 +43,8 @@ World<D, T>::World(const WorldSpec<D>& spec) {
   validate_and_build(spec);
   build_coeffs();
   choose_time_step();
+  acc_.assign(p_.size(), ForceAcc<T>{});
+  refresh_kernel_view();
   neighbour_build(cfg_.reorder_every > 0);
   compute_forces(T(0), false);                      // forces at t = 0 for the first half kick; history untouched
   if (cfg_.energy_check_every > 0) check_energy();  // sets the reference energy
@@ -112,14 +114,10 @@ void World<D, T>::validate_and_build(const WorldSpec<D>& spec) {
     for (int d = 0; d < D; ++d) {
       p_.x[d][i] = static_cast<T>(ps.x[d]);
       p_.v[d][i] = static_cast<T>(ps.v[d]);
-      p_.f[d][i] = 0;
       p_.x_build[d][i] = p_.x[d][i];
-      p_.vp[d][i] = p_.v[d][i];
     }
     for (int r = 0; r < R; ++r) {
       p_.w[r][i] = static_cast<T>(ps.w[r]);
-      p_.wp[r][i] = p_.w[r][i];
-      p_.tq[r][i] = 0;
     }
   }
 
@@ -298,16 +296,24 @@ void World<D, T>::choose_time_step() {
 }
 
 template <int D, class T>
+void World<D, T>::refresh_kernel_view() {
+  hot_.resize(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    hot_[i] = {p_.x[0][i], p_.x[1][i], p_.v[0][i], p_.v[1][i], p_.w[0][i], p_.radius[i], p_.inv_mass[i], p_.type[i]};
+}
+
+template <int D, class T>
 void World<D, T>::set_velocity(std::uint32_t id, const VecD<D>& v, const std::array<double, R>& w) {
   const std::size_t i = slot_of(id);
   for (int d = 0; d < D; ++d) {
     if (!std::isfinite(v[d])) refuse("velocity", v[d], "finite (m/s)");
-    p_.v[d][i] = p_.vp[d][i] = static_cast<T>(v[d]);
+    p_.v[d][i] = static_cast<T>(v[d]);
   }
   for (int r = 0; r < R; ++r) {
     if (!std::isfinite(w[r])) refuse("angular velocity", w[r], "finite (rad/s)");
-    p_.w[r][i] = p_.wp[r][i] = static_cast<T>(w[r]);
+    p_.w[r][i] = static_cast<T>(w[r]);
   }
+  refresh_kernel_view();
   energy_ref_set_ = false;
   if (cfg_.energy_check_every > 0) check_energy();
 }
@@ -328,6 +334,7 @@ void World<D, T>::set_density(int material, double rho) {
   }
   build_coeffs();
   choose_time_step();
+  refresh_kernel_view();
   compute_forces(T(0), false);
   energy_ref_set_ = false;
   if (cfg_.energy_check_every > 0) check_energy();
@@ -384,6 +391,8 @@ void World<D, T>::neighbour_build(bool reorder) {
       for (std::size_t i = 0; i < n; ++i) vec[i] = tmp[perm[i]];
     };
     apply(large_);
+    apply(hot_);
+    apply(acc_);
     const std::size_t nw = walls_.size();
     auto apply_wall = [&](std::vector<T>& vec) {
       if (vec.empty()) return;
@@ -524,34 +533,22 @@ template <int D, class T>
 void World<D, T>::body_forces() {
   const std::size_t n = p_.size();
   const T c = static_cast<T>(cfg_.background_damping);
-  for (int d = 0; d < D; ++d) {
-    T* f = p_.f[d].data();
-    const T* m = p_.mass.data();
-    const T* v = p_.vp[d].data();
-    const T g = gravity_[d];
-    if (c > 0)
-      for (std::size_t i = 0; i < n; ++i) f[i] = m[i] * (g - c * v[i]);
-    else
-      for (std::size_t i = 0; i < n; ++i) f[i] = m[i] * g;
-  }
-  for (int r = 0; r < R; ++r) std::fill(p_.tq[r].begin(), p_.tq[r].end(), T(0));
+  const T gx = gravity_[0], gy = gravity_[1];
+  const T* __restrict m = p_.mass.data();
+  const KernelParticle<T>* __restrict h = hot_.data();
+  ForceAcc<T>* __restrict a = acc_.data();
+  if (c > 0)
+    for (std::size_t i = 0; i < n; ++i) a[i] = {m[i] * (gx - c * h[i].vx), m[i] * (gy - c * h[i].vy), T(0), T(0)};
+  else
+    for (std::size_t i = 0; i < n; ++i) a[i] = {m[i] * gx, m[i] * gy, T(0), T(0)};
 }
 
 template <int D, class T>
 template <class Normal, bool kRolling, bool kRecord>
 void World<D, T>::pair_kernel(T dt_hist) {
   const std::size_t n = p_.size();
-  const T* __restrict X = p_.x[0].data();
-  const T* __restrict Y = p_.x[1].data();
-  const T* __restrict VX = p_.vp[0].data();
-  const T* __restrict VY = p_.vp[1].data();
-  const T* __restrict W = p_.wp[0].data();
-  const T* __restrict Rad = p_.radius.data();
-  const T* __restrict IM = p_.inv_mass.data();
-  const std::uint8_t* __restrict Ty = p_.type.data();
-  T* __restrict FX = p_.f[0].data();
-  T* __restrict FY = p_.f[1].data();
-  T* __restrict TQ = p_.tq[0].data();
+  const KernelParticle<T>* __restrict H = hot_.data();
+  ForceAcc<T>* __restrict A = acc_.data();
   const std::uint32_t* __restrict nbj = nb_j_.data();
   const std::uint32_t* __restrict nbs = nb_start_.data();
   T* __restrict hxi = hist_xi_.data();
@@ -561,13 +558,15 @@ void World<D, T>::pair_kernel(T dt_hist) {
   T worst = worst_overlap_;
 
   for (std::size_t i = 0; i < n; ++i) {
-    const T xi = X[i], yi = Y[i], ri = Rad[i], vxi = VX[i], vyi = VY[i], wi = W[i], imi = IM[i];
-    const PairCoeffs<T>* crow = coeffs + Ty[i] * nmat_;
+    const KernelParticle<T> pi = H[i];
+    const T xi = pi.x, yi = pi.y, ri = pi.r, vxi = pi.vx, vyi = pi.vy, wi = pi.w, imi = pi.im;
+    const PairCoeffs<T>* crow = coeffs + pi.type * nmat_;
     T fxi = 0, fyi = 0, tqi = 0;
     for (std::uint32_t k = nbs[i]; k < nbs[i + 1]; ++k) {
       const std::uint32_t j = nbj[k];
-      const T dx = xi - X[j], dy = yi - Y[j];
-      const T rj = Rad[j], rs = ri + rj;
+      const KernelParticle<T>& pj = H[j];
+      const T dx = xi - pj.x, dy = yi - pj.y;
+      const T rj = pj.r, rs = ri + rj;
       const T r2 = dx * dx + dy * dy;
       if (r2 >= rs * rs) {
         hxi[k] = 0;
@@ -588,27 +587,28 @@ void World<D, T>::pair_kernel(T dt_hist) {
         worst_is_wall_ = false;
       }
       const T Reff = ri * rj / rs;
-      const T meff = T(1) / (imi + IM[j]);
-      const T dvx = vxi - VX[j], dvy = vyi - VY[j];
+      const T meff = T(1) / (imi + pj.im);
+      const T dvx = vxi - pj.vx, dvy = vyi - pj.vy;
       const T vn = dvx * nx + dvy * ny;
-      const T vt = -dvx * ny + dvy * nx - (wi * ri + W[j] * rj);
-      const T vr = kRolling ? Reff * (wi - W[j]) : T(0);
+      const T vt = -dvx * ny + dvy * nx - (wi * ri + pj.w * rj);
+      const T vr = kRolling ? Reff * (wi - pj.w) : T(0);
       T psi_dummy = 0;
       T& psi = kRolling ? hpsi[k] : psi_dummy;
       const ContactForce<T> cf =
-          contact_force<T, Normal, kRolling>(crow[Ty[j]], Reff, meff, delta, vn, vt, vr, dt_hist, hxi[k], psi);
+          contact_force<T, Normal, kRolling>(crow[pj.type], Reff, meff, delta, vn, vt, vr, dt_hist, hxi[k], psi);
       const T Fx = cf.fn * nx - cf.ft * ny, Fy = cf.fn * ny + cf.ft * nx;
       fxi += Fx;
       fyi += Fy;
-      FX[j] -= Fx;
-      FY[j] -= Fy;
       tqi += -ri * cf.ft + (kRolling ? Reff * cf.fr : T(0));
-      TQ[j] += -rj * cf.ft - (kRolling ? Reff * cf.fr : T(0));
+      ForceAcc<T>& aj = A[j];
+      aj.fx -= Fx;
+      aj.fy -= Fy;
+      aj.tq += -rj * cf.ft - (kRolling ? Reff * cf.fr : T(0));
       if constexpr (kRecord) records_.push_back({p_.id[i], p_.id[j], false, cf.fn, cf.ft, delta});
     }
-    FX[i] += fxi;
-    FY[i] += fyi;
-    TQ[i] += tqi;
+    A[i].fx += fxi;
+    A[i].fy += fyi;
+    A[i].tq += tqi;
   }
   worst_overlap_ = worst;
 }
@@ -623,8 +623,9 @@ void World<D, T>::wall_kernel(T dt_hist) {
     const std::size_t i = packed / nw, k = packed % nw;
     const Wall& w = walls_[k];
     const T nx = static_cast<T>(w.normal[0]), ny = static_cast<T>(w.normal[1]);
-    const T s = (p_.x[0][i] - static_cast<T>(w.point[0])) * nx + (p_.x[1][i] - static_cast<T>(w.point[1])) * ny;
-    const T ri = p_.radius[i];
+    const KernelParticle<T>& h = hot_[i];
+    const T s = (h.x - static_cast<T>(w.point[0])) * nx + (h.y - static_cast<T>(w.point[1])) * ny;
+    const T ri = h.r;
     const T delta = ri - s;
     if (delta <= 0) {
       wall_xi_[packed] = 0;
@@ -637,7 +638,7 @@ void World<D, T>::wall_kernel(T dt_hist) {
       worst_j_ = static_cast<std::int64_t>(k);
       worst_is_wall_ = true;
     }
-    const T vx = p_.vp[0][i], vy = p_.vp[1][i], wi = p_.wp[0][i];
+    const T vx = h.vx, vy = h.vy, wi = h.w;
     const T vn = vx * nx + vy * ny;
     const T vt = -vx * ny + vy * nx - wi * ri;
     const T vr = kRolling ? ri * wi : T(0);
@@ -646,9 +647,9 @@ void World<D, T>::wall_kernel(T dt_hist) {
     const ContactForce<T> cf = contact_force<T, Normal, kRolling>(
         coeffs_[p_.type[i] * nmat_ + w.material], ri, p_.mass[i], delta, vn, vt, vr, dt_hist, wall_xi_[packed], psi);
     const T Fx = cf.fn * nx - cf.ft * ny, Fy = cf.fn * ny + cf.ft * nx;
-    p_.f[0][i] += Fx;
-    p_.f[1][i] += Fy;
-    p_.tq[0][i] += -ri * cf.ft + (kRolling ? ri * cf.fr : T(0));
+    acc_[i].fx += Fx;
+    acc_[i].fy += Fy;
+    acc_[i].tq += -ri * cf.ft + (kRolling ? ri * cf.fr : T(0));
     wall_force_[k][0] -= Fx;
     wall_force_[k][1] -= Fy;
     if constexpr (kRecord) records_.push_back({p_.id[i], static_cast<std::uint32_t>(k), true, cf.fn, cf.ft, delta});
@@ -714,27 +715,26 @@ void World<D, T>::step(bool record) {
     T* __restrict VX = p_.v[0].data();
     T* __restrict VY = p_.v[1].data();
     T* __restrict W = p_.w[0].data();
-    const T* __restrict FX = p_.f[0].data();
-    const T* __restrict FY = p_.f[1].data();
-    const T* __restrict TQ = p_.tq[0].data();
+    const ForceAcc<T>* __restrict A = acc_.data();
     const T* __restrict IM = p_.inv_mass.data();
     const T* __restrict II = p_.inv_inertia.data();
     const T* __restrict XB = p_.x_build[0].data();
     const T* __restrict YB = p_.x_build[1].data();
-    T* __restrict VPX = p_.vp[0].data();
-    T* __restrict VPY = p_.vp[1].data();
-    T* __restrict WP = p_.wp[0].data();
+    KernelParticle<T>* __restrict H = hot_.data();
     T md2 = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      const T ax = half * FX[i] * IM[i], ay = half * FY[i] * IM[i], aw = half * TQ[i] * II[i];
+      const T ax = half * A[i].fx * IM[i], ay = half * A[i].fy * IM[i], aw = half * A[i].tq * II[i];
       VX[i] += ax;
       VY[i] += ay;
       W[i] += aw;
-      VPX[i] = VX[i] + ax;
-      VPY[i] = VY[i] + ay;
-      WP[i] = W[i] + aw;
       X[i] += dt * VX[i];
       Y[i] += dt * VY[i];
+      // the kernels' view: new position, predicted velocity v(t + dt) = v(t + dt/2) + dt/2 a(t)
+      H[i].x = X[i];
+      H[i].y = Y[i];
+      H[i].vx = VX[i] + ax;
+      H[i].vy = VY[i] + ay;
+      H[i].w = W[i] + aw;
       const T ex = X[i] - XB[i], ey = Y[i] - YB[i];
       md2 = std::max(md2, ex * ex + ey * ey);
     }
@@ -755,16 +755,14 @@ void World<D, T>::step(bool record) {
     T* __restrict VX = p_.v[0].data();
     T* __restrict VY = p_.v[1].data();
     T* __restrict W = p_.w[0].data();
-    const T* __restrict FX = p_.f[0].data();
-    const T* __restrict FY = p_.f[1].data();
-    const T* __restrict TQ = p_.tq[0].data();
+    const ForceAcc<T>* __restrict A = acc_.data();
     const T* __restrict IM = p_.inv_mass.data();
     const T* __restrict II = p_.inv_inertia.data();
     T acc = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      VX[i] += half * FX[i] * IM[i];
-      VY[i] += half * FY[i] * IM[i];
-      W[i] += half * TQ[i] * II[i];
+      VX[i] += half * A[i].fx * IM[i];
+      VY[i] += half * A[i].fy * IM[i];
+      W[i] += half * A[i].tq * II[i];
       acc += VX[i] * T(0) + VY[i] * T(0) + W[i] * T(0);  // NaN/inf propagate into acc
     }
     if (!std::isfinite(acc)) {

@@ -153,6 +153,8 @@ class World {
   std::size_t neighbour_pairs() const { return nb_j_.size(); }
   std::size_t contact_count() const;  // overlapping pairs + wall contacts, now
   const std::vector<ContactRecord<T>>& recorded_contacts() const { return records_; }
+  /// Force and torque on each slot in the last force evaluation, [N].
+  const std::vector<ForceAcc<T>>& forces() const { return acc_; }
   const std::vector<std::array<double, D>>& wall_forces() const { return wall_force_; }
   const PairCoeffs<T>& coeffs(int mi, int mj) const { return coeffs_[mi * nmat_ + mj]; }
   const std::vector<Material>& materials() const { return materials_; }
@@ -203,7 +205,10 @@ class World {
   std::vector<PairCoeffs<T>> coeffs_;  // [nmat * nmat]
   std::vector<Wall> walls_;
   Particles<D, T> p_;
-  std::vector<T> gravity_;  // [D]
+  std::vector<KernelParticle<T>> hot_;  // kernel view of the particles, [N]
+  std::vector<ForceAcc<T>> acc_;        // forces of the last evaluation, [N]
+  std::vector<T> gravity_;              // [D]
+  void refresh_kernel_view();           // hot_ from the state, with v as the predicted velocity
 
   double dt_ = 0, time_ = 0;
   std::int64_t step_ = 0;

@@ -101,7 +101,6 @@ TEST(Stability, NonFiniteValueIsCaughtWithParticleAndStep) {
   World<2, double> w(s);
   w.run(10);
   w.particles_mut().v[0][5] = std::numeric_limits<double>::quiet_NaN();
-  w.particles_mut().vp[0][5] = std::numeric_limits<double>::quiet_NaN();
   const auto id = w.particles().id[5];
   try {
     w.run(10);
@@ -122,7 +121,7 @@ TEST(Stability, EnergyGrowthInAnUndampedSystemIsCaught) {
   World<2, double> w(s);
   w.run(100);
   auto& p = w.particles_mut();
-  p.v[1][3] = p.vp[1][3] = 50.0;  // not through set_velocity: the reference is not reset
+  p.v[1][3] = 50.0;  // not through set_velocity: the reference is not reset
   const auto id = p.id[3];
   try {
     w.run(1000);
