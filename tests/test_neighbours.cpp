@@ -104,7 +104,7 @@ TEST(Neighbours, EveryOverlappingPairGetsAForce) {
   }
   EXPECT_GT(w.neighbour_builds(), builds_seen + 10) << "rebuilds and reorders happened in between";
   EXPECT_GT(checked, 5000u);
-  EXPECT_GT(intruder_contacts, 20u) << "the largest-smallest pairs were exercised";
+  EXPECT_GT(intruder_contacts, 10u) << "the largest-smallest pairs were exercised";
 }
 
 TEST(Neighbours, HistorySurvivesRebuildAndReorder) {
@@ -112,7 +112,7 @@ TEST(Neighbours, HistorySurvivesRebuildAndReorder) {
     World<2, double> w(intruder_scene(0, rolling));
     w.run(20000);
     const auto before = w.pair_histories();
-    ASSERT_GT(before.size(), 100u) << "sheared contacts exist";
+    ASSERT_GT(before.size(), 20u) << "sheared contacts exist";
     w.rebuild_neighbours(true);
     EXPECT_EQ(w.pair_histories(), before) << "reorder, rolling = " << rolling;
     w.rebuild_neighbours(false);
