@@ -5,7 +5,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git clang-format
   libeigen3-dev        # small fixed-size linear algebra
   libosmesa6-dev       # off-screen OpenGL (renderer)
   libegl-dev libegl-mesa0 libgles-dev  # EGL surfaceless backend (renderer)

@@ -6,3 +6,13 @@ target_link_libraries(qs_tests PRIVATE qs_app qs_sim GTest::gtest_main)
 gtest_discover_tests(qs_tests DISCOVERY_TIMEOUT 60)
 target_compile_definitions(qs_tests PRIVATE QS_BINARY="$<TARGET_FILE:quicksand>")
 add_dependencies(qs_tests quicksand)
+
+# The code follows .clang-format (checked when clang-format is installed; setup.sh installs it).
+find_program(CLANG_FORMAT NAMES clang-format clang-format-14)
+if(CLANG_FORMAT)
+  file(GLOB_RECURSE QS_SOURCES CONFIGURE_DEPENDS
+       ${CMAKE_SOURCE_DIR}/sim/*.h ${CMAKE_SOURCE_DIR}/sim/*.cpp ${CMAKE_SOURCE_DIR}/app/*.h ${CMAKE_SOURCE_DIR}/app/*.cpp
+       ${CMAKE_SOURCE_DIR}/render/*.h ${CMAKE_SOURCE_DIR}/render/*.cpp ${CMAKE_SOURCE_DIR}/tests/*.h
+       ${CMAKE_SOURCE_DIR}/tests/*.cpp)
+  add_test(NAME format COMMAND ${CLANG_FORMAT} --dry-run --Werror ${QS_SOURCES})
+endif()
