@@ -4,5 +4,6 @@ add_library(qs_sim STATIC
   restitution.cpp
   world.cpp
   bed.cpp
+  regime.cpp
 )
 target_link_libraries(qs_sim PUBLIC qs_flags)
