@@ -1,8 +1,9 @@
 # app: the command line wiring scene -> sim -> sinks.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
-add_library(qs_app STATIC scene.cpp lammps_data.cpp commands.cpp h5md.cpp export.cpp)
-target_link_libraries(qs_app PUBLIC qs_sim qs_render qs_flags CLI11::CLI11 ${HDF5_C_LIBRARIES})
+find_package(tomlplusplus REQUIRED)
+add_library(qs_app STATIC scene.cpp lammps_data.cpp commands.cpp h5md.cpp export.cpp bed_prep.cpp experiment.cpp)
+target_link_libraries(qs_app PUBLIC qs_sim qs_render qs_flags CLI11::CLI11 tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
 target_include_directories(qs_app SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(qs_app PUBLIC ${HDF5_C_DEFINITIONS})
 add_executable(quicksand main.cpp)

@@ -3,19 +3,32 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <memory>
 #include <numbers>
 #include <sstream>
 
+#include "app/bed_prep.h"
+#include "app/experiment.h"
+#if __has_include("app/export.h")
+#include "app/export.h"
+#define QS_HAVE_EXPORT 1
+#endif
+#include "app/h5md.h"
 #include "app/lammps_data.h"
 #include "app/scene.h"
 #include "sim/core.h"
 #include "sim/world.h"
 
 namespace qs {
+
+inline constexpr const char* kVersion = "0.2.0";
 
 namespace {
 
@@ -56,73 +69,270 @@ std::int64_t peak_rss_bytes() {
 }
 
 int cmd_keys() {
-  for (const SceneKey& k : settle_scene_keys())
-    std::printf("%-28s %-7s %s\n", k.key.c_str(), k.type.c_str(), k.help.c_str());
+  const Scene d;
+  for (const SceneKey& k : scene_keys())
+    std::printf("%-34s = %-14s %s\n", k.key.c_str(), k.get(d).c_str(), k.help.c_str());
+  return 0;
+}
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_sigint(int) { g_stop.store(true); }
+
+Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text) {
+  Scene s;
+  if (o.scene.empty()) {
+    s = quick_scene();
+    source = "built-in quick scene";
+  } else {
+    std::ifstream in(o.scene);
+    if (!in) throw ParameterError(o.scene + ": cannot open the scene file");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+    s = parse_scene(text, o.scene);
+    source = o.scene;
+  }
+  for (const std::string& a : o.sets) apply_setting(s, a);
+  validate_scene(s, source);
+  return s;
+}
+
+// The scene as TOML: every key given in the file or with --set (so re-reading it gives the same
+// scene), for the output folder and for --resume.
+std::string scene_toml(const Scene& s) {
+  std::string out = "# resolved by quicksand: every key that was set explicitly\n";
+  for (const SceneKey& k : scene_keys()) {
+    if (!s.explicitly_set.count(k.key)) continue;
+    const std::string v = k.get(s);
+    out += k.key + " = " + (k.type == SceneKey::text ? "\"" + v + "\"" : v) + "\n";
+  }
+  if (!s.explicitly_set.count("name")) out += "name = \"" + s.name + "\"\n";
+  return out;
+}
+
+class H5Sink final : public RunSink {
+ public:
+  explicit H5Sink(H5mdWriter&& w) : w_(std::move(w)) {}
+  void sample(const KinematicsSample& s) override { w_.write_sample(s); }
+  void frame(const Frame& f) override { w_.write_frame(f); }
+  void flush() override { w_.flush(); }
+  H5mdWriter& writer() { return w_; }
+
+ private:
+  H5mdWriter w_;
+};
+
+std::string g4(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+}  // namespace
+
+int cmd_bed(const RunOptions& o) {
+  std::string source, text;
+  const Scene s = resolve_scene(o, source, text);
+  const auto t0 = Clock::now();
+  const PreparedBed b = prepare_bed(s, [](const std::string& m) { std::printf("%s\n", m.c_str()); });
+  const double R = 0.5 * s.intruder_d();
+  const double y0 = intruder_release_height(b.particles, 0.5 * s.bed_width, R);
+  std::printf(
+      "bed %s: %zu particles at rho_p = %.4g kg/m^3, %s; free surface z_s = %.5f m (intruder release at %.5f m); "
+      "top-layer mean over +-2 d_p %.5f m%s; %.1f s\n",
+      b.key.c_str(), b.particles.size(), b.density, b.report.settled ? "settled" : "NOT settled", y0 - R, y0,
+      surface_top_mean(b.particles, 0.5 * s.bed_width, 2 * s.bed_diameter, s.bed_diameter),
+      b.surface_shift != 0 ? (", re-equilibration moved the surface by " + g4(1e3 * b.surface_shift) + " mm").c_str()
+                           : "",
+      seconds_since(t0));
   return 0;
 }
 
 int cmd_run(const RunOptions& o) {
-  SettleScene scene;
-  for (const std::string& s : o.sets) apply_setting(scene, s);
-  if (!(scene.max_time > 0))
-    throw ParameterError("time.max = " + std::to_string(scene.max_time) + " is out of range; allowed: > 0 (s)");
-  if (!(scene.settle_speed > 0))
-    throw ParameterError("settle.speed = " + std::to_string(scene.settle_speed) +
-                         " is out of range; allowed: > 0 (m/s)");
-  World<2, double> world(make_world_spec(scene));
-  const auto n = world.particles().size();
-  if (!o.quiet) {
-    std::printf("quicksand: default scene: %zu particles (d_p = %.3g m +- %.0f %%) settling in a %.3g m wide box\n", n,
-                scene.bed.diameter, 100 * scene.bed.spread, scene.bed.width);
-    std::printf(
-        "contact law: %s%s; e = %.3g, mu = %.3g; time step dt = %.4g s (%s rule, fraction %.3g; Rayleigh time %.4g s, "
-        "stability limit %.4g s)\n",
-        scene.law == "hertz" ? "Hertz-Mindlin" : "linear spring-dashpot", scene.rolling ? " + rolling resistance" : "",
-        scene.bed_material.restitution, scene.bed_material.friction, world.dt(), scene.dt_rule.c_str(),
-        scene.dt_fraction, world.limits().rayleigh_min, world.limits().dt_limit);
+  namespace fs = std::filesystem;
+  std::string source, text;
+  Scene s;
+  std::string outdir;
+  const bool resume = !o.resume.empty();
+  if (resume) {
+    if (!o.scene.empty() || !o.sets.empty())
+      throw ParameterError("--resume continues a run with its own scene: give no scene file and no --set");
+    outdir = o.resume;
+    const std::string sp = (fs::path(outdir) / "scene.toml").string();
+    if (!fs::exists(sp))
+      throw ParameterError("--resume " + outdir + ": no scene.toml there (not a quicksand output folder?)");
+    RunOptions r;
+    r.scene = sp;
+    s = resolve_scene(r, source, text);
+  } else {
+    s = resolve_scene(o, source, text);
+    outdir = o.outdir.empty() ? (fs::path("out") / s.name).string() : o.outdir;
   }
-  const bool tty = isatty(STDOUT_FILENO);
-  const auto t0 = Clock::now();
-  auto last_report = t0;
-  const std::int64_t check_every = 500;
-  bool settled = false;
-  while (world.time() < scene.max_time) {
-    world.step();
-    if (world.step_count() % check_every == 0) {
-      if (max_speed(world) < scene.settle_speed) {
-        settled = true;
-        break;
-      }
-      if (!o.quiet && seconds_since(last_report) > (tty ? 0.5 : 5.0)) {
-        last_report = Clock::now();
-        const double wall = seconds_since(t0);
-        const double rate = world.step_count() / wall;
-        const double eta = (scene.max_time - world.time()) / world.dt() / rate;
-        std::printf("%st = %.4f s  steps %lld  %.3g steps/s  max speed %.3g m/s  ETA <= %.0f s%s", tty ? "\r" : "",
-                    world.time(), static_cast<long long>(world.step_count()), rate, max_speed(world), eta,
-                    tty ? "   " : "\n");
-        std::fflush(stdout);
-      }
+  const bool output = !o.no_output;
+  const std::string h5 = (fs::path(outdir) / "run.h5").string();
+  const std::string ck = (fs::path(outdir) / "checkpoint.bin").string();
+  if (output && !resume && fs::exists(outdir) && !o.overwrite)
+    throw ParameterError("output folder " + outdir +
+                         " exists; refusing to overwrite it (give --overwrite, or --resume " + outdir +
+                         " to continue it)");
+  auto say = [&](const std::string& m) {
+    if (!o.quiet) std::printf("%s\n", m.c_str());
+  };
+  if (!resume) say("quicksand " + std::string(kVersion) + ": scene '" + s.name + "' (" + source + ")");
+
+  std::unique_ptr<Experiment> exp;
+  std::unique_ptr<H5Sink> sink;
+  if (resume) {
+    if (!fs::exists(ck))
+      throw ParameterError("--resume " + outdir + ": no checkpoint.bin (the run wrote none yet; start it again)");
+    exp = std::make_unique<Experiment>(Experiment::from_checkpoint(s, ck));
+    sink = std::make_unique<H5Sink>(
+        H5mdWriter::reopen(h5, {exp->checkpoint_frames(), exp->checkpoint_samples(), exp->checkpoint_contacts()}));
+    say("resuming '" + s.name + "' from step " + std::to_string(exp->world().step_count()) +
+        " (t = " + g4(exp->world().time()) + " s)");
+  } else {
+    const PreparedBed bed = prepare_bed(s, say);
+    exp = std::make_unique<Experiment>(s, bed);
+    if (output) {
+      // the folder is made only now, when the scene is known to run
+      if (fs::exists(outdir))
+        for (const char* f : {"run.h5", "run.xdmf", "checkpoint.bin", "scene.toml", "checkpoint.bin.tmp"})
+          fs::remove(fs::path(outdir) / f);
+      fs::create_directories(outdir);
+      std::ofstream(fs::path(outdir) / "scene.toml") << scene_toml(s);
+      RunMeta m;
+      m.parameters = scene_parameters(s);
+      m.scene_text = text.empty() ? scene_toml(s) : text;
+      m.code_version = kVersion;
+      m.seed = s.seed;
+      m.box_width = s.bed_width;
+      double top = 0;
+      for (const auto& p : bed.particles) top = std::max(top, p.x[1] + p.radius);
+      m.box_height = top;
+      m.material_names = {"bed", "intruder", "wall"};
+      m.wall_names = {"floor", "left", "right"};
+      m.intruder_id = exp->intruder_id();
+      m.n_particles = exp->world().particles().size();
+      m.write_contacts = s.write_contacts;
+      m.z_surface = exp->release_y() - 0.5 * s.intruder_d();
+      m.dt = exp->world().dt();
+      sink = std::make_unique<H5Sink>(H5mdWriter::create(h5, m));
     }
   }
-  const double wall = seconds_since(t0);
+  const auto& w = exp->world();
+  say("intruder: d_i = " + g4(s.intruder_d()) + " m, rho_i = " + g4(s.intruder_material.rho) +
+      " kg/m^3, psi = " + g4(s.intruder_material.rho / s.bed_density()) +
+      "; released at rest touching the free surface z_s = " + g4(exp->release_y() - 0.5 * s.intruder_d()) + " m");
+  say("time step dt = " + g4(w.dt()) + " s (" + s.dt_rule + " rule, fraction " + g4(s.dt_fraction) +
+      "; Rayleigh time " + g4(w.limits().rayleigh_min) + " s); kinematics every " +
+      std::to_string(exp->sample_every()) + " steps, frames every " + std::to_string(exp->frame_every()) + " steps");
+
+  g_stop.store(false);
+  std::signal(SIGINT, on_sigint);
+  const bool tty = isatty(STDOUT_FILENO);
+  auto last = Clock::now();
+  ExperimentOptions eo;
+  eo.sink = sink.get();
+  eo.checkpoint_path = output ? ck : "";
+  eo.stop = &g_stop;
+  eo.log = say;
+  const std::int64_t n = static_cast<std::int64_t>(w.particles().size());
+  const std::int64_t step0 = w.step_count();
+  eo.progress = [&](const ExperimentResult& r, const KinematicsSample& k) {
+    if (o.quiet || seconds_since(last) < (tty ? 0.5 : 10.0)) return;
+    last = Clock::now();
+    const double rate = (r.steps - step0) / std::max(r.wall_seconds, 1e-9);
+    const double eta = (s.max_time - r.time) / r.dt / rate;
+    std::printf("%st = %.4f s  depth %.2f mm  v %.3f m/s  %.3g steps/s (%.3g particle-steps/s)  ETA <= %.0f s%s",
+                tty ? "\r" : "", r.time, 1e3 * k.depth, k.velocity, rate, rate * n, eta, tty ? "   " : "\n");
+    std::fflush(stdout);
+  };
+  const ExperimentResult r = exp->run(eo);
+  std::signal(SIGINT, SIG_DFL);
   if (!o.quiet && tty) std::printf("\n");
 
-  // summary
-  const auto& p = world.particles();
-  double top = 0;
-  for (std::size_t i = 0; i < n; ++i) top = std::max(top, double(p.x[1][i] + p.radius[i]));
-  const auto e = world.energy();
-  std::printf("%s after %.4f s simulated (%lld steps, max speed %.3g m/s, criterion %.3g m/s)\n",
-              settled ? "settled" : "NOT settled (time limit)", world.time(),
-              static_cast<long long>(world.step_count()), max_speed(world), scene.settle_speed);
-  std::printf("bed top %.4f m; contacts %zu (coordination %.2f incl. walls); neighbour builds %lld\n", top,
-              world.contact_count(), 2.0 * world.contact_count() / n, static_cast<long long>(world.neighbour_builds()));
-  std::printf("energy: kinetic %.4g J, rotational %.4g J, gravitational %.4g J, elastic %.4g J\n", e.kinetic,
-              e.rotational, e.gravitational, e.elastic);
-  std::printf("wall time %.2f s, %.3g particle-steps/s, peak memory %.1f MiB\n", wall, n * world.step_count() / wall,
-              peak_rss_bytes() / 1048576.0);
-  print_stages(world, world.stage_times().total());
+  if (sink) {
+    sink->writer().close();
+    std::vector<std::pair<std::string, std::string>> res = {
+        {"regime", regime_name(r.regime.regime)},
+        {"reason", r.regime.reason},
+        {"z_max", g4(r.regime.z_max)},
+        {"v_peak", g4(r.regime.v_peak)},
+        {"v_terminal", g4(r.regime.v_terminal)},
+        {"arrested", r.arrested ? "true" : "false"},
+        {"reached_bottom", r.reached_bottom ? "true" : "false"},
+        {"interrupted", r.interrupted ? "true" : "false"},
+        {"steps", std::to_string(r.steps)},
+        {"time", g4(r.time)},
+        {"bed_depth", g4(r.bed_depth)},
+        {"dt", g4(r.dt)},
+        {"wall_seconds", g4(r.wall_seconds)},
+        {"particle_steps_per_s", g4(n * (r.steps - step0) / r.wall_seconds)}};
+    for (int st = 0; st < kNumStages; ++st)
+      res.emplace_back(std::string("stage_seconds.") + kStageNames[st], g4(r.stages.seconds[st]));
+    H5mdWriter::write_result(h5, res);
+  }
+  std::printf("%s after %.4f s simulated, %lld steps, %.1f s wall (%.3g particle-steps/s)\n",
+              r.interrupted ? "interrupted" : "done", r.time, static_cast<long long>(r.steps), r.wall_seconds,
+              n * (r.steps - step0) / std::max(r.wall_seconds, 1e-9));
+  std::printf(
+      "regime: %s; Z_max = %.2f mm (%.2f d_i), peak speed %.3f m/s%s\n  %s\n", regime_name(r.regime.regime),
+      1e3 * r.regime.z_max, r.regime.z_max / s.intruder_d(), r.regime.v_peak,
+      r.regime.regime == Regime::terminal_velocity ? (", v_t = " + g4(r.regime.v_terminal) + " m/s").c_str() : "",
+      r.regime.reason.c_str());
+  if (output)
+    std::printf("output: %s (open %s in ParaView; `quicksand info %s`)\n", h5.c_str(),
+                (fs::path(outdir) / "run.xdmf").string().c_str(), h5.c_str());
+  print_stages(w, r.stages.total());
+  return r.interrupted ? 130 : 0;
+}
+
+int cmd_info(const FileOptions& o) {
+  const H5mdReader rd(o.file);
+  const RunMeta m = rd.meta();
+  const auto c = rd.counts();
+  std::printf("%s: quicksand %s, %zu particles (intruder id %u), box %.4g x %.4g m, dt %.4g s, seed %llu\n",
+              o.file.c_str(), m.code_version.c_str(), m.n_particles, m.intruder_id, m.box_width, m.box_height, m.dt,
+              static_cast<unsigned long long>(m.seed));
+  const auto times = rd.frame_times();
+  std::printf("frames %lld (t = %.4g .. %.4g s), kinematics samples %lld, contacts %lld\n",
+              static_cast<long long>(c.frames), times.empty() ? 0.0 : times.front(), times.empty() ? 0.0 : times.back(),
+              static_cast<long long>(c.samples), static_cast<long long>(c.contacts));
+  for (const auto& [k, v] : m.parameters)
+    if (k == "name" || k == "intruder.zeta" || k == "intruder.psi" || k == "bed.count" || k == "contact.law")
+      std::printf("  %s = %s\n", k.c_str(), v.c_str());
+  const auto res = rd.result();
+  if (res.empty())
+    std::printf("no result: the run did not finish (killed?); the file holds everything up to its last flush\n");
+  for (const auto& [k, v] : res)
+    if (k.rfind("stage_seconds.", 0) != 0) std::printf("  result %s = %s\n", k.c_str(), v.c_str());
+  const auto samples = rd.samples();
+  if (!samples.empty()) {
+    double zmax = 0, vmax = 0;
+    for (const auto& k : samples) {
+      zmax = std::max(zmax, k.depth);
+      vmax = std::max(vmax, k.velocity);
+    }
+    std::printf("kinematics: last t = %.4g s, depth %.3f mm, v %.4f m/s; max depth %.3f mm, max speed %.4f m/s\n",
+                samples.back().time, 1e3 * samples.back().depth, samples.back().velocity, 1e3 * zmax, vmax);
+  }
+  return 0;
+}
+
+int cmd_export(const FileOptions& o) {
+  if (o.format != "lammps-dump")
+    throw ParameterError("--format '" + o.format + "' is not supported; allowed: lammps-dump");
+  std::string prefix = o.out;
+  if (prefix.empty()) {
+    prefix = o.file;
+    if (prefix.size() > 3 && prefix.substr(prefix.size() - 3) == ".h5") prefix.resize(prefix.size() - 3);
+  }
+#ifdef QS_HAVE_EXPORT
+  export_lammps_dump(o.file, prefix);
+#endif
+  std::printf("wrote %s.dump and %s.contacts.dump\n", prefix.c_str(), prefix.c_str());
   return 0;
 }
 

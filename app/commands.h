@@ -8,8 +8,19 @@
 namespace qs {
 
 struct RunOptions {
+  std::string scene;              // scene file; empty = the built-in quick scene
   std::vector<std::string> sets;  // key=value assignments
+  std::string outdir;             // empty = out/<scene name>
+  std::string resume;             // output folder of a run to continue
+  bool overwrite = false;         // replace an existing output folder
+  bool no_output = false;         // no HDF5 file, no checkpoints
   bool quiet = false;
+};
+
+struct FileOptions {
+  std::string file;
+  std::string format = "lammps-dump";
+  std::string out;  // output prefix (export)
 };
 
 struct BenchOptions {
@@ -24,6 +35,9 @@ struct BenchOptions {
 };
 
 int cmd_run(const RunOptions& o);
+int cmd_bed(const RunOptions& o);
+int cmd_info(const FileOptions& o);
+int cmd_export(const FileOptions& o);
 int cmd_bench(const BenchOptions& o);
 int cmd_keys();
 

@@ -11,9 +11,30 @@ int main(int argc, char** argv) {
 
   qs::RunOptions run;
   auto* run_cmd =
-      app.add_subcommand("run", "run the built-in default scene (a small bed settling) and print a summary");
-  run_cmd->add_option("--set", run.sets, "override a scene parameter, key=value (see `quicksand keys`)");
+      app.add_subcommand("run", "run an experiment: prepare (or reuse) the bed, release the intruder, write HDF5");
+  run_cmd->add_option("scene", run.scene, "scene file (TOML); default: the built-in quick scene");
+  run_cmd->add_option("--set", run.sets, "override a scene key, key=value (see `quicksand keys`)");
+  run_cmd->add_option("-o,--output", run.outdir, "output folder (default out/<scene name>)");
+  run_cmd->add_flag("--overwrite", run.overwrite, "replace an existing output folder");
+  run_cmd->add_option("--resume", run.resume, "continue the run whose output folder this is, from its last checkpoint");
+  run_cmd->add_flag("--no-output", run.no_output, "write nothing (no HDF5 file, no checkpoints)");
   run_cmd->add_flag("-q,--quiet", run.quiet, "only the summary");
+
+  qs::RunOptions bed;
+  auto* bed_cmd = app.add_subcommand("bed", "prepare (or reuse) the settled bed of a scene");
+  bed_cmd->add_option("scene", bed.scene, "scene file (TOML); default: the built-in quick scene");
+  bed_cmd->add_option("--set", bed.sets, "override a scene key, key=value");
+
+  qs::FileOptions info;
+  auto* info_cmd = app.add_subcommand("info", "summarise a result file");
+  info_cmd->add_option("file", info.file, "run.h5")->required();
+
+  qs::FileOptions exp;
+  auto* export_cmd = app.add_subcommand("export", "export a result file for other tools");
+  export_cmd->add_option("file", exp.file, "run.h5")->required();
+  export_cmd->add_option("--format", exp.format, "lammps-dump (particles + contacts as a local dump, for OVITO)")
+      ->capture_default_str();
+  export_cmd->add_option("-o,--output", exp.out, "output prefix (default: the file name without .h5)");
 
   qs::BenchOptions bench;
   auto* bench_cmd =
@@ -29,10 +50,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench_cmd->add_flag("--rolling", bench.rolling, "add rolling resistance");
   bench_cmd->add_option("--rho-p", bench.rho_p, "bed density, kg/m^3")->capture_default_str();
-
   bench_cmd->add_option("--write-data", bench.write_data, "also write the (tiled) bed as a LAMMPS data file");
 
-  auto* keys_cmd = app.add_subcommand("keys", "list the scene parameter keys");
+  auto* keys_cmd = app.add_subcommand("keys", "list the scene keys with their defaults");
 
   try {
     app.parse(argc, argv);
@@ -41,6 +61,9 @@ int main(int argc, char** argv) {
   }
   try {
     if (*run_cmd) return qs::cmd_run(run);
+    if (*bed_cmd) return qs::cmd_bed(bed);
+    if (*info_cmd) return qs::cmd_info(info);
+    if (*export_cmd) return qs::cmd_export(exp);
     if (*bench_cmd) return qs::cmd_bench(bench);
     if (*keys_cmd) return qs::cmd_keys();
   } catch (const qs::ParameterError& e) {

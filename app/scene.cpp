@@ -1,7 +1,10 @@
 #include "app/scene.h"
 
+#include <toml++/toml.h>
+
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <sstream>
 
 #include "sim/core.h"
@@ -10,148 +13,383 @@ namespace qs {
 
 namespace {
 
-double parse_real(const std::string& key, const std::string& v) {
-  double out = 0;
-  const char* b = v.data();
-  const char* e = b + v.size();
-  auto [ptr, ec] = std::from_chars(b, e, out);
-  if (ec != std::errc() || ptr != e || !std::isfinite(out))
-    throw ParameterError(key + " = '" + v + "' is not a finite real number");
-  return out;
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
 }
 
-long parse_int(const std::string& key, const std::string& v) {
-  long out = 0;
-  const char* b = v.data();
-  const char* e = b + v.size();
-  auto [ptr, ec] = std::from_chars(b, e, out);
-  if (ec != std::errc() || ptr != e) throw ParameterError(key + " = '" + v + "' is not an integer");
-  return out;
+[[noreturn]] void bad(const std::string& where, const std::string& what) {
+  throw ParameterError(where.empty() ? what : where + ": " + what);
 }
 
-bool parse_bool(const std::string& key, const std::string& v) {
-  if (v == "true" || v == "1" || v == "on") return true;
-  if (v == "false" || v == "0" || v == "off") return false;
-  throw ParameterError(key + " = '" + v + "' is not a boolean; allowed: true, false");
-}
-
-std::string parse_choice(const std::string& key, const std::string& v, std::initializer_list<const char*> allowed) {
-  std::string list;
-  for (const char* a : allowed) {
-    if (v == a) return v;
-    list += list.empty() ? a : std::string(", ") + a;
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> d(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) d[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t prev = d[0];
+    d[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cur = d[j];
+      d[j] = std::min({d[j] + 1, d[j - 1] + 1, prev + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      prev = cur;
+    }
   }
-  throw ParameterError(key + " = '" + v + "' is not allowed; allowed: " + list);
+  return d[b.size()];
 }
 
-void add_material_keys(std::vector<SceneKey>& keys, const std::string& prefix, Material SettleScene::*m) {
-  auto real = [&](const char* name, double Material::*f, const char* help) {
-    keys.push_back(
-        {prefix + "." + name, "real", help,
-         [m, f, k = prefix + "." + name](SettleScene& s, const std::string& v) { (s.*m).*f = parse_real(k, v); }});
+const SceneKey* find_key(const std::string& key) {
+  for (const SceneKey& k : scene_keys())
+    if (k.key == key) return &k;
+  return nullptr;
+}
+
+[[noreturn]] void unknown_key(const std::string& where, const std::string& key) {
+  std::string best;
+  std::size_t bd = 1000;
+  for (const SceneKey& k : scene_keys()) {
+    const std::size_t d = edit_distance(key, k.key);
+    if (d < bd) {
+      bd = d;
+      best = k.key;
+    }
+  }
+  bad(where, "unknown key '" + key + "'" + (bd <= 3 ? "; did you mean '" + best + "'?" : "") +
+                 " (`quicksand keys` lists every key)");
+}
+
+// typed views of a KeyValue; the key is named in any error
+double as_real(const std::string& key, const KeyValue& v) {
+  if (auto* d = std::get_if<double>(&v)) return *d;
+  if (auto* i = std::get_if<std::int64_t>(&v)) return static_cast<double>(*i);
+  throw ParameterError("key '" + key + "': expected a number");
+}
+std::int64_t as_int(const std::string& key, const KeyValue& v) {
+  if (auto* i = std::get_if<std::int64_t>(&v)) return *i;
+  throw ParameterError("key '" + key + "': expected an integer");
+}
+bool as_bool(const std::string& key, const KeyValue& v) {
+  if (auto* b = std::get_if<bool>(&v)) return *b;
+  throw ParameterError("key '" + key + "': expected true or false");
+}
+std::string as_text(const std::string& key, const KeyValue& v) {
+  if (auto* s = std::get_if<std::string>(&v)) return *s;
+  throw ParameterError("key '" + key + "': expected a string");
+}
+
+std::vector<SceneKey> build_keys() {
+  std::vector<SceneKey> k;
+  auto real = [&](const std::string& key, double Scene::*f, const std::string& help) {
+    k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.*f = as_real(key, v); },
+                 [f](const Scene& s) { return num(s.*f); }});
   };
-  real("E", &Material::E, "Young's modulus, Pa (> 0)");
-  real("nu", &Material::nu, "Poisson ratio (-1, 0.5)");
-  real("rho", &Material::rho, "density, kg/m^3 (> 0)");
-  real("restitution", &Material::restitution, "coefficient of restitution (0, 1]");
-  real("friction", &Material::friction, "sliding friction coefficient (>= 0)");
-  real("rolling_friction", &Material::rolling_friction, "rolling resistance coefficient (>= 0)");
+  auto boolean = [&](const std::string& key, bool Scene::*f, const std::string& help) {
+    k.push_back({key, SceneKey::boolean, help, [f, key](Scene& s, const KeyValue& v) { s.*f = as_bool(key, v); },
+                 [f](const Scene& s) { return std::string(s.*f ? "true" : "false"); }});
+  };
+  auto choice = [&](const std::string& key, std::string Scene::*f, std::vector<std::string> allowed,
+                    const std::string& help) {
+    k.push_back({key, SceneKey::text, help,
+                 [f, key, allowed](Scene& s, const KeyValue& v) {
+                   const std::string t = as_text(key, v);
+                   std::string list;
+                   for (const auto& a : allowed) {
+                     if (t == a) {
+                       s.*f = t;
+                       return;
+                     }
+                     list += (list.empty() ? "" : ", ") + a;
+                   }
+                   throw ParameterError("key '" + key + "' = '" + t + "' is not allowed; allowed: " + list);
+                 },
+                 [f](const Scene& s) { return s.*f; }});
+  };
+  auto material = [&](const std::string& prefix, Material Scene::*m, bool density) {
+    auto field = [&](const char* name, double Material::*f, const std::string& help) {
+      const std::string key = prefix + "." + name;
+      k.push_back({key, SceneKey::real, help, [m, f, key](Scene& s, const KeyValue& v) { (s.*m).*f = as_real(key, v); },
+                   [m, f](const Scene& s) { return num((s.*m).*f); }});
+    };
+    field("E", &Material::E, "Young's modulus, Pa (> 0)");
+    field("nu", &Material::nu, "Poisson ratio (-1 < nu < 0.5)");
+    if (density) field("rho", &Material::rho, "density, kg/m^3 (> 0)");
+    field("restitution", &Material::restitution, "coefficient of restitution (0 < e <= 1)");
+    field("friction", &Material::friction, "sliding friction coefficient (>= 0)");
+    field("rolling_friction", &Material::rolling_friction,
+          "rolling resistance coefficient (>= 0; needs contact.rolling)");
+  };
+
+  k.push_back({"name", SceneKey::text, "scene name (used for the output folder)",
+               [](Scene& s, const KeyValue& v) { s.name = as_text("name", v); },
+               [](const Scene& s) { return s.name; }});
+  k.push_back({"bed.count", SceneKey::integer, "number of bed particles (1 .. 10,000,000); paper: 24,000",
+               [](Scene& s, const KeyValue& v) {
+                 const auto n = as_int("bed.count", v);
+                 if (n < 1 || n > 10000000)
+                   throw ParameterError("key 'bed.count' = " + std::to_string(n) +
+                                        " is out of range; allowed: 1 .. 10000000");
+                 s.bed_count = static_cast<int>(n);
+               },
+               [](const Scene& s) { return std::to_string(s.bed_count); }});
+  real("bed.diameter", &Scene::bed_diameter, "mean particle diameter d_p, m (> 0); paper: 0.005");
+  real("bed.spread", &Scene::bed_spread,
+       "relative half-width of the uniform size distribution [0, 0.5); project choice 0.1");
+  real("bed.width", &Scene::bed_width, "inner box width, m; project choice 0.72 (a 0.8 m bed of 24,000 discs)");
+  k.push_back({"bed.seed", SceneKey::integer, "random seed of the bed generation (>= 0)",
+               [](Scene& s, const KeyValue& v) {
+                 const auto n = as_int("bed.seed", v);
+                 if (n < 0)
+                   throw ParameterError("key 'bed.seed' = " + std::to_string(n) + " is out of range; allowed: >= 0");
+                 s.seed = static_cast<std::uint64_t>(n);
+               },
+               [](const Scene& s) { return std::to_string(s.seed); }});
+  material("bed.material", &Scene::bed_material, true);
+  material("wall.material", &Scene::wall_material, false);
+  real("intruder.zeta", &Scene::zeta, "d_i / d_p (> 0); paper: 2 and 3.5");
+  real("intruder.diameter", &Scene::intruder_diameter, "intruder diameter, m (> 0); instead of intruder.zeta");
+  real("intruder.psi", &Scene::psi, "density ratio rho_i / rho_p (> 0), sets the bed density; paper: 1 .. 350");
+  material("intruder.material", &Scene::intruder_material, true);
+  choice("contact.law", &Scene::law, {"hertz", "linear"},
+         "normal contact law: hertz (Hertz-Mindlin) | linear (Cundall-Strack)");
+  boolean("contact.rolling", &Scene::rolling, "rolling resistance piece on/off (default off)");
+  real("contact.skin", &Scene::skin, "Verlet skin, m (> 0)");
+  real("contact.tangential_damping_ratio", &Scene::tangential_damping_ratio, "eta_t / eta_n (>= 0)");
+  choice("time.rule", &Scene::dt_rule, {"rayleigh", "contact", "fixed"},
+         "time-step rule: rayleigh (fraction of t_R) | contact (fraction of the Hertz contact duration) | fixed");
+  real("time.dt_fraction", &Scene::dt_fraction, "fraction for the rayleigh and contact rules (0 < f <= 1)");
+  real("time.dt", &Scene::dt, "time step, s, for time.rule = fixed (> 0)");
+  real("time.impact_speed", &Scene::impact_speed, "impact speed of the contact rule, m/s (> 0)");
+  real("settle.speed", &Scene::settle_speed, "settled when every particle is slower, m/s (> 0); paper: 1e-5");
+  real("settle.damping", &Scene::settle_damping, "background viscous damping while settling, 1/s (>= 0)");
+  real("settle.max_time", &Scene::settle_max_time, "simulated-time limit of the sedimentation, s (> 0)");
+  real("settle.check_interval", &Scene::settle_check_interval, "simulated time between speed checks, s (> 0)");
+  k.push_back({"settle.cache", SceneKey::text, "folder of settled beds, relative to the working directory",
+               [](Scene& s, const KeyValue& v) { s.bed_cache = as_text("settle.cache", v); },
+               [](const Scene& s) { return s.bed_cache; }});
+  real("settle.density", &Scene::settle_density,
+       "bed density at which beds are sedimented, kg/m^3 (> 0); runs at another density re-equilibrate it");
+  real("run.max_time", &Scene::max_time, "simulated-time limit after release, s (> 0)");
+  real("run.arrest_speed", &Scene::arrest_speed, "arrested below this speed, m/s (> 0)");
+  real("run.arrest_time", &Scene::arrest_time, "... for this long, s (> 0)");
+  boolean("run.stop_at_bottom", &Scene::stop_at_bottom, "stop when the intruder reaches the floor");
+  real("run.bounce_time", &Scene::bounce_time, "keep going this long after reaching the floor, s (>= 0)");
+  real("output.kinematics_interval", &Scene::kinematics_interval, "intruder kinematics sampling interval, s (> 0)");
+  real("output.frame_interval", &Scene::frame_interval, "full-state frame interval, s (> 0)");
+  boolean("output.contacts", &Scene::write_contacts, "write the contacts (pairs, forces) of every frame");
+  real("output.flush_interval", &Scene::flush_interval, "wall-clock seconds between flushes of the HDF5 file (> 0)");
+  real("output.checkpoint_interval", &Scene::checkpoint_interval,
+       "simulated time between checkpoints, s (>= 0; 0 = off)");
+  auto rc = [&](const std::string& key, double RegimeCriteria::*f, const std::string& help) {
+    k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.regime.*f = as_real(key, v); },
+                 [f](const Scene& s) { return num(s.regime.*f); }});
+  };
+  rc("regime.plateau_tolerance", &RegimeCriteria::plateau_tolerance, "relative velocity band of a plateau (0, 1)");
+  rc("regime.plateau_fraction", &RegimeCriteria::plateau_fraction,
+     "fraction of the bed depth a plateau must span (0, 1]");
+  rc("regime.min_speed", &RegimeCriteria::min_speed, "slowest terminal velocity, m/s (> 0)");
+  return k;
+}
+
+KeyValue from_toml(const toml::node& n, const std::string& where, const std::string& key) {
+  if (auto v = n.as_integer()) return static_cast<std::int64_t>(v->get());
+  if (auto v = n.as_floating_point()) return v->get();
+  if (auto v = n.as_boolean()) return v->get();
+  if (auto v = n.as_string()) return v->get();
+  bad(where, "key '" + key + "': arrays, dates and inline tables are not used by quicksand scenes");
+}
+
+void check_type(const SceneKey& k, const KeyValue& v, const std::string& where) {
+  const bool ok =
+      (k.type == SceneKey::real && (std::holds_alternative<double>(v) || std::holds_alternative<std::int64_t>(v))) ||
+      (k.type == SceneKey::integer && std::holds_alternative<std::int64_t>(v)) ||
+      (k.type == SceneKey::boolean && std::holds_alternative<bool>(v)) ||
+      (k.type == SceneKey::text && std::holds_alternative<std::string>(v));
+  if (!ok) {
+    static const char* names[] = {"an integer", "a number", "true or false", "a string"};
+    bad(where, "key '" + k.key + "': expected " + names[k.type]);
+  }
+}
+
+void walk(const toml::table& t, const std::string& prefix, Scene& s, const std::string& source) {
+  for (const auto& [name, node] : t) {
+    const std::string key = prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
+    const auto& src = node.source();
+    const std::string where = source + ":" + std::to_string(src.begin.line);
+    if (const toml::table* sub = node.as_table()) {
+      walk(*sub, key, s, source);
+      continue;
+    }
+    const SceneKey* k = find_key(key);
+    if (!k) unknown_key(where, key);
+    const KeyValue v = from_toml(node, where, key);
+    check_type(*k, v, where);
+    try {
+      k->set(s, v);
+    } catch (const ParameterError& e) {
+      bad(where, e.what());
+    }
+    s.explicitly_set.insert(key);
+  }
 }
 
 }  // namespace
 
-const std::vector<SceneKey>& settle_scene_keys() {
-  static const std::vector<SceneKey> keys = [] {
-    std::vector<SceneKey> k;
-    auto real = [&](const std::string& key, double SettleScene::*f, const char* help) {
-      k.push_back({key, "real", help, [f, key](SettleScene& s, const std::string& v) { s.*f = parse_real(key, v); }});
-    };
-    auto bedreal = [&](const std::string& key, double BedGenSpec::*f, const char* help) {
-      k.push_back(
-          {key, "real", help, [f, key](SettleScene& s, const std::string& v) { s.bed.*f = parse_real(key, v); }});
-    };
-    k.push_back({"bed.count", "int", "number of bed particles (>= 1)", [](SettleScene& s, const std::string& v) {
-                   const long n = parse_int("bed.count", v);
-                   if (n < 1 || n > 100000000)
-                     throw ParameterError("bed.count = " + v + " is out of range; allowed: 1 .. 100000000");
-                   s.bed.count = static_cast<int>(n);
-                 }});
-    bedreal("bed.diameter", &BedGenSpec::diameter, "mean particle diameter d_p, m (> 0)");
-    bedreal("bed.spread", &BedGenSpec::spread, "relative half-width of the uniform size distribution [0, 1)");
-    bedreal("bed.width", &BedGenSpec::width, "box width, m");
-    k.push_back({"bed.seed", "int", "random seed (>= 0)", [](SettleScene& s, const std::string& v) {
-                   const long n = parse_int("bed.seed", v);
-                   if (n < 0) throw ParameterError("bed.seed = " + v + " is out of range; allowed: >= 0");
-                   s.bed.seed = static_cast<std::uint64_t>(n);
-                 }});
-    add_material_keys(k, "bed.material", &SettleScene::bed_material);
-    add_material_keys(k, "wall.material", &SettleScene::wall_material);
-    k.push_back(
-        {"contact.law", "string", "normal contact law: hertz | linear", [](SettleScene& s, const std::string& v) {
-           s.law = parse_choice("contact.law", v, {"hertz", "linear"});
-         }});
-    k.push_back({"contact.rolling", "bool", "rolling resistance on/off",
-                 [](SettleScene& s, const std::string& v) { s.rolling = parse_bool("contact.rolling", v); }});
-    real("contact.skin", &SettleScene::skin, "Verlet skin, m (> 0)");
-    k.push_back(
-        {"time.rule", "string", "time-step rule: rayleigh | contact | fixed", [](SettleScene& s, const std::string& v) {
-           s.dt_rule = parse_choice("time.rule", v, {"rayleigh", "contact", "fixed"});
-         }});
-    real("time.dt_fraction", &SettleScene::dt_fraction, "fraction of the Rayleigh time / contact duration (0, 1]");
-    k.push_back({"time.dt", "real", "fixed time step, s (> 0); implies time.rule = fixed",
-                 [](SettleScene& s, const std::string& v) {
-                   s.dt = parse_real("time.dt", v);
-                   s.dt_rule = "fixed";
-                 }});
-    real("time.impact_speed", &SettleScene::impact_speed, "impact speed for time.rule = contact, m/s (> 0)");
-    real("time.max", &SettleScene::max_time, "simulated-time limit, s (> 0)");
-    real("settle.damping", &SettleScene::damping, "background viscous damping while settling, 1/s (>= 0)");
-    real("settle.speed", &SettleScene::settle_speed, "settled when every particle is slower, m/s (> 0)");
-    real("gravity", &SettleScene::gravity, "gravitational acceleration, m/s^2");
-    return k;
-  }();
+double Scene::bed_density() const {
+  return explicitly_set.count("bed.material.rho") ? bed_material.rho : intruder_material.rho / psi;
+}
+double Scene::intruder_d() const {
+  return explicitly_set.count("intruder.diameter") ? intruder_diameter : zeta * bed_diameter;
+}
+
+const std::vector<SceneKey>& scene_keys() {
+  static const std::vector<SceneKey> keys = build_keys();
   return keys;
 }
 
-void apply_setting(SettleScene& s, const std::string& assignment) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0) throw ParameterError("--set '" + assignment + "': expected key=value");
-  const std::string key = assignment.substr(0, eq), value = assignment.substr(eq + 1);
-  for (const SceneKey& k : settle_scene_keys())
-    if (k.key == key) {
-      k.set(s, value);
-      return;
-    }
-  std::ostringstream os;
-  os << "unknown key '" << key << "'; known keys:";
-  for (const SceneKey& k : settle_scene_keys()) os << ' ' << k.key;
-  throw ParameterError(os.str());
+Scene parse_scene(const std::string& text, const std::string& source) {
+  Scene s;
+  toml::table t;
+  try {
+    t = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    bad(source + ":" + std::to_string(e.source().begin.line),
+        std::string("TOML syntax: ") + std::string(e.description()));
+  }
+  walk(t, "", s, source);
+  return s;
 }
 
-WorldSpec<2> make_world_spec(const SettleScene& s) {
-  WorldSpec<2> w;
-  w.materials = {s.bed_material, s.wall_material};
-  w.materials[0].name = "bed";
-  w.materials[1].name = "wall";
-  BedGenSpec b = s.bed;
-  b.material = 0;
-  w.particles = generate_bed(b);
-  w.walls = box_walls(s.bed.width, 0.0, 1);
-  auto& c = w.config;
-  c.normal = s.law == "linear" ? NormalLaw::linear : NormalLaw::hertz;
-  c.rolling = s.rolling;
-  c.skin = s.skin;
-  c.gravity = {0.0, -s.gravity};
-  c.background_damping = s.damping;
-  if (s.dt_rule == "fixed") {
-    c.dt.mode = TimeStepMode::fixed;
-    c.dt.value = s.dt;
-  } else {
-    c.dt.mode = s.dt_rule == "contact" ? TimeStepMode::contact : TimeStepMode::rayleigh;
-    c.dt.value = s.dt_fraction;
-    c.dt.impact_speed = s.impact_speed;
+Scene load_scene(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ParameterError(path + ": cannot open the scene file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_scene(ss.str(), path);
+}
+
+void apply_setting(Scene& s, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) throw ParameterError("--set '" + assignment + "': expected key=value");
+  const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  const SceneKey* k = find_key(key);
+  if (!k) unknown_key("--set", key);
+  KeyValue v;
+  const char* b = text.data();
+  const char* e = b + text.size();
+  switch (k->type) {
+    case SceneKey::integer: {
+      std::int64_t i = 0;
+      auto [p, ec] = std::from_chars(b, e, i);
+      if (ec != std::errc() || p != e) throw ParameterError("--set " + key + " = '" + text + "': expected an integer");
+      v = i;
+      break;
+    }
+    case SceneKey::real: {
+      double d = 0;
+      auto [p, ec] = std::from_chars(b, e, d);
+      if (ec != std::errc() || p != e || !std::isfinite(d))
+        throw ParameterError("--set " + key + " = '" + text + "': expected a finite number");
+      v = d;
+      break;
+    }
+    case SceneKey::boolean:
+      if (text != "true" && text != "false")
+        throw ParameterError("--set " + key + " = '" + text + "': expected true or false");
+      v = text == "true";
+      break;
+    case SceneKey::text:
+      v = text;
+      break;
   }
-  return w;
+  try {
+    k->set(s, v);
+  } catch (const ParameterError& err) {
+    throw ParameterError(std::string("--set: ") + err.what());
+  }
+  s.explicitly_set.insert(key);
+}
+
+void validate_scene(const Scene& s, const std::string& source) {
+  auto range = [&](const std::string& key, double v, bool ok, const std::string& allowed) {
+    if (!ok || !std::isfinite(v))
+      bad(source, "key '" + key + "' = " + num(v) + " is out of range; allowed: " + allowed);
+  };
+  auto both = [&](const std::string& a, const std::string& b, const std::string& why) {
+    if (s.explicitly_set.count(a) && s.explicitly_set.count(b))
+      bad(source, "keys '" + a + "' and '" + b + "' are both given; " + why);
+  };
+  both("intruder.psi", "bed.material.rho", "give the density ratio or the bed density, not both");
+  both("intruder.zeta", "intruder.diameter", "give the size ratio or the diameter, not both");
+  if (s.explicitly_set.count("time.dt") && s.dt_rule != "fixed")
+    bad(source, "key 'time.dt' needs time.rule = \"fixed\" (time.rule is '" + s.dt_rule + "')");
+  if (s.dt_rule == "fixed" && !(s.dt > 0)) bad(source, "time.rule = \"fixed\" needs time.dt > 0 (s)");
+  if (!s.stop_at_bottom && s.explicitly_set.count("run.bounce_time"))
+    bad(source, "key 'run.bounce_time' needs run.stop_at_bottom = true");
+  if (s.rolling == false && (s.bed_material.rolling_friction > 0 || s.intruder_material.rolling_friction > 0 ||
+                             s.wall_material.rolling_friction > 0))
+    bad(source, "a rolling_friction > 0 needs contact.rolling = true");
+  if (s.name.empty() || s.name.find('/') != std::string::npos)
+    bad(source, "key 'name' = '" + s.name + "': a non-empty name without '/'");
+
+  range("bed.diameter", s.bed_diameter, s.bed_diameter > 0, "> 0 (m)");
+  range("bed.spread", s.bed_spread, s.bed_spread >= 0 && s.bed_spread < 0.5, "0 <= spread < 0.5");
+  const double dmax = s.bed_diameter * (1 + s.bed_spread);
+  range("bed.width", s.bed_width, s.bed_width >= 4 * dmax, ">= 4 largest particle diameters (" + num(4 * dmax) + " m)");
+  range("intruder.zeta", s.zeta, s.zeta > 0, "> 0");
+  range("intruder.psi", s.psi, s.psi > 0, "> 0");
+  if (s.explicitly_set.count("intruder.diameter"))
+    range("intruder.diameter", s.intruder_diameter, s.intruder_diameter > 0, "> 0 (m)");
+  range("intruder diameter", s.intruder_d(), s.intruder_d() < s.bed_width - dmax,
+        "smaller than the box width minus one particle (" + num(s.bed_width - dmax) + " m)");
+  range("contact.skin", s.skin, s.skin > 0, "> 0 (m)");
+  range("contact.tangential_damping_ratio", s.tangential_damping_ratio, s.tangential_damping_ratio >= 0, ">= 0");
+  range("time.dt_fraction", s.dt_fraction, s.dt_fraction > 0 && s.dt_fraction <= 1, "0 < fraction <= 1");
+  range("time.impact_speed", s.impact_speed, s.impact_speed > 0, "> 0 (m/s)");
+  range("settle.speed", s.settle_speed, s.settle_speed > 0, "> 0 (m/s)");
+  range("settle.density", s.settle_density, s.settle_density > 0, "> 0 (kg/m^3)");
+  range("settle.damping", s.settle_damping, s.settle_damping >= 0, ">= 0 (1/s)");
+  range("settle.max_time", s.settle_max_time, s.settle_max_time > 0, "> 0 (s)");
+  range("settle.check_interval", s.settle_check_interval, s.settle_check_interval > 0, "> 0 (s)");
+  range("run.max_time", s.max_time, s.max_time > 0, "> 0 (s)");
+  range("run.arrest_speed", s.arrest_speed, s.arrest_speed > 0, "> 0 (m/s)");
+  range("run.arrest_time", s.arrest_time, s.arrest_time > 0, "> 0 (s)");
+  range("run.bounce_time", s.bounce_time, s.bounce_time >= 0, ">= 0 (s)");
+  range("output.kinematics_interval", s.kinematics_interval, s.kinematics_interval > 0, "> 0 (s)");
+  range("output.frame_interval", s.frame_interval, s.frame_interval > 0, "> 0 (s)");
+  range("output.flush_interval", s.flush_interval, s.flush_interval > 0, "> 0 (s)");
+  range("output.checkpoint_interval", s.checkpoint_interval, s.checkpoint_interval >= 0, ">= 0 (s)");
+  try {
+    validate(s.regime);
+    Material bed = s.bed_material;
+    bed.rho = s.bed_density();
+    validate_material(bed, "key 'bed.material'");
+    validate_material(s.wall_material, "key 'wall.material'", false);
+    validate_material(s.intruder_material, "key 'intruder.material'");
+  } catch (const ParameterError& e) {
+    bad(source, e.what());
+  }
+}
+
+std::vector<std::pair<std::string, std::string>> scene_parameters(const Scene& s) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const SceneKey& k : scene_keys()) out.emplace_back(k.key, k.get(s));
+  out.emplace_back("resolved.bed_density", num(s.bed_density()));
+  out.emplace_back("resolved.intruder_diameter", num(s.intruder_d()));
+  return out;
+}
+
+Scene quick_scene() {
+  Scene s;
+  s.name = "quick";
+  s.bed_count = 800;
+  s.bed_width = 0.08;
+  s.psi = 10;
+  s.settle_speed = 1e-4;
+  s.settle_max_time = 1.0;
+  s.max_time = 0.3;
+  s.checkpoint_interval = 0.05;
+  return s;
 }
 
 }  // namespace qs

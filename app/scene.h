@@ -1,48 +1,104 @@
 #pragma once
-// The built-in scenes and their parameter keys.
+// Scenes: every parameter of a quicksand experiment, with its default, its unit and its range.
 //
-// Design note: every parameter of a scene is reachable by a dotted key ("bed.count",
-// "bed.material.E", "time.dt_fraction", ...) through one table, which `--set key=value` uses
-// now and the scene-file reader will use too. Unknown keys and unparsable values are refused
-// with the key and what is allowed; ranges are checked by the simulator's own validation.
+// Design note: one table of keys (scene_keys()) is the single source of truth. A scene file is
+// TOML; each leaf "bed.count = 24000" is looked up in the table, type-checked and stored;
+// unknown keys, wrong types, out-of-range values and inconsistent combinations are refused with
+// the file, the line, the key and what is allowed, before anything runs. `--set key=value` goes
+// through the same table. Defaults are the paper's values where it gives them (Table 1 and the
+// text; ../shared/PHYSICS.md) and stated project choices where it does not.
 
+#include <cstdint>
 #include <functional>
+#include <set>
 #include <string>
+#include <variant>
 #include <vector>
 
-#include "sim/bed.h"
+#include "sim/material.h"
+#include "sim/regime.h"
 #include "sim/world.h"
 
 namespace qs {
 
-struct SettleScene {
-  BedGenSpec bed{.count = 600, .diameter = 5e-3, .spread = 0.1, .width = 0.1};
-  Material bed_material{"bed", 3.37e9, 0.15, 140.0, 0.5, 0.5, 0.0};
-  Material wall_material{"wall", 3.37e9, 0.15, 140.0, 0.5, 0.5, 0.0};
-  std::string law = "hertz";  // hertz | linear
+struct Scene {
+  std::string name = "paper-zeta2-psi100";
+  // bed (paper: 24,000 spheres, d_p = 5 mm; spread and width are project choices)
+  int bed_count = 24000;
+  double bed_diameter = 5e-3;  // m
+  double bed_spread = 0.1;     // uniform +-10 %
+  double bed_width = 0.72;     // m: 24,000 discs at 2D solid fraction 0.82 make a 0.8 m bed
+  std::uint64_t seed = 1;
+  Material bed_material{"bed", 3.37e9, 0.15, 49.0, 0.5, 0.5, 0.0};  // rho from psi by default
+  Material wall_material{"wall", 3.37e9, 0.15, 0.0, 0.5, 0.5, 0.0};
+  // intruder (paper: rho_i = 4900 kg/m^3, E = 210 GPa, nu = 0.3, zeta = 2, psi = 1..350)
+  double zeta = 2.0;               // d_i / d_p
+  double intruder_diameter = 0.0;  // m; 0 = zeta d_p
+  double psi = 100.0;              // rho_i / rho_p; sets bed.material.rho
+  Material intruder_material{"intruder", 210e9, 0.3, 4900.0, 0.5, 0.5, 0.0};
+  // contact
+  std::string law = "hertz";
   bool rolling = false;
-  std::string dt_rule = "rayleigh";  // rayleigh | contact | fixed
-  double dt_fraction = 0.2;          // of the Rayleigh time or contact duration
-  double dt = 0.0;                   // s, for dt_rule = fixed
-  double impact_speed = 1.0;         // m/s, for dt_rule = contact
-  double skin = 1e-3;                // m
-  double damping = 20.0;             // background damping while settling, 1/s
-  double settle_speed = 1e-3;        // stop when every particle is slower, m/s
-  double max_time = 1.0;             // simulated-time limit, s
-  double gravity = 9.81;             // m/s^2
+  double skin = 1e-3;  // m
+  double tangential_damping_ratio = 1.0;
+  // time step
+  std::string dt_rule = "rayleigh";
+  double dt_fraction = 0.2;
+  double dt = 0.0;  // s, rule = fixed
+  double impact_speed = 1.0;
+  // bed preparation
+  double settle_speed = 1e-5;           // m/s, the paper's criterion
+  double settle_damping = 50.0;         // 1/s background damping while settling
+  double settle_max_time = 3.0;         // s simulated
+  double settle_check_interval = 1e-3;  // s simulated between speed checks
+  std::string bed_cache = "beds";       // folder of settled beds, relative to the working directory
+  double settle_density = 49.0;         // kg/m^3: every bed is sedimented at this density (psi = 100)
+  // the experiment
+  double max_time = 1.0;       // s after release
+  double arrest_speed = 1e-3;  // m/s
+  double arrest_time = 0.02;   // s below arrest_speed to count as arrested
+  bool stop_at_bottom = true;
+  double bounce_time = 0.0;  // s to keep going after reaching the bottom
+  // output
+  double kinematics_interval = 1e-4;  // s
+  double frame_interval = 5e-3;       // s
+  bool write_contacts = true;
+  double flush_interval = 2.0;        // s of wall time between flushes
+  double checkpoint_interval = 0.05;  // s simulated between checkpoints; 0 = off
+  // regime classification
+  RegimeCriteria regime;
+
+  std::set<std::string> explicitly_set;  // keys given in the file or with --set
+
+  // resolved values
+  double bed_density() const;  // kg/m^3
+  double intruder_d() const;   // m
 };
+
+using KeyValue = std::variant<std::int64_t, double, bool, std::string>;
 
 struct SceneKey {
   std::string key;
-  std::string type;  // "int", "real", "bool", "string"
-  std::string help;
-  std::function<void(SettleScene&, const std::string&)> set;
+  enum Type { integer, real, boolean, text } type;
+  std::string help;  // meaning, unit and allowed range
+  std::function<void(Scene&, const KeyValue&)> set;
+  std::function<std::string(const Scene&)> get;
 };
 
-const std::vector<SceneKey>& settle_scene_keys();
-/// Applies "key=value"; throws ParameterError naming the key on any problem.
-void apply_setting(SettleScene& s, const std::string& assignment);
-/// Builds the simulator's input from the scene (validation happens in World).
-WorldSpec<2> make_world_spec(const SettleScene& s);
+const std::vector<SceneKey>& scene_keys();
+
+/// Reads a TOML scene file; throws ParameterError "FILE:LINE: ..." on any problem.
+Scene load_scene(const std::string& path);
+/// Parses TOML text (`source` names it in messages).
+Scene parse_scene(const std::string& text, const std::string& source);
+/// Applies "key=value" (the value parsed by the key's type); throws ParameterError naming it.
+void apply_setting(Scene& s, const std::string& assignment);
+/// Range and consistency checks; `source` prefixes the messages.
+void validate_scene(const Scene& s, const std::string& source);
+/// Every key with its current value, in table order.
+std::vector<std::pair<std::string, std::string>> scene_parameters(const Scene& s);
+
+/// The built-in default scene: a quick experiment a new user runs in under a minute.
+Scene quick_scene();
 
 }  // namespace qs

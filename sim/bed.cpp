@@ -1,6 +1,8 @@
 #include "sim/bed.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "sim/random.h"
@@ -49,6 +51,68 @@ std::vector<WallSpec<2>> box_walls(double width, double floor, int material) {
   return {WallSpec<2>{"floor", {0.0, floor}, {0.0, 1.0}, material},
           WallSpec<2>{"left", {0.0, 0.0}, {1.0, 0.0}, material},
           WallSpec<2>{"right", {width, 0.0}, {-1.0, 0.0}, material}};
+}
+
+}  // namespace qs
+
+namespace qs {
+
+SettleReport settle(World<2, double>& w, double speed, std::int64_t check_steps, std::int64_t max_steps) {
+  SettleReport rep;
+  const auto t0 = w.time();
+  const std::int64_t s0 = w.step_count();
+  auto speeds = [&] {
+    const auto& p = w.particles();
+    double mx = 0, sum = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double v = std::sqrt(p.v[0][i] * p.v[0][i] + p.v[1][i] * p.v[1][i]);
+      mx = std::max(mx, v);
+      sum += v;
+    }
+    rep.max_speed = mx;
+    rep.mean_speed = sum / static_cast<double>(p.size());
+  };
+  // at least one check interval: a bed loaded at rest under a new weight is not in equilibrium
+  do {
+    const std::int64_t n = std::min(check_steps, max_steps - (w.step_count() - s0));
+    w.run(n);
+    speeds();
+  } while (rep.max_speed >= speed && w.step_count() - s0 < max_steps);
+  rep.settled = rep.max_speed < speed;
+  rep.time = w.time() - t0;
+  rep.steps = w.step_count() - s0;
+  w.zero_velocities();
+  return rep;
+}
+
+double intruder_release_height(const std::vector<ParticleSpec<2>>& bed, double x_c, double R) {
+  double y0 = -std::numeric_limits<double>::infinity();
+  for (const auto& p : bed) {
+    const double reach = R + p.radius, dx = p.x[0] - x_c;
+    if (std::abs(dx) < reach) y0 = std::max(y0, p.x[1] + std::sqrt(reach * reach - dx * dx));
+  }
+  if (!std::isfinite(y0)) throw ParameterError("no bed particle under the intruder's release point");
+  return y0;
+}
+
+double surface_top_mean(const std::vector<ParticleSpec<2>>& bed, double x_c, double half_window, double bin) {
+  const int nb = std::max(1, static_cast<int>(std::ceil(2 * half_window / bin)));
+  std::vector<double> top(nb, -std::numeric_limits<double>::infinity());
+  for (const auto& p : bed) {
+    const double u = p.x[0] - (x_c - half_window);
+    if (u < 0 || u >= 2 * half_window) continue;
+    const int b = std::min(nb - 1, static_cast<int>(u / bin));
+    top[b] = std::max(top[b], p.x[1] + p.radius);
+  }
+  double sum = 0;
+  int n = 0;
+  for (double t : top)
+    if (std::isfinite(t)) {
+      sum += t;
+      ++n;
+    }
+  if (n == 0) throw ParameterError("no bed particle near the centre");
+  return sum / n;
 }
 
 }  // namespace qs

@@ -31,3 +31,30 @@ std::vector<ParticleSpec<2>> generate_bed(const BedGenSpec& b);
 std::vector<WallSpec<2>> box_walls(double width, double floor, int material);
 
 }  // namespace qs
+
+namespace qs {
+
+struct SettleReport {
+  bool settled = false;   // every particle slower than the criterion at the last check
+  double max_speed = 0;   // m/s at the last check
+  double mean_speed = 0;  // m/s at the last check
+  double time = 0;        // s simulated in this call
+  std::int64_t steps = 0;
+};
+
+/// Steps `w` (whose config carries the background damping) until every particle is slower than
+/// `speed`, checked every `check_steps` steps (at least one interval is run), or `max_steps` are done; then sets every
+/// velocity to zero (the bed is at rest by the criterion; the contact history is kept).
+SettleReport settle(World<2, double>& w, double speed, std::int64_t check_steps, std::int64_t max_steps);
+
+/// Free-surface height at the centre as the intruder sees it: the height z_s of the intruder's
+/// lowest point when it is lowered at x = x_c until it touches the first bed particle, i.e.
+/// y0 - R with y0 = max over particles of y_j + sqrt((R + r_j)^2 - (x_j - x_c)^2) for
+/// |x_j - x_c| < R + r_j. Returns y0 (the intruder centre's release height).
+double intruder_release_height(const std::vector<ParticleSpec<2>>& bed, double x_c, double R);
+
+/// Mean top of the particles within +- half_window of x_c: mean of y + r over the highest
+/// particle in each bin of one mean diameter (a smoother surface measure, for reports).
+double surface_top_mean(const std::vector<ParticleSpec<2>>& bed, double x_c, double half_window, double bin);
+
+}  // namespace qs

@@ -319,6 +319,23 @@ void World<D, T>::set_velocity(std::uint32_t id, const VecD<D>& v, const std::ar
 }
 
 template <int D, class T>
+void World<D, T>::zero_velocities() {
+  for (int d = 0; d < D; ++d) std::fill(p_.v[d].begin(), p_.v[d].end(), T(0));
+  for (int r = 0; r < R; ++r) std::fill(p_.w[r].begin(), p_.w[r].end(), T(0));
+  refresh_kernel_view();
+  energy_ref_set_ = false;
+  if (cfg_.energy_check_every > 0) check_energy();
+}
+
+template <int D, class T>
+void World<D, T>::refresh_forces() {
+  refresh_kernel_view();
+  compute_forces(T(0), true);
+  energy_ref_set_ = false;
+  if (cfg_.energy_check_every > 0) check_energy();
+}
+
+template <int D, class T>
 void World<D, T>::set_density(int material, double rho) {
   if (material < 0 || material >= nmat_)
     throw ParameterError("set_density: material " + std::to_string(material) + " does not exist");
@@ -936,6 +953,147 @@ std::vector<typename World<D, T>::PairHistory> World<D, T>::pair_histories() con
   std::sort(out.begin(), out.end(), [](const PairHistory& x, const PairHistory& y) {
     return std::tie(x.id_a, x.id_b) < std::tie(y.id_a, y.id_b);
   });
+  return out;
+}
+
+template <int D, class T>
+typename World<D, T>::State World<D, T>::save_state() const {
+  State s;
+  s.step = step_;
+  s.time = time_;
+  s.id = p_.id;
+  s.x = p_.x;
+  s.v = p_.v;
+  s.x_build = p_.x_build;
+  s.w = p_.w;
+  s.acc = acc_;
+  s.nb_start = nb_start_;
+  s.nb_j = nb_j_;
+  s.near_wall = near_wall_;
+  s.hist_xi = hist_xi_;
+  s.hist_psi = hist_psi_;
+  s.wall_xi = wall_xi_;
+  s.wall_psi = wall_psi_;
+  s.builds = builds_;
+  s.energy_ref = energy_ref_;
+  s.pe_ref_height = pe_ref_height_;
+  s.energy_ref_set = energy_ref_set_;
+  return s;
+}
+
+template <int D, class T>
+void World<D, T>::load_state(const State& s) {
+  const std::size_t n = p_.size();
+  if (s.id.size() != n || s.nb_start.size() != n + 1 || s.wall_xi.size() != wall_xi_.size() ||
+      s.hist_xi.size() + 0 != (s.nb_start.empty() ? 0 : s.nb_start.back()) || s.acc.size() != n)
+    throw ParameterError("saved state does not fit this scene (particle or wall count differs)");
+  // the permutation from this world's slots to the saved ones, by id
+  std::vector<std::uint32_t> slot_of_id(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p_.id[i] >= n) throw ParameterError("saved state: particle ids do not match");
+    slot_of_id[p_.id[i]] = static_cast<std::uint32_t>(i);
+  }
+  std::vector<std::uint32_t> perm(n);  // new slot -> current slot
+  for (std::size_t i = 0; i < n; ++i) {
+    if (s.id[i] >= n) throw ParameterError("saved state: particle ids do not match");
+    perm[i] = slot_of_id[s.id[i]];
+  }
+  p_.permute(perm);
+  {
+    auto tmp = large_;
+    for (std::size_t i = 0; i < n; ++i) large_[i] = tmp[perm[i]];
+  }
+  step_ = s.step;
+  time_ = s.time;
+  p_.x = s.x;
+  p_.v = s.v;
+  p_.x_build = s.x_build;
+  p_.w = s.w;
+  acc_ = s.acc;
+  nb_start_ = s.nb_start;
+  nb_j_ = s.nb_j;
+  near_wall_ = s.near_wall;
+  hist_xi_ = s.hist_xi;
+  hist_psi_ = s.hist_psi;
+  wall_xi_ = s.wall_xi;
+  wall_psi_ = s.wall_psi;
+  builds_ = s.builds;
+  energy_ref_ = s.energy_ref;
+  pe_ref_height_ = s.pe_ref_height;
+  energy_ref_set_ = s.energy_ref_set;
+  refresh_kernel_view();
+}
+
+template <int D, class T>
+void World<D, T>::set_pair_histories(const std::vector<PairHistory>& h) {
+  std::vector<std::uint32_t> slot(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) slot[p_.id[i]] = static_cast<std::uint32_t>(i);
+  for (const PairHistory& e : h) {
+    if (e.id_a >= p_.size() || e.id_b >= p_.size()) throw ParameterError("pair history names an unknown particle");
+    const std::uint32_t a = slot[e.id_a], b = slot[e.id_b];
+    for (std::uint32_t k = nb_start_[a]; k < nb_start_[a + 1]; ++k)
+      if (nb_j_[k] == b) {
+        hist_xi_[k] = e.xi;
+        if (cfg_.rolling) hist_psi_[k] = e.psi;  // stored oriented from id_a to id_b
+      }
+    for (std::uint32_t k = nb_start_[b]; k < nb_start_[b + 1]; ++k)
+      if (nb_j_[k] == a) {
+        hist_xi_[k] = e.xi;
+        if (cfg_.rolling) hist_psi_[k] = -e.psi;
+      }
+  }
+}
+
+template <int D, class T>
+std::vector<typename World<D, T>::WallHistory> World<D, T>::wall_histories() const {
+  std::vector<WallHistory> out;
+  const std::size_t nw = walls_.size();
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    for (std::size_t k = 0; k < nw; ++k) {
+      const T xi = wall_xi_[i * nw + k], psi = cfg_.rolling ? wall_psi_[i * nw + k] : T(0);
+      if (xi != 0 || psi != 0) out.push_back({p_.id[i], static_cast<std::uint32_t>(k), xi, psi});
+    }
+  std::sort(out.begin(), out.end(),
+            [](const WallHistory& a, const WallHistory& b) { return std::tie(a.id, a.wall) < std::tie(b.id, b.wall); });
+  return out;
+}
+
+template <int D, class T>
+void World<D, T>::set_wall_histories(const std::vector<WallHistory>& h) {
+  const std::size_t nw = walls_.size();
+  std::vector<std::uint32_t> slot(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) slot[p_.id[i]] = static_cast<std::uint32_t>(i);
+  for (const WallHistory& e : h) {
+    if (e.id >= p_.size() || e.wall >= nw) throw ParameterError("wall history names an unknown particle or wall");
+    wall_xi_[slot[e.id] * nw + e.wall] = e.xi;
+    if (cfg_.rolling) wall_psi_[slot[e.id] * nw + e.wall] = e.psi;
+  }
+}
+
+template <int D, class T>
+typename World<D, T>::ParticleContacts World<D, T>::contacts_of(std::uint32_t id) const {
+  const std::size_t a = slot_of(id);
+  ParticleContacts out;
+  const double m = p_.mass[a];
+  out.fx = double(acc_[a].fx) - m * (cfg_.gravity[0] - cfg_.background_damping * double(hot_[a].vx));
+  out.fy = double(acc_[a].fy) - m * (cfg_.gravity[1] - cfg_.background_damping * double(hot_[a].vy));
+  auto touching = [&](std::size_t i, std::size_t j) {
+    const T dx = p_.x[0][i] - p_.x[0][j], dy = p_.x[1][i] - p_.x[1][j], rs = p_.radius[i] + p_.radius[j];
+    return dx * dx + dy * dy < rs * rs;
+  };
+  for (std::uint32_t k = nb_start_[a]; k < nb_start_[a + 1]; ++k) out.count += touching(a, nb_j_[k]);
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (i != a)
+      for (std::uint32_t k = nb_start_[i]; k < nb_start_[i + 1]; ++k)
+        if (nb_j_[k] == a) out.count += touching(i, a);
+  const std::size_t nw = walls_.size();
+  for (const std::uint32_t packed : near_wall_) {
+    if (packed / nw != a) continue;
+    const Wall& w = walls_[packed % nw];
+    double s = 0;
+    for (int d = 0; d < D; ++d) s += (double(p_.x[d][a]) - w.point[d]) * w.normal[d];
+    out.count += p_.radius[a] - s > 0;
+  }
   return out;
 }
 

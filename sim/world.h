@@ -174,6 +174,49 @@ class World {
   /// Sets a particle's velocity and angular velocity (by persistent id); the energy-growth
   /// check takes the new state as its reference.
   void set_velocity(std::uint32_t id, const VecD<D>& v, const std::array<double, R>& w);
+  /// Everything that determines the rest of the trajectory, in the simulator's own slot order:
+  /// restoring it into a World built from the same spec continues bitwise as if uninterrupted.
+  struct State {
+    std::int64_t step = 0;
+    double time = 0;
+    std::vector<std::uint32_t> id;
+    std::array<std::vector<T>, D> x, v, x_build;
+    std::array<std::vector<T>, R> w;
+    std::vector<ForceAcc<T>> acc;
+    std::vector<std::uint32_t> nb_start, nb_j, near_wall;
+    std::vector<T> hist_xi, hist_psi, wall_xi, wall_psi;
+    std::int64_t builds = 0;
+    double energy_ref = 0, pe_ref_height = 0;
+    bool energy_ref_set = false;
+  };
+  State save_state() const;
+  /// Throws ParameterError if the state does not fit this world (particle count, walls).
+  void load_state(const State& s);
+
+  /// Sets the contact history of pairs (by persistent ids) that are in the neighbour list now;
+  /// pairs not in the list are ignored. Used to restore a saved bed.
+  void set_pair_histories(const std::vector<PairHistory>& h);
+  struct WallHistory {
+    std::uint32_t id, wall;
+    T xi, psi;
+  };
+  std::vector<WallHistory> wall_histories() const;
+  void set_wall_histories(const std::vector<WallHistory>& h);
+
+  /// Contacts of one particle now (particle and wall contacts) and the sum of their forces
+  /// (the particle's total force minus gravity and background damping), N.
+  struct ParticleContacts {
+    int count = 0;
+    double fx = 0, fy = 0;
+  };
+  ParticleContacts contacts_of(std::uint32_t id) const;
+
+  /// Sets every velocity and angular velocity to zero (the energy reference is reset).
+  void zero_velocities();
+  /// Re-evaluates the forces of the current state without advancing any history (e.g. after
+  /// set_pair_histories) and records its contacts; resets the energy reference.
+  void refresh_forces();
+
   /// Changes a material's density and updates every particle's mass and inertia.
   void set_density(int material, double rho);
 

@@ -84,7 +84,7 @@ TEST(Validation, DensityDependsOnlyOnParticleMaterials) {
 }
 
 TEST(Validation, SceneKeysRefuseUnknownKeysAndBadValues) {
-  SettleScene sc;
+  Scene sc;
   auto refused = [&](const std::string& set, const std::string& expect) {
     try {
       apply_setting(sc, set);
@@ -94,11 +94,11 @@ TEST(Validation, SceneKeysRefuseUnknownKeysAndBadValues) {
     }
   };
   refused("bed.colour=red", "unknown key 'bed.colour'");
-  refused("bed.count=many", "bed.count = 'many' is not an integer");
-  refused("bed.count=0", "allowed: 1 ..");
-  refused("bed.material.E=soft", "is not a finite real number");
+  refused("bed.count=many", "expected an integer");
+  refused("bed.count=0", "allowed: 1 .. 10000000");
+  refused("bed.material.E=soft", "expected a finite number");
   refused("contact.law=jkr", "allowed: hertz, linear");
-  refused("contact.rolling=maybe", "allowed: true, false");
+  refused("contact.rolling=maybe", "expected true or false");
   refused("noequals", "expected key=value");
 }
 
@@ -119,18 +119,20 @@ TEST(Validation, CommandLineExitsNonZeroNamingTheParameter) {
     const char* expect;
   };
   const Case cases[] = {
-      {"bed.material.E=-1", "material 'bed': E = -1 is out of range; allowed: E > 0"},
+      {"bed.material.E=-1", "key 'bed.material': E = -1 is out of range; allowed: E > 0"},
       {"bed.material.nu=0.7", "nu = 0.7 is out of range; allowed: -1 < nu < 0.5"},
-      {"wall.material.restitution=0", "material 'wall': restitution = 0 is out of range; allowed: 0 < e <= 1"},
+      {"wall.material.restitution=0", "key 'wall.material': restitution = 0 is out of range; allowed: 0 < e <= 1"},
       {"bed.material.friction=-0.2", "friction = -0.2 is out of range; allowed: mu >= 0"},
       {"bed.material.rho=0", "rho = 0 is out of range; allowed: rho > 0"},
-      {"bed.diameter=-0.005", "bed.diameter"},
-      {"time.dt=1e-3", "above the stability limit"},
+      {"bed.diameter=-0.005", "key 'bed.diameter' = -0.005 is out of range; allowed: > 0 (m)"},
+      {"time.rule=fixed --set time.dt=1e-3", "above the stability limit"},
+      {"time.dt=1e-7", "key 'time.dt' needs time.rule = \"fixed\""},
+      {"intruder.zeta=3.5 --set intruder.diameter=0.01", "are both given"},
       {"bed.typo=1", "unknown key 'bed.typo'"},
   };
   for (const Case& c : cases) {
     std::string err;
-    const int code = run_cli(std::string("run -q --set ") + c.set, err);
+    const int code = run_cli(std::string("run -q --no-output --set ") + c.set, err);
     EXPECT_EQ(code, 2) << c.set << ": " << err;
     EXPECT_NE(err.find(c.expect), std::string::npos) << c.set << ": " << err;
   }

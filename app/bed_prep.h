@@ -1,0 +1,44 @@
+#pragma once
+// Bed preparation: generation, sedimentation, and the cache of settled beds.
+//
+// Design note: a bed is identified by everything that shapes its packing (count, sizes, box,
+// seed, materials' stiffness, restitution and friction, contact law, step rule and the settling
+// recipe) but not by the bed density rho_p. Every bed is sedimented once at settle.density and
+// saved under settle.cache/<key>.bed; a run at another density loads it, sets the new density
+// and re-equilibrates it under the new weight (damped, until the same speed criterion), saved
+// as <key>-rho<rho>.bed, so every run at a given density starts from bitwise the same bed and
+// the packing is the same for every density, as in the paper.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "app/scene.h"
+#include "sim/bed.h"
+#include "sim/world.h"
+
+namespace qs {
+
+struct PreparedBed {
+  std::vector<ParticleSpec<2>> particles;  // ids 0..N-1 in this order, at rest
+  std::vector<World<2, double>::PairHistory> pairs;
+  std::vector<World<2, double>::WallHistory> walls;
+  double density = 0;   // kg/m^3 this state is in equilibrium at
+  SettleReport report;  // of the sedimentation (or re-equilibration) that made it
+  std::string key;      // cache key (hex), density excluded
+  std::string path;     // the cache file
+  bool from_cache = false;
+  double surface_shift = 0;  // m, release-height change of the re-equilibration (0 if none)
+};
+
+using Log = std::function<void(const std::string&)>;
+
+/// The simulator's input for a scene: materials [bed, intruder, wall], box walls, options.
+WorldSpec<2> scene_world_spec(const Scene& s, std::vector<ParticleSpec<2>> particles, double bed_density,
+                              double background_damping);
+
+std::string bed_key(const Scene& s);
+/// Loads the scene's bed at its density from the cache, or makes (and caches) it.
+PreparedBed prepare_bed(const Scene& s, const Log& log);
+
+}  // namespace qs

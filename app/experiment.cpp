@@ -1,0 +1,355 @@
+#include "app/experiment.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "app/binio.h"
+
+namespace qs {
+
+namespace {
+
+constexpr const char* kCheckpointMagic = "quicksand-checkpoint-v1";
+
+std::vector<ParticleSpec<2>> with_intruder(const Scene& s, const PreparedBed& bed, double& y0) {
+  std::vector<ParticleSpec<2>> p = bed.particles;
+  const double R = 0.5 * s.intruder_d(), xc = 0.5 * s.bed_width;
+  y0 = intruder_release_height(p, xc, R);
+  ParticleSpec<2> q;
+  q.x = {xc, y0};
+  q.radius = R;
+  q.material = 1;
+  p.push_back(q);
+  return p;
+}
+
+World<2, double> make_world(const Scene& s, const PreparedBed& bed) {
+  double y0 = 0;
+  World<2, double> w(scene_world_spec(s, with_intruder(s, bed, y0), s.bed_density(), 0.0));
+  w.set_pair_histories(bed.pairs);
+  w.set_wall_histories(bed.walls);
+  w.refresh_forces();  // the release state's forces, with the bed's contact history
+  return w;
+}
+
+std::string scene_fingerprint(const Scene& s) {
+  // the parameters that change the physics of the run (output and stop keys may differ on resume)
+  std::string out;
+  for (const auto& [k, v] : scene_parameters(s))
+    if (k.rfind("output.", 0) != 0 && k.rfind("run.", 0) != 0 && k.rfind("regime.", 0) != 0 && k != "name" &&
+        k != "settle.cache")
+      out += k + "=" + v + "\n";
+  return out;
+}
+
+template <class V>
+void hash_vec(std::uint64_t& h, const V& v) {
+  const auto* b = reinterpret_cast<const unsigned char*>(v.data());
+  for (std::size_t i = 0; i < v.size() * sizeof(v[0]); ++i) {
+    h ^= b[i];
+    h *= 1099511628211ull;
+  }
+}
+
+std::uint64_t state_hash(const World<2, double>& w) {
+  const auto st = w.save_state();
+  std::uint64_t h = 1469598103934665603ull;
+  hash_vec(h, st.id);
+  for (int d = 0; d < 2; ++d) {
+    hash_vec(h, st.x[d]);
+    hash_vec(h, st.v[d]);
+  }
+  hash_vec(h, st.w[0]);
+  hash_vec(h, st.hist_xi);
+  hash_vec(h, st.wall_xi);
+  return h;
+}
+
+}  // namespace
+
+Experiment::Experiment(const Scene& s, const PreparedBed& bed) : scene_(s), world_(make_world(s, bed)) {
+  y0_ = intruder_release_height(bed.particles, 0.5 * s.bed_width, 0.5 * s.intruder_d());
+  intruder_ = static_cast<std::uint32_t>(bed.particles.size());
+  schedule();
+}
+
+Experiment::Experiment(const Scene& s, World<2, double>&& w) : scene_(s), world_(std::move(w)) {}
+
+void Experiment::schedule() {
+  R_ = 0.5 * scene_.intruder_d();
+  mass_ = world_.particles().mass[world_.slot_of(intruder_)];
+  const double dt = world_.dt();
+  auto every = [&](double interval) { return std::max<std::int64_t>(1, std::llround(interval / dt)); };
+  sample_every_ = every(scene_.kinematics_interval);
+  frame_every_ = every(scene_.frame_interval);
+  checkpoint_every_ = scene_.checkpoint_interval > 0 ? every(scene_.checkpoint_interval) : 0;
+}
+
+KinematicsSample Experiment::sample_now() const {
+  const auto& p = world_.particles();
+  const std::size_t i = world_.slot_of(intruder_);
+  const auto c = world_.contacts_of(intruder_);
+  KinematicsSample k;
+  k.step = world_.step_count();
+  k.time = world_.time();
+  k.depth = y0_ - p.x[1][i];
+  k.velocity = -p.v[1][i];
+  k.acceleration = -world_.forces()[i].fy / mass_;
+  k.force = c.fy;
+  k.contacts = c.count;
+  return k;
+}
+
+Frame Experiment::frame_now(const KinematicsSample& k) const {
+  const auto& p = world_.particles();
+  const std::size_t n = p.size();
+  Frame f;
+  f.step = world_.step_count();
+  f.time = world_.time();
+  f.id.resize(n);
+  f.material.resize(n);
+  f.radius.resize(n);
+  f.x.resize(n);
+  f.y.resize(n);
+  f.vx.resize(n);
+  f.vy.resize(n);
+  f.w.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t id = p.id[i];
+    f.id[id] = id;
+    f.material[id] = p.type[i];
+    f.radius[id] = p.radius[i];
+    f.x[id] = p.x[0][i];
+    f.y[id] = p.x[1][i];
+    f.vx[id] = p.v[0][i];
+    f.vy[id] = p.v[1][i];
+    f.w[id] = p.w[0][i];
+  }
+  for (const auto& c : world_.recorded_contacts()) f.contacts.push_back({c.id_i, c.id_j, c.wall, c.fn, c.ft, c.delta});
+  for (const auto& wf : world_.wall_forces()) {
+    f.wall_fx.push_back(wf[0]);
+    f.wall_fy.push_back(wf[1]);
+  }
+  f.intruder = k;
+  return f;
+}
+
+ExperimentResult Experiment::run(const ExperimentOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  auto log = [&](const std::string& m) {
+    if (o.log) o.log(m);
+  };
+  ExperimentResult res;
+  res.dt = world_.dt();
+  res.release_y = y0_;
+  res.z_surface = y0_ - R_;
+  res.bed_depth = res.z_surface;  // the floor is at 0
+  const std::int64_t max_steps = std::llround(scene_.max_time / world_.dt());
+
+  if (!started_) {
+    // the release: frame 0 (contacts recorded by refresh_forces) and sample 0
+    const KinematicsSample k = sample_now();
+    samples_.push_back(k);
+    if (o.sink) {
+      o.sink->sample(k);
+      Frame f = frame_now(k);
+      contacts_written_ += static_cast<std::int64_t>(f.contacts.size());
+      o.sink->frame(f);
+    }
+    ++frames_;
+    started_ = true;
+  }
+
+  const auto t0 = Clock::now();
+  auto last_flush = t0;
+  const std::int64_t first_step = world_.step_count();
+  bool stop = false;
+  while (!stop) {
+    const std::int64_t s = world_.step_count() + 1;
+    const bool frame_due = s % frame_every_ == 0;
+    world_.step(frame_due && o.sink);
+    if (s % sample_every_ == 0 || frame_due) {
+      const KinematicsSample k = sample_now();
+      if (s % sample_every_ == 0) {
+        samples_.push_back(k);
+        if (o.sink) o.sink->sample(k);
+        // stop rules
+        if (std::abs(k.velocity) >= scene_.arrest_speed) {
+          moved_ = true;
+          below_since_ = -1;
+        } else if (moved_) {
+          if (below_since_ < 0) below_since_ = k.time;
+          if (k.time - below_since_ >= scene_.arrest_time) arrested_ = true;
+        }
+        if (o.progress) {
+          res.steps = world_.step_count();
+          res.time = world_.time();
+          res.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+          o.progress(res, k);
+        }
+      }
+      if (frame_due) {
+        ++frames_;
+        if (o.sink) {
+          Frame f = frame_now(k);
+          contacts_written_ += static_cast<std::int64_t>(f.contacts.size());
+          o.sink->frame(f);
+        }
+      }
+    }
+    // the floor: the intruder touching it
+    const auto& p = world_.particles();
+    if (!bottom_ && p.x[1][world_.slot_of(intruder_)] - R_ < 0) {
+      bottom_ = true;
+      bottom_time_ = world_.time();
+      log("t = " + std::to_string(world_.time()) + " s: the intruder reached the floor");
+    }
+    if (arrested_) stop = true;
+    if (bottom_ && scene_.stop_at_bottom && world_.time() - bottom_time_ >= scene_.bounce_time) stop = true;
+    if (world_.step_count() >= max_steps) {
+      res.time_limit = !arrested_ && !(bottom_ && scene_.stop_at_bottom);
+      stop = true;
+    }
+    if ((o.stop && o.stop->load(std::memory_order_relaxed)) ||
+        (o.stop_after_steps >= 0 && world_.step_count() - first_step >= o.stop_after_steps)) {
+      res.interrupted = !stop;
+      stop = true;
+    }
+    if (checkpoint_every_ > 0 && world_.step_count() % checkpoint_every_ == 0 && !o.checkpoint_path.empty()) {
+      if (o.sink) o.sink->flush();
+      ck_frames_ = frames_;
+      ck_samples_ = static_cast<std::int64_t>(samples_.size());
+      ck_contacts_ = contacts_written_;
+      save_checkpoint(o.checkpoint_path);
+      last_flush = Clock::now();
+    }
+    if (o.sink && std::chrono::duration<double>(Clock::now() - last_flush).count() > scene_.flush_interval) {
+      o.sink->flush();
+      last_flush = Clock::now();
+    }
+  }
+  if (o.sink) o.sink->flush();
+  if (res.interrupted && !o.checkpoint_path.empty()) {
+    // Ctrl-C: a checkpoint here, so --resume continues from this very step
+    ck_frames_ = frames_;
+    ck_samples_ = static_cast<std::int64_t>(samples_.size());
+    ck_contacts_ = contacts_written_;
+    save_checkpoint(o.checkpoint_path);
+  }
+
+  res.arrested = arrested_;
+  res.reached_bottom = bottom_;
+  res.steps = world_.step_count();
+  res.time = world_.time();
+  res.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  res.samples = samples_;
+  res.stages = world_.stage_times();
+  res.state_hash = state_hash(world_);
+  RegimeCriteria rc = scene_.regime;
+  rc.bottom_exclusion = scene_.bed_diameter;
+  res.regime = classify(samples_, res.bed_depth, arrested_, bottom_, rc);
+  return res;
+}
+
+// ---- checkpoints ------------------------------------------------------------------------------
+
+void Experiment::save_checkpoint(const std::string& path) const {
+  BinWriter w(path, kCheckpointMagic);
+  w.str(scene_fingerprint(scene_));
+  // the particles as the World was built (radius, material by id)
+  const auto& p = world_.particles();
+  std::vector<ParticleSpec<2>> specs(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    specs[p.id[i]].radius = p.radius[i];
+    specs[p.id[i]].material = p.type[i];
+    specs[p.id[i]].x = {p.x[0][i], p.x[1][i]};
+  }
+  w.vec(specs);
+  const auto st = world_.save_state();
+  w.pod(st.step);
+  w.pod(st.time);
+  w.vec(st.id);
+  for (int d = 0; d < 2; ++d) {
+    w.vec(st.x[d]);
+    w.vec(st.v[d]);
+    w.vec(st.x_build[d]);
+  }
+  w.vec(st.w[0]);
+  w.vec(st.acc);
+  w.vec(st.nb_start);
+  w.vec(st.nb_j);
+  w.vec(st.near_wall);
+  w.vec(st.hist_xi);
+  w.vec(st.hist_psi);
+  w.vec(st.wall_xi);
+  w.vec(st.wall_psi);
+  w.pod(st.builds);
+  w.pod(st.energy_ref);
+  w.pod(st.pe_ref_height);
+  w.pod<std::uint8_t>(st.energy_ref_set);
+  // the runner
+  w.pod(intruder_);
+  w.pod(y0_);
+  w.vec(samples_);
+  w.pod(frames_);
+  w.pod(contacts_written_);
+  w.pod<std::uint8_t>(moved_);
+  w.pod<std::uint8_t>(arrested_);
+  w.pod<std::uint8_t>(bottom_);
+  w.pod(below_since_);
+  w.pod(bottom_time_);
+  w.commit();
+}
+
+Experiment Experiment::from_checkpoint(const Scene& s, const std::string& path) {
+  BinReader r(path, kCheckpointMagic);
+  if (r.str() != scene_fingerprint(s))
+    throw ParameterError(path + ": the checkpoint was written by a different scene (a physics parameter differs)");
+  auto specs = r.vec<ParticleSpec<2>>();
+  World<2, double> world(scene_world_spec(s, specs, s.bed_density(), 0.0));
+  World<2, double>::State st;
+  st.step = r.pod<std::int64_t>();
+  st.time = r.pod<double>();
+  st.id = r.vec<std::uint32_t>();
+  for (int d = 0; d < 2; ++d) {
+    st.x[d] = r.vec<double>();
+    st.v[d] = r.vec<double>();
+    st.x_build[d] = r.vec<double>();
+  }
+  st.w[0] = r.vec<double>();
+  st.acc = r.vec<ForceAcc<double>>();
+  st.nb_start = r.vec<std::uint32_t>();
+  st.nb_j = r.vec<std::uint32_t>();
+  st.near_wall = r.vec<std::uint32_t>();
+  st.hist_xi = r.vec<double>();
+  st.hist_psi = r.vec<double>();
+  st.wall_xi = r.vec<double>();
+  st.wall_psi = r.vec<double>();
+  st.builds = r.pod<std::int64_t>();
+  st.energy_ref = r.pod<double>();
+  st.pe_ref_height = r.pod<double>();
+  st.energy_ref_set = r.pod<std::uint8_t>() != 0;
+  world.load_state(st);
+  Experiment e(s, std::move(world));
+  e.intruder_ = r.pod<std::uint32_t>();
+  e.y0_ = r.pod<double>();
+  e.samples_ = r.vec<KinematicsSample>();
+  e.frames_ = r.pod<std::int64_t>();
+  e.contacts_written_ = r.pod<std::int64_t>();
+  e.moved_ = r.pod<std::uint8_t>() != 0;
+  e.arrested_ = r.pod<std::uint8_t>() != 0;
+  e.bottom_ = r.pod<std::uint8_t>() != 0;
+  e.below_since_ = r.pod<double>();
+  e.bottom_time_ = r.pod<double>();
+  e.started_ = true;
+  e.ck_frames_ = e.frames_;
+  e.ck_samples_ = static_cast<std::int64_t>(e.samples_.size());
+  e.ck_contacts_ = e.contacts_written_;
+  e.schedule();
+  return e;
+}
+
+}  // namespace qs

@@ -1,0 +1,98 @@
+#pragma once
+// The intruder experiment: release at rest on the settled bed, step, sample, stop, classify.
+//
+// Design note: the runner owns the World and the schedule; everything it produces goes to a
+// RunSink (the HDF5 writer, later the renderer), which only reads. Sampling, frames and
+// checkpoints are scheduled in whole steps, so a resumed run meets the same steps as an
+// uninterrupted one. A checkpoint holds the World's full State plus the runner's, so resuming
+// continues bitwise; output never feeds back into the physics.
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "app/bed_prep.h"
+#include "app/scene.h"
+#include "sim/frame.h"
+#include "sim/regime.h"
+#include "sim/world.h"
+
+namespace qs {
+
+class RunSink {
+ public:
+  virtual ~RunSink() = default;
+  virtual void sample(const KinematicsSample& s) = 0;
+  virtual void frame(const Frame& f) = 0;
+  /// Called at checkpoints and every output.flush_interval of wall time.
+  virtual void flush() = 0;
+};
+
+struct ExperimentResult {
+  RegimeResult regime;
+  bool arrested = false, reached_bottom = false, time_limit = false, interrupted = false;
+  std::int64_t steps = 0;
+  double time = 0;          // s simulated since release
+  double wall_seconds = 0;  // of the stepping
+  double dt = 0;
+  double z_surface = 0;  // m, free-surface height z_s at the centre
+  double release_y = 0;  // m, intruder centre at release
+  double bed_depth = 0;  // m, z_s - floor: the depth at which the intruder touches the floor
+  std::vector<KinematicsSample> samples;
+  StageTimes stages;
+  std::uint64_t state_hash = 0;  // FNV-1a over the final World state (for bitwise comparisons)
+};
+
+struct ExperimentOptions {
+  RunSink* sink = nullptr;                                                         // may be null: no output
+  std::string checkpoint_path;                                                     // empty: no checkpoints
+  const std::atomic<bool>* stop = nullptr;                                         // set by Ctrl-C: end cleanly
+  std::function<void(const std::string&)> log;                                     // lines for the user
+  std::function<void(const ExperimentResult&, const KinematicsSample&)> progress;  // at every sample
+  std::int64_t stop_after_steps = -1;  // for tests: end (as if interrupted) after this many steps
+};
+
+class Experiment {
+ public:
+  /// A fresh experiment: the bed at the scene's density, the intruder touching its surface.
+  Experiment(const Scene& s, const PreparedBed& bed);
+  /// Continues the experiment whose checkpoint is at `path` (written by a run of the same scene).
+  static Experiment from_checkpoint(const Scene& s, const std::string& path);
+
+  ExperimentResult run(const ExperimentOptions& o);
+
+  const World<2, double>& world() const { return world_; }
+  std::uint32_t intruder_id() const { return intruder_; }
+  double release_y() const { return y0_; }
+  std::int64_t frames_written() const { return frames_; }
+  std::int64_t samples_written() const { return static_cast<std::int64_t>(samples_.size()); }
+  std::int64_t sample_every() const { return sample_every_; }
+  std::int64_t frame_every() const { return frame_every_; }
+  /// Output counts at the last checkpoint (a resumed run truncates its files to these).
+  std::int64_t checkpoint_frames() const { return ck_frames_; }
+  std::int64_t checkpoint_samples() const { return ck_samples_; }
+  std::int64_t checkpoint_contacts() const { return ck_contacts_; }
+
+ private:
+  Experiment(const Scene& s, World<2, double>&& w);
+  KinematicsSample sample_now() const;
+  Frame frame_now(const KinematicsSample& k) const;
+  void save_checkpoint(const std::string& path) const;
+  void schedule();
+
+  Scene scene_;
+  World<2, double> world_;
+  std::uint32_t intruder_ = 0;
+  double y0_ = 0, R_ = 0, mass_ = 0;
+  std::int64_t sample_every_ = 1, frame_every_ = 1, checkpoint_every_ = 0;
+  // runner state (checkpointed)
+  std::vector<KinematicsSample> samples_;
+  std::int64_t frames_ = 0, contacts_written_ = 0;
+  bool moved_ = false, arrested_ = false, bottom_ = false;
+  double below_since_ = -1, bottom_time_ = -1;
+  bool started_ = false;  // the release frame and sample are written
+  std::int64_t ck_frames_ = 0, ck_samples_ = 0, ck_contacts_ = 0;
+};
+
+}  // namespace qs
