@@ -136,7 +136,10 @@ int cmd_bed(const RunOptions& o) {
   std::string source, text;
   const Scene s = resolve_scene(o, source, text);
   const auto t0 = Clock::now();
-  const PreparedBed b = prepare_bed(s, [](const std::string& m) { std::printf("%s\n", m.c_str()); });
+  const PreparedBed b = prepare_bed(s, [](const std::string& m) {
+    std::printf("%s\n", m.c_str());
+    std::fflush(stdout);
+  });
   const double R = 0.5 * s.intruder_d();
   const double y0 = intruder_release_height(b.particles, 0.5 * s.bed_width, R);
   std::printf(
@@ -178,7 +181,9 @@ int cmd_run(const RunOptions& o) {
                          " exists; refusing to overwrite it (give --overwrite, or --resume " + outdir +
                          " to continue it)");
   auto say = [&](const std::string& m) {
-    if (!o.quiet) std::printf("%s\n", m.c_str());
+    if (o.quiet) return;
+    std::printf("%s\n", m.c_str());
+    std::fflush(stdout);
   };
   if (!resume) say("quicksand " + std::string(kVersion) + ": scene '" + s.name + "' (" + source + ")");
 

@@ -387,6 +387,7 @@ Scene quick_scene() {
   s.psi = 10;
   s.settle_speed = 1e-4;
   s.settle_max_time = 1.0;
+  s.settle_density = 490;
   s.max_time = 0.3;
   s.checkpoint_interval = 0.05;
   return s;
