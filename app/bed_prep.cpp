@@ -1,5 +1,7 @@
 #include "app/bed_prep.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -83,7 +85,19 @@ PreparedBed settle_world(const Scene& s, std::vector<ParticleSpec<2>> particles,
   const auto t0 = std::chrono::steady_clock::now();
   PreparedBed b;
   b.density = density;
-  b.report = settle(w, s.settle_speed, steps_of(s.settle_check_interval, w.dt()), steps_of(s.settle_max_time, w.dt()));
+  auto last = t0;
+  const bool tty = isatty(STDOUT_FILENO);
+  const auto progress = [&](const SettleReport& r) {
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last).count() < (tty ? 0.5 : 10.0)) return;
+    last = std::chrono::steady_clock::now();
+    const double wall = std::chrono::duration<double>(last - t0).count();
+    const double eta = (s.settle_max_time - r.time) / std::max(r.time, 1e-12) * wall;
+    log(std::string(tty ? "\r" : "") + "  settling: t = " + fmt("%.4f", r.time) + " s, max speed " +
+        fmt("%.3g", r.max_speed) + " m/s, mean " + fmt("%.3g", r.mean_speed) + " m/s, " + fmt("%.3g", r.steps / wall) +
+        " steps/s, ETA <= " + fmt("%.0f", eta) + " s");
+  };
+  b.report = settle(w, s.settle_speed, steps_of(s.settle_check_interval, w.dt()), steps_of(s.settle_max_time, w.dt()),
+                    progress);
   capture(w, b);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log(std::string(b.report.settled ? "settled" : "NOT settled (settle.max_time reached)") + " in " +

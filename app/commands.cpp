@@ -16,10 +16,7 @@
 
 #include "app/bed_prep.h"
 #include "app/experiment.h"
-#if __has_include("app/export.h")
 #include "app/export.h"
-#define QS_HAVE_EXPORT 1
-#endif
 #include "app/h5md.h"
 #include "app/lammps_data.h"
 #include "app/scene.h"
@@ -334,9 +331,7 @@ int cmd_export(const FileOptions& o) {
     prefix = o.file;
     if (prefix.size() > 3 && prefix.substr(prefix.size() - 3) == ".h5") prefix.resize(prefix.size() - 3);
   }
-#ifdef QS_HAVE_EXPORT
   export_lammps_dump(o.file, prefix);
-#endif
   std::printf("wrote %s.dump and %s.contacts.dump\n", prefix.c_str(), prefix.c_str());
   return 0;
 }

@@ -1,1 +1,143 @@
-// placeholder
+#include "app/export.h"
+
+#include <array>
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <system_error>
+
+#include "app/h5md.h"
+#include "sim/core.h"
+
+namespace qs {
+
+namespace {
+
+struct FileCloser {
+  void operator()(std::FILE* f) const {
+    if (f) std::fclose(f);
+  }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+/// Creates `path` exclusively (never replacing an existing file).
+File create_exclusive(const std::string& path) {
+  File f(std::fopen(path.c_str(), "wx"));
+  if (!f) {
+    std::error_code ec;
+    if (std::filesystem::exists(path, ec))
+      throw ParameterError(path + ": output file exists; refusing to overwrite it");
+    throw ParameterError(path + ": cannot create the output file");
+  }
+  return f;
+}
+
+/// Buffered text output with the shortest round-trip formatting of doubles.
+class Out {
+ public:
+  Out(File f, std::string path) : f_(std::move(f)), path_(std::move(path)) { buf_.reserve(1 << 20); }
+  Out& operator<<(const char* s) {
+    buf_ += s;
+    return *this;
+  }
+  Out& operator<<(const std::string& s) {
+    buf_ += s;
+    return *this;
+  }
+  Out& operator<<(char c) {
+    buf_ += c;
+    return *this;
+  }
+  template <class T>
+  Out& num(T v) {
+    std::array<char, 64> b{};
+    const auto r = std::to_chars(b.data(), b.data() + b.size(), v);
+    buf_.append(b.data(), r.ptr);
+    if (buf_.size() > (1u << 20)) drain();
+    return *this;
+  }
+  void drain() {
+    if (!buf_.empty() && std::fwrite(buf_.data(), 1, buf_.size(), f_.get()) != buf_.size())
+      throw std::runtime_error(path_ + ": write failed");
+    buf_.clear();
+  }
+  void close() {
+    drain();
+    std::FILE* f = f_.release();
+    if (std::fclose(f) != 0) throw std::runtime_error(path_ + ": write failed");
+  }
+
+ private:
+  File f_;
+  std::string path_;
+  std::string buf_;
+};
+
+void box(Out& o, const RunMeta& m) {
+  o << "ITEM: BOX BOUNDS ff ff pp\n";
+  o.num(0.0) << ' ';
+  o.num(m.box_width) << '\n';
+  o.num(0.0) << ' ';
+  o.num(m.box_height) << '\n';
+  o << "-0.01 0.01\n";
+}
+
+}  // namespace
+
+void export_lammps_dump(const std::string& h5_path, const std::string& out_prefix) {
+  const std::string atoms_path = out_prefix + ".dump", contacts_path = out_prefix + ".contacts.dump";
+  std::error_code ec;
+  for (const auto& p : {atoms_path, contacts_path})
+    if (std::filesystem::exists(p, ec)) throw ParameterError(p + ": output file exists; refusing to overwrite it");
+
+  const H5mdReader r(h5_path);
+  const RunMeta m = r.meta();
+  const auto counts = r.counts();
+
+  Out atoms(create_exclusive(atoms_path), atoms_path);
+  std::unique_ptr<Out> contacts;
+  if (m.write_contacts) contacts = std::make_unique<Out>(create_exclusive(contacts_path), contacts_path);
+
+  for (std::int64_t k = 0; k < counts.frames; ++k) {
+    const Frame f = r.frame(k);
+    const std::size_t n = f.id.size();
+    atoms << "ITEM: TIMESTEP\n";
+    atoms.num(f.step) << "\nITEM: NUMBER OF ATOMS\n";
+    atoms.num(n) << '\n';
+    box(atoms, m);
+    atoms << "ITEM: ATOMS id type x y z vx vy vz radius omegaz\n";
+    const bool vel = f.vx.size() == n && f.vy.size() == n && f.w.size() == n;
+    for (std::size_t i = 0; i < n; ++i) {
+      atoms.num(static_cast<std::uint64_t>(f.id[i]) + 1) << ' ';
+      atoms.num(static_cast<int>(f.material[i]) + 1) << ' ';
+      atoms.num(f.x[i]) << ' ';
+      atoms.num(f.y[i]) << " 0 ";
+      atoms.num(vel ? f.vx[i] : 0.0) << ' ';
+      atoms.num(vel ? f.vy[i] : 0.0) << " 0 ";
+      atoms.num(f.radius[i]) << ' ';
+      atoms.num(vel ? f.w[i] : 0.0) << '\n';
+    }
+    if (contacts) {
+      Out& c = *contacts;
+      c << "ITEM: TIMESTEP\n";
+      c.num(f.step) << "\nITEM: NUMBER OF ENTRIES\n";
+      c.num(f.contacts.size()) << '\n';
+      box(c, m);
+      c << "ITEM: ENTRIES id1 id2 wall fn ft delta\n";
+      for (const auto& e : f.contacts) {
+        c.num(static_cast<std::uint64_t>(e.i) + 1) << ' ';
+        c.num(static_cast<std::uint64_t>(e.j) + 1) << ' ';
+        c << (e.wall ? "1 " : "0 ");
+        c.num(e.fn) << ' ';
+        c.num(e.ft) << ' ';
+        c.num(e.delta) << '\n';
+      }
+    }
+  }
+  atoms.close();
+  if (contacts) contacts->close();
+}
+
+}  // namespace qs

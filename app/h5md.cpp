@@ -1,1 +1,1395 @@
-// placeholder
+#include "app/h5md.h"
+
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <stdexcept>
+#include <system_error>
+
+#include "sim/core.h"
+
+namespace qs {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Errors and handles
+
+/// An HDF5 call failed; the message carries HDF5's own innermost description.
+struct H5Failure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+herr_t collect_error(unsigned n, const H5E_error2_t* e, void* data) {
+  auto* msgs = static_cast<std::vector<std::string>*>(data);
+  (void)n;
+  msgs->push_back(std::string(e->func_name ? e->func_name : "?") + ": " + (e->desc ? e->desc : "?"));
+  return 0;
+}
+
+/// The deepest message of the current HDF5 error stack (then cleared).
+std::string hdf5_message() {
+  std::vector<std::string> msgs;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, collect_error, &msgs);
+  H5Eclear2(H5E_DEFAULT);
+  if (msgs.empty()) return "unknown HDF5 error";
+  return msgs.back();
+}
+
+[[noreturn]] void fail(const std::string& what) { throw H5Failure(what + " (" + hdf5_message() + ")"); }
+
+void check(herr_t r, const std::string& what) {
+  if (r < 0) fail(what);
+}
+
+/// Turns off HDF5's automatic printing of error stacks while one of our calls runs (failures
+/// become exceptions with the message instead); restores the caller's setting.
+class QuietErrors {
+ public:
+  QuietErrors() {
+    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+  QuietErrors(const QuietErrors&) = delete;
+  QuietErrors& operator=(const QuietErrors&) = delete;
+
+ private:
+  H5E_auto2_t func_ = nullptr;
+  void* data_ = nullptr;
+};
+
+/// Owns one hid_t.
+class Handle {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Handle() = default;
+  Handle(hid_t id, Closer c) : id_(id), close_(c) {}
+  ~Handle() { reset(); }
+  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)), close_(o.close_) {}
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = std::exchange(o.id_, H5I_INVALID_HID);
+      close_ = o.close_;
+    }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  void reset() {
+    if (id_ >= 0 && close_) close_(id_);
+    id_ = H5I_INVALID_HID;
+  }
+  /// Closes, reporting a failure (reset() ignores it).
+  void close(const std::string& what) {
+    if (id_ < 0) return;
+    const herr_t r = close_ ? close_(id_) : 0;
+    id_ = H5I_INVALID_HID;
+    check(r, what);
+  }
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+  Closer close_ = nullptr;
+};
+
+Handle own(hid_t id, Handle::Closer c, const std::string& what) {
+  if (id < 0) fail(what);
+  return Handle(id, c);
+}
+
+Handle plist(hid_t cls) { return own(H5Pcreate(cls), H5Pclose, "H5Pcreate"); }
+
+/// Creation property lists for groups, datasets and the file, without object modification times:
+/// the same run gives a byte-identical file.
+Handle creation_plist(hid_t cls) {
+  Handle p = plist(cls);
+  check(H5Pset_obj_track_times(p.get(), false), "H5Pset_obj_track_times");
+  return p;
+}
+
+Handle latest_fapl() {
+  Handle fapl = plist(H5P_FILE_ACCESS);
+  check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), "H5Pset_libver_bounds");
+  return fapl;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Small HDF5 helpers
+
+/// Does the absolute path exist (every component checked, so no error for missing parents)?
+bool exists(hid_t file, const std::string& path) {
+  std::string part;
+  std::size_t pos = 1;
+  while (pos <= path.size()) {
+    const std::size_t next = std::min(path.find('/', pos), path.size());
+    part = path.substr(0, next);
+    const htri_t e = H5Lexists(file, part.c_str(), H5P_DEFAULT);
+    if (e <= 0) return false;
+    pos = next + 1;
+  }
+  return true;
+}
+
+Handle make_group(hid_t loc, const std::string& name, bool track_order = false) {
+  Handle gcpl = creation_plist(H5P_GROUP_CREATE);
+  if (track_order)
+    check(H5Pset_attr_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED),
+          "H5Pset_attr_creation_order");
+  return own(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
+             "cannot create group " + name);
+}
+
+Handle open_group(hid_t loc, const std::string& name) {
+  return own(H5Gopen2(loc, name.c_str(), H5P_DEFAULT), H5Gclose, "cannot open group " + name);
+}
+
+Handle open_dataset(hid_t loc, const std::string& name) {
+  return own(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "cannot open dataset " + name);
+}
+
+Handle string_type(std::size_t len) {
+  Handle t = own(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy");
+  check(H5Tset_size(t.get(), len + 1), "H5Tset_size");
+  check(H5Tset_strpad(t.get(), H5T_STR_NULLTERM), "H5Tset_strpad");
+  check(H5Tset_cset(t.get(), H5T_CSET_UTF8), "H5Tset_cset");
+  return t;
+}
+
+Handle scalar_space() { return own(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate"); }
+
+Handle simple_space(const std::vector<hsize_t>& dims, const std::vector<hsize_t>* maxdims = nullptr) {
+  return own(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims ? maxdims->data() : nullptr),
+             H5Sclose, "H5Screate_simple");
+}
+
+void attr_string(hid_t obj, const std::string& name, const std::string& value) {
+  Handle t = string_type(value.size());
+  Handle s = scalar_space();
+  Handle a = own(H5Acreate2(obj, name.c_str(), t.get(), s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                 "cannot create attribute '" + name + "'");
+  check(H5Awrite(a.get(), t.get(), value.c_str()), "cannot write attribute '" + name + "'");
+}
+
+/// Fixed-length strings, one buffer of n * (maxlen + 1) bytes.
+std::pair<Handle, std::vector<char>> pack_strings(const std::vector<std::string>& v) {
+  std::size_t len = 0;
+  for (const auto& s : v) len = std::max(len, s.size());
+  Handle t = string_type(len);
+  std::vector<char> buf(std::max<std::size_t>(1, v.size()) * (len + 1), '\0');
+  for (std::size_t i = 0; i < v.size(); ++i) std::memcpy(buf.data() + i * (len + 1), v[i].data(), v[i].size());
+  return {std::move(t), std::move(buf)};
+}
+
+void attr_strings(hid_t obj, const std::string& name, const std::vector<std::string>& v) {
+  auto [t, buf] = pack_strings(v);
+  Handle s = simple_space({v.size()});
+  Handle a = own(H5Acreate2(obj, name.c_str(), t.get(), s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                 "cannot create attribute '" + name + "'");
+  check(H5Awrite(a.get(), t.get(), buf.data()), "cannot write attribute '" + name + "'");
+}
+
+template <class T>
+void attr_value(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_type, const T& value) {
+  Handle s = scalar_space();
+  Handle a = own(H5Acreate2(obj, name.c_str(), file_type, s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                 "cannot create attribute '" + name + "'");
+  check(H5Awrite(a.get(), mem_type, &value), "cannot write attribute '" + name + "'");
+}
+
+void attr_ints(hid_t obj, const std::string& name, const std::vector<std::int32_t>& v) {
+  Handle s = simple_space({v.size()});
+  Handle a = own(H5Acreate2(obj, name.c_str(), H5T_STD_I32LE, s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                 "cannot create attribute '" + name + "'");
+  check(H5Awrite(a.get(), H5T_NATIVE_INT32, v.data()), "cannot write attribute '" + name + "'");
+}
+
+/// Reads a string attribute or dataset value stored with file type `ft` into strings.
+std::vector<std::string> decode_strings(hid_t ft, hssize_t n, const std::function<herr_t(hid_t, void*)>& read) {
+  std::vector<std::string> out;
+  if (H5Tget_class(ft) != H5T_STRING) throw H5Failure("not a string");
+  if (n <= 0) return out;
+  if (H5Tis_variable_str(ft) > 0) {
+    Handle mt = own(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy");
+    check(H5Tset_size(mt.get(), H5T_VARIABLE), "H5Tset_size");
+    std::vector<char*> ptrs(static_cast<std::size_t>(n), nullptr);
+    check(read(mt.get(), ptrs.data()), "cannot read strings");
+    for (char* p : ptrs) {
+      out.emplace_back(p ? p : "");
+      H5free_memory(p);
+    }
+    return out;
+  }
+  const std::size_t len = H5Tget_size(ft);
+  Handle mt = own(H5Tcopy(ft), H5Tclose, "H5Tcopy");
+  std::vector<char> buf(static_cast<std::size_t>(n) * len + 1, '\0');
+  check(read(mt.get(), buf.data()), "cannot read strings");
+  for (hssize_t i = 0; i < n; ++i) {
+    const char* p = buf.data() + static_cast<std::size_t>(i) * len;
+    out.emplace_back(p, strnlen(p, len));
+  }
+  return out;
+}
+
+std::string read_attr_string(hid_t obj, const std::string& name) {
+  Handle a = own(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose, "missing attribute '" + name + "'");
+  Handle ft = own(H5Aget_type(a.get()), H5Tclose, "H5Aget_type");
+  Handle sp = own(H5Aget_space(a.get()), H5Sclose, "H5Aget_space");
+  const hssize_t n = H5Sget_simple_extent_npoints(sp.get());
+  auto v = decode_strings(ft.get(), n, [&](hid_t mt, void* buf) { return H5Aread(a.get(), mt, buf); });
+  if (v.empty()) throw H5Failure("attribute '" + name + "' is empty");
+  return v.front();
+}
+
+std::vector<std::string> read_dataset_strings(hid_t loc, const std::string& name) {
+  Handle d = open_dataset(loc, name);
+  Handle ft = own(H5Dget_type(d.get()), H5Tclose, "H5Dget_type");
+  Handle sp = own(H5Dget_space(d.get()), H5Sclose, "H5Dget_space");
+  const hssize_t n = H5Sget_simple_extent_npoints(sp.get());
+  return decode_strings(ft.get(), n,
+                        [&](hid_t mt, void* buf) { return H5Dread(d.get(), mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf); });
+}
+
+template <class T>
+T read_attr_value(hid_t obj, const std::string& name, hid_t mem_type) {
+  Handle a = own(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose, "missing attribute '" + name + "'");
+  T v{};
+  check(H5Aread(a.get(), mem_type, &v), "cannot read attribute '" + name + "'");
+  return v;
+}
+
+/// Attribute names of `obj` in creation order (name order if creation order is not tracked).
+std::vector<std::string> attribute_names(hid_t obj) {
+  std::vector<std::string> names;
+  auto cb = [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
+    static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+    return 0;
+  };
+  hsize_t idx = 0;
+  if (H5Aiterate2(obj, H5_INDEX_CRT_ORDER, H5_ITER_INC, &idx, cb, &names) < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    names.clear();
+    idx = 0;
+    check(H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, cb, &names), "cannot list attributes");
+  }
+  return names;
+}
+
+void dataset_strings(hid_t loc, const std::string& name, const std::vector<std::string>& v) {
+  auto [t, buf] = pack_strings(v);
+  Handle s = simple_space({v.size()});
+  Handle dcpl = creation_plist(H5P_DATASET_CREATE);
+  Handle d = own(H5Dcreate2(loc, name.c_str(), t.get(), s.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose,
+                 "cannot create dataset " + name);
+  if (!v.empty()) check(H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "write " + name);
+}
+
+void dataset_string(hid_t loc, const std::string& name, const std::string& v) {
+  Handle t = string_type(v.size());
+  Handle s = scalar_space();
+  Handle dcpl = creation_plist(H5P_DATASET_CREATE);
+  Handle d = own(H5Dcreate2(loc, name.c_str(), t.get(), s.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose,
+                 "cannot create dataset " + name);
+  check(H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.c_str()), "write " + name);
+}
+
+/// A fixed-size dataset, space allocated at creation (so writing it later in SWMR mode changes no metadata).
+Handle fixed_dataset(hid_t loc, const std::string& name, hid_t file_type, const std::vector<hsize_t>& dims,
+                     const char* unit = nullptr) {
+  Handle dcpl = creation_plist(H5P_DATASET_CREATE);
+  check(H5Pset_alloc_time(dcpl.get(), H5D_ALLOC_TIME_EARLY), "H5Pset_alloc_time");
+  Handle s = simple_space(dims);
+  Handle d = own(H5Dcreate2(loc, name.c_str(), file_type, s.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose,
+                 "cannot create dataset " + name);
+  if (unit) attr_string(d.get(), "unit", unit);
+  return d;
+}
+
+std::vector<hsize_t> dataset_dims(hid_t d) {
+  Handle sp = own(H5Dget_space(d), H5Sclose, "H5Dget_space");
+  const int rank = H5Sget_simple_extent_ndims(sp.get());
+  if (rank < 0) fail("H5Sget_simple_extent_ndims");
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  if (rank > 0) check(H5Sget_simple_extent_dims(sp.get(), dims.data(), nullptr), "H5Sget_simple_extent_dims");
+  return dims;
+}
+
+/// Reads rows [row0, row0 + n) of a dataset whose other dimensions are read whole.
+void read_rows(hid_t d, hid_t mem_type, hsize_t row0, hsize_t n, void* buf) {
+  if (n == 0) return;
+  std::vector<hsize_t> dims = dataset_dims(d);
+  if (dims.empty() || row0 + n > dims[0]) throw H5Failure("rows out of range");
+  Handle fs = own(H5Dget_space(d), H5Sclose, "H5Dget_space");
+  std::vector<hsize_t> start(dims.size(), 0), count = dims;
+  start[0] = row0;
+  count[0] = n;
+  check(H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+        "H5Sselect_hyperslab");
+  Handle ms = simple_space(count);
+  check(H5Dread(d, mem_type, ms.get(), fs.get(), H5P_DEFAULT, buf), "H5Dread");
+}
+
+template <class T>
+std::vector<T> read_rows(hid_t d, hid_t mem_type, hsize_t row0, hsize_t n) {
+  std::vector<hsize_t> dims = dataset_dims(d);
+  std::size_t per_row = 1;
+  for (std::size_t i = 1; i < dims.size(); ++i) per_row *= dims[i];
+  std::vector<T> v(static_cast<std::size_t>(n) * per_row);
+  read_rows(d, mem_type, row0, n, v.data());
+  return v;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The layout
+
+constexpr const char* kFrameStep = "/particles/all/position/step";
+constexpr const char* kFrameTime = "/particles/all/position/time";
+constexpr const char* kSampleStep = "/observables/intruder/depth/step";
+constexpr const char* kSampleTime = "/observables/intruder/depth/time";
+constexpr const char* kCommitted = "/quicksand/committed";
+constexpr std::size_t kSampleBuffer = 1024;
+
+/// Reserved attribute names of /parameters (scene keys must differ).
+const std::set<std::string>& reserved_parameter_names() {
+  static const std::set<std::string> names{"code_version", "seed",           "intruder_id",     "z_surface",
+                                           "dt",           "write_contacts", "write_velocities"};
+  return names;
+}
+
+enum class Clock { frame, sample, contact };
+
+/// One extendible dataset: rows along the first (unlimited) axis, each of shape `row`.
+struct SeriesSpec {
+  std::string path;
+  hid_t file_type;
+  hid_t mem_type;
+  std::vector<hsize_t> row;
+  hsize_t chunk_rows;
+  const char* unit;  // nullptr: none
+  Clock clock;
+};
+
+hsize_t frame_chunk(std::size_t bytes_per_frame) {
+  const std::size_t target = 64 * 1024;
+  return static_cast<hsize_t>(std::clamp<std::size_t>(target / std::max<std::size_t>(1, bytes_per_frame), 1, 1024));
+}
+
+/// Every value dataset of the file (the step/time clocks are listed first), derived from the metadata.
+std::vector<SeriesSpec> series_layout(const RunMeta& m) {
+  const hsize_t n = m.n_particles;
+  std::vector<SeriesSpec> v;
+  v.push_back({kFrameStep, H5T_STD_I64LE, H5T_NATIVE_INT64, {}, 1024, nullptr, Clock::frame});
+  v.push_back({kFrameTime, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, 1024, "s", Clock::frame});
+  v.push_back({"/particles/all/position/value",
+               H5T_IEEE_F64LE,
+               H5T_NATIVE_DOUBLE,
+               {n, 2},
+               frame_chunk(n * 16),
+               "m",
+               Clock::frame});
+  if (m.write_velocities) {
+    v.push_back({"/particles/all/velocity/value",
+                 H5T_IEEE_F64LE,
+                 H5T_NATIVE_DOUBLE,
+                 {n, 2},
+                 frame_chunk(n * 16),
+                 "m s-1",
+                 Clock::frame});
+    v.push_back({"/particles/all/angular_velocity/value",
+                 H5T_IEEE_F64LE,
+                 H5T_NATIVE_DOUBLE,
+                 {n},
+                 frame_chunk(n * 8),
+                 "rad s-1",
+                 Clock::frame});
+  }
+  for (const auto& w : m.wall_names)
+    v.push_back(
+        {"/observables/walls/" + w + "/force/value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {2}, 1024, "N", Clock::frame});
+  v.push_back(
+      {"/observables/coordination_number/value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, 1024, nullptr, Clock::frame});
+  if (m.write_contacts) {
+    v.push_back({"/contacts/offset/value", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, 1024, nullptr, Clock::frame});
+    v.push_back({"/contacts/count/value", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, 1024, nullptr, Clock::frame});
+  }
+  v.push_back({kSampleStep, H5T_STD_I64LE, H5T_NATIVE_INT64, {}, 1024, nullptr, Clock::sample});
+  v.push_back({kSampleTime, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, 1024, "s", Clock::sample});
+  v.push_back({"/observables/intruder/depth/value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, 1024, "m", Clock::sample});
+  v.push_back(
+      {"/observables/intruder/velocity/value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, 1024, "m s-1", Clock::sample});
+  v.push_back({"/observables/intruder/acceleration/value",
+               H5T_IEEE_F64LE,
+               H5T_NATIVE_DOUBLE,
+               {},
+               1024,
+               "m s-2",
+               Clock::sample});
+  v.push_back({"/observables/intruder/force/value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, 1024, "N", Clock::sample});
+  v.push_back(
+      {"/observables/intruder/contacts/value", H5T_STD_I32LE, H5T_NATIVE_INT32, {}, 1024, nullptr, Clock::sample});
+  if (m.write_contacts) {
+    v.push_back({"/contacts/pair", H5T_STD_U32LE, H5T_NATIVE_UINT32, {2}, 8192, nullptr, Clock::contact});
+    v.push_back({"/contacts/wall", H5T_STD_U8LE, H5T_NATIVE_UINT8, {}, 8192, nullptr, Clock::contact});
+    v.push_back({"/contacts/fn", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, 8192, "N", Clock::contact});
+    v.push_back({"/contacts/ft", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, 8192, "N", Clock::contact});
+    v.push_back({"/contacts/delta", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, 8192, "m", Clock::contact});
+  }
+  return v;
+}
+
+/// Element groups (value's parent) that share a clock: they get hard links to its step/time.
+std::string parent_of(const std::string& path) { return path.substr(0, path.rfind('/')); }
+
+void validate_meta(const std::string& path, const RunMeta& m) {
+  auto bad = [&](const std::string& what) { throw ParameterError(path + ": " + what); };
+  if (m.n_particles == 0) bad("n_particles must be > 0");
+  if (m.n_particles > 0xffffffffu) bad("n_particles must fit in 32 bits");
+  std::set<std::string> walls;
+  for (const auto& w : m.wall_names) {
+    if (w.empty() || w == "." || w == ".." || w.find('/') != std::string::npos)
+      bad("wall name '" + w + "' is not usable as an HDF5 group name (empty, '.', '..' or containing '/')");
+    if (!walls.insert(w).second) bad("wall name '" + w + "' appears twice");
+  }
+  std::set<std::string> keys;
+  for (const auto& [k, value] : m.parameters) {
+    if (k.empty()) bad("empty parameter key");
+    if (reserved_parameter_names().count(k)) bad("parameter key '" + k + "' is reserved in /parameters");
+    if (!keys.insert(k).second) bad("parameter key '" + k + "' appears twice");
+  }
+}
+
+/// Creates every group, dataset and attribute of the layout (before SWMR starts).
+void create_layout(hid_t file, const RunMeta& m) {
+  const hsize_t n = m.n_particles;
+  {
+    Handle h5md = make_group(file, "/h5md");
+    attr_ints(h5md.get(), "version", {1, 1});
+    Handle author = make_group(h5md.get(), "author");
+    attr_string(author.get(), "name", "quicksand user");
+    Handle creator = make_group(h5md.get(), "creator");
+    attr_string(creator.get(), "name", "quicksand");
+    attr_string(creator.get(), "version", m.code_version);
+    Handle modules = make_group(h5md.get(), "modules");
+    Handle units = make_group(modules.get(), "units");
+    attr_ints(units.get(), "version", {1, 0});
+    attr_string(units.get(), "system", "SI");
+  }
+  {
+    Handle particles = make_group(file, "/particles");
+    Handle all = make_group(particles.get(), "all");
+    Handle box = make_group(all.get(), "box");
+    attr_value<std::int32_t>(box.get(), "dimension", H5T_STD_I32LE, H5T_NATIVE_INT32, 2);
+    attr_strings(box.get(), "boundary", {"none", "none"});
+    Handle edges = fixed_dataset(box.get(), "edges", H5T_IEEE_F64LE, {2}, "m");
+    const std::array<double, 2> e{m.box_width, m.box_height};
+    check(H5Dwrite(edges.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, e.data()), "write box/edges");
+    fixed_dataset(all.get(), "id", H5T_STD_U32LE, {n});
+    fixed_dataset(all.get(), "species", H5T_STD_I32LE, {n});
+    fixed_dataset(all.get(), "radius", H5T_IEEE_F64LE, {n}, "m");
+    make_group(all.get(), "position");
+    if (m.write_velocities) {
+      make_group(all.get(), "velocity");
+      make_group(all.get(), "angular_velocity");
+    }
+  }
+  {
+    Handle obs = make_group(file, "/observables");
+    Handle intruder = make_group(obs.get(), "intruder");
+    for (const char* e : {"depth", "velocity", "acceleration", "force", "contacts"}) make_group(intruder.get(), e);
+    if (!m.wall_names.empty()) {
+      Handle walls = make_group(obs.get(), "walls");
+      for (const auto& w : m.wall_names) {
+        Handle g = make_group(walls.get(), w);
+        make_group(g.get(), "force");
+      }
+    }
+    make_group(obs.get(), "coordination_number");
+  }
+  if (m.write_contacts) {
+    Handle c = make_group(file, "/contacts");
+    attr_string(c.get(), "description",
+                "quicksand ragged contact table (not H5MD): frame t is rows [offset[t], offset[t] + count[t]) of pair, "
+                "wall, fn, ft, delta; pair = (i, j) particle ids, or (i, wall index) where wall = 1; forces on i; ft "
+                "along perp(n)");
+    make_group(c.get(), "offset");
+    make_group(c.get(), "count");
+  }
+  {
+    Handle p = make_group(file, "/parameters", true);
+    for (const auto& [k, v] : m.parameters) attr_string(p.get(), k, v);
+    attr_string(p.get(), "code_version", m.code_version);
+    attr_value<std::uint64_t>(p.get(), "seed", H5T_STD_U64LE, H5T_NATIVE_UINT64, m.seed);
+    attr_value<std::uint32_t>(p.get(), "intruder_id", H5T_STD_U32LE, H5T_NATIVE_UINT32, m.intruder_id);
+    attr_value<double>(p.get(), "z_surface", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, m.z_surface);
+    attr_value<double>(p.get(), "dt", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, m.dt);
+    attr_value<std::uint8_t>(p.get(), "write_contacts", H5T_STD_U8LE, H5T_NATIVE_UINT8, m.write_contacts ? 1 : 0);
+    attr_value<std::uint8_t>(p.get(), "write_velocities", H5T_STD_U8LE, H5T_NATIVE_UINT8, m.write_velocities ? 1 : 0);
+    dataset_string(p.get(), "scene_text", m.scene_text);
+    dataset_strings(p.get(), "material_names", m.material_names);
+    dataset_strings(p.get(), "wall_names", m.wall_names);
+  }
+  {
+    Handle q = make_group(file, "/quicksand");
+    attr_value<std::int32_t>(q.get(), "format_version", H5T_STD_I32LE, H5T_NATIVE_INT32, 1);
+    attr_string(q.get(), "description",
+                "committed = {frames, samples, contacts} at the last flush; rows beyond are incomplete");
+    Handle c = fixed_dataset(q.get(), "committed", H5T_STD_I64LE, {3});
+    const std::array<std::int64_t, 3> zero{0, 0, 0};
+    check(H5Dwrite(c.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, zero.data()), "write committed");
+  }
+  // The time series, then the hard links of each element to its clock's step/time.
+  for (const auto& s : series_layout(m)) {
+    std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{s.chunk_rows};
+    for (hsize_t r : s.row) {
+      dims.push_back(r);
+      maxdims.push_back(r);
+      chunk.push_back(r);
+    }
+    Handle dcpl = creation_plist(H5P_DATASET_CREATE);
+    check(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), "H5Pset_chunk " + s.path);
+    Handle sp = simple_space(dims, &maxdims);
+    Handle d = own(H5Dcreate2(file, s.path.c_str(), s.file_type, sp.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+                   H5Dclose, "cannot create dataset " + s.path);
+    if (s.unit) attr_string(d.get(), "unit", s.unit);
+    const bool element_value = s.path.size() > 6 && s.path.compare(s.path.size() - 6, 6, "/value") == 0;
+    if (element_value && s.clock != Clock::contact) {
+      const std::string g = parent_of(s.path);
+      const std::string clock_group = parent_of(s.clock == Clock::frame ? kFrameStep : kSampleStep);
+      if (g != clock_group) {
+        const char* step = s.clock == Clock::frame ? kFrameStep : kSampleStep;
+        const char* time = s.clock == Clock::frame ? kFrameTime : kSampleTime;
+        check(H5Lcreate_hard(file, step, file, (g + "/step").c_str(), H5P_DEFAULT, H5P_DEFAULT), "link " + g);
+        check(H5Lcreate_hard(file, time, file, (g + "/time").c_str(), H5P_DEFAULT, H5P_DEFAULT), "link " + g);
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading the metadata and the counts of an open file (shared by the reader and reopen())
+
+/// Which required object is missing, or "" if the file looks like quicksand output.
+std::string missing_object(hid_t file) {
+  if (!exists(file, "/h5md")) return "/h5md (not an H5MD file)";
+  if (!exists(file, "/h5md/creator")) return "/h5md/creator";
+  {
+    Handle c = open_group(file, "/h5md/creator");
+    if (H5Aexists(c.get(), "name") <= 0) return "/h5md/creator name";
+    const std::string name = read_attr_string(c.get(), "name");
+    if (name != "quicksand") return "quicksand output (/h5md/creator name is '" + name + "')";
+  }
+  for (const char* p : {kCommitted, "/particles/all/box/edges", "/particles/all/id", "/particles/all/species",
+                        "/particles/all/radius", "/parameters", "/parameters/scene_text", "/parameters/material_names",
+                        "/parameters/wall_names", kFrameStep, kFrameTime, kSampleStep, kSampleTime})
+    if (!exists(file, p)) return p;
+  return "";
+}
+
+RunMeta read_meta(hid_t file) {
+  RunMeta m;
+  Handle p = open_group(file, "/parameters");
+  const auto& reserved = reserved_parameter_names();
+  for (const auto& name : attribute_names(p.get())) {
+    if (reserved.count(name)) continue;
+    m.parameters.emplace_back(name, read_attr_string(p.get(), name));
+  }
+  m.code_version = read_attr_string(p.get(), "code_version");
+  m.seed = read_attr_value<std::uint64_t>(p.get(), "seed", H5T_NATIVE_UINT64);
+  m.intruder_id = read_attr_value<std::uint32_t>(p.get(), "intruder_id", H5T_NATIVE_UINT32);
+  m.z_surface = read_attr_value<double>(p.get(), "z_surface", H5T_NATIVE_DOUBLE);
+  m.dt = read_attr_value<double>(p.get(), "dt", H5T_NATIVE_DOUBLE);
+  m.write_contacts = read_attr_value<std::uint8_t>(p.get(), "write_contacts", H5T_NATIVE_UINT8) != 0;
+  m.write_velocities = read_attr_value<std::uint8_t>(p.get(), "write_velocities", H5T_NATIVE_UINT8) != 0;
+  const auto scene = read_dataset_strings(p.get(), "scene_text");
+  m.scene_text = scene.empty() ? "" : scene.front();
+  m.material_names = read_dataset_strings(p.get(), "material_names");
+  m.wall_names = read_dataset_strings(p.get(), "wall_names");
+  {
+    Handle e = open_dataset(file, "/particles/all/box/edges");
+    std::array<double, 2> v{};
+    if (dataset_dims(e.get()) != std::vector<hsize_t>{2}) throw H5Failure("/particles/all/box/edges is not [2]");
+    check(H5Dread(e.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "read box/edges");
+    m.box_width = v[0];
+    m.box_height = v[1];
+  }
+  {
+    Handle id = open_dataset(file, "/particles/all/id");
+    const auto dims = dataset_dims(id.get());
+    if (dims.size() != 1) throw H5Failure("/particles/all/id is not one-dimensional");
+    m.n_particles = dims[0];
+  }
+  return m;
+}
+
+/// Committed counts, limited by what the datasets hold.
+H5mdCounts read_counts(hid_t file, const RunMeta& m, bool refresh) {
+  std::array<std::int64_t, 3> c{};
+  {
+    Handle d = open_dataset(file, kCommitted);
+    if (refresh) H5Drefresh(d.get());
+    check(H5Dread(d.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.data()), "read committed");
+  }
+  for (const auto& s : series_layout(m)) {
+    Handle d = open_dataset(file, s.path);
+    if (refresh) H5Drefresh(d.get());
+    const auto dims = dataset_dims(d.get());
+    if (dims.size() != s.row.size() + 1) throw H5Failure(s.path + " has the wrong rank");
+    const auto rows = static_cast<std::int64_t>(dims[0]);
+    std::int64_t& k = c[s.clock == Clock::frame ? 0 : s.clock == Clock::sample ? 1 : 2];
+    k = std::min(k, rows);
+  }
+  if (!m.write_contacts) c[2] = 0;
+  return {std::max<std::int64_t>(0, c[0]), std::max<std::int64_t>(0, c[1]), std::max<std::int64_t>(0, c[2])};
+}
+
+// ---------------------------------------------------------------------------------------------
+// XDMF
+
+std::string fmt_double(double v) {
+  std::array<char, 64> buf{};
+  auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), r.ptr);
+}
+
+std::string xml_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
+    }
+  }
+  return o;
+}
+
+/// The HDF5 file as the sidecar should name it: relative to the sidecar's folder.
+std::string h5_reference(const std::string& h5_path, const std::string& xdmf_path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path h5 = fs::absolute(h5_path, ec).lexically_normal();
+  if (ec) return h5_path;
+  const fs::path dir = fs::absolute(xdmf_path, ec).lexically_normal().parent_path();
+  if (ec) return h5.string();
+  const fs::path rel = h5.lexically_proximate(dir);
+  return rel.empty() ? h5.string() : rel.string();
+}
+
+void write_xdmf_text(const std::string& h5_path, const std::string& xdmf_path, std::size_t n,
+                     const std::vector<double>& times, std::size_t rows_on_disk, bool velocities) {
+  const std::string h5 = xml_escape(h5_reference(h5_path, xdmf_path));
+  const std::string N = std::to_string(n), F = std::to_string(std::max(rows_on_disk, times.size()));
+  std::string x;
+  x.reserve(512 + times.size() * (velocities ? 2200 : 1200));
+  x += "<?xml version=\"1.0\" ?>\n";
+  x += "<!-- quicksand particles: open with ParaView's \"XDMF Reader\" (not Xdmf3ReaderS). -->\n";
+  x += "<Xdmf Version=\"2.0\">\n <Domain>\n";
+  x += "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  auto slab = [&](std::size_t k, const std::string& dset, bool vec) {
+    std::string s;
+    if (vec) {
+      s += "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"" + N + " 2\" Type=\"HyperSlab\">\n";
+      s += "      <DataItem Dimensions=\"3 3\" Format=\"XML\">" + std::to_string(k) + " 0 0 1 1 1 1 " + N +
+           " 2</DataItem>\n";
+      s += "      <DataItem Dimensions=\"" + F + " " + N + " 2\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" +
+           h5 + ":" + dset + "</DataItem>\n";
+    } else {
+      s += "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"" + N + "\" Type=\"HyperSlab\">\n";
+      s += "      <DataItem Dimensions=\"3 2\" Format=\"XML\">" + std::to_string(k) + " 0 1 1 1 " + N + "</DataItem>\n";
+      s += "      <DataItem Dimensions=\"" + F + " " + N + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" +
+           h5 + ":" + dset + "</DataItem>\n";
+    }
+    s += "     </DataItem>\n";
+    return s;
+  };
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    x += "   <Grid Name=\"frame" + std::to_string(k) + "\" GridType=\"Uniform\">\n";
+    x += "    <Time Value=\"" + fmt_double(times[k]) + "\"/>\n";
+    x += "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + N + "\" NodesPerElement=\"1\"/>\n";
+    x += "    <Geometry GeometryType=\"XY\">\n" + slab(k, "/particles/all/position/value", true) + "    </Geometry>\n";
+    if (velocities) {
+      x += "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n" +
+           slab(k, "/particles/all/velocity/value", true) + "    </Attribute>\n";
+      x += "    <Attribute Name=\"angular_velocity\" AttributeType=\"Scalar\" Center=\"Node\">\n" +
+           slab(k, "/particles/all/angular_velocity/value", false) + "    </Attribute>\n";
+    }
+    x += "    <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n     <DataItem Dimensions=\"" + N +
+         "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5 + ":/particles/all/radius</DataItem>\n" +
+         "    </Attribute>\n";
+    x += "    <Attribute Name=\"species\" AttributeType=\"Scalar\" Center=\"Node\">\n     <DataItem Dimensions=\"" + N +
+         "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" + h5 + ":/particles/all/species</DataItem>\n" +
+         "    </Attribute>\n";
+    x += "    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n     <DataItem Dimensions=\"" + N +
+         "\" NumberType=\"UInt\" Precision=\"4\" Format=\"HDF\">" + h5 + ":/particles/all/id</DataItem>\n" +
+         "    </Attribute>\n";
+    x += "   </Grid>\n";
+  }
+  x += "  </Grid>\n </Domain>\n</Xdmf>\n";
+
+  const std::string tmp = xdmf_path + ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << x;
+    out.close();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(xdmf_path + ": cannot write the XDMF sidecar (" + tmp + ")");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, xdmf_path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(xdmf_path + ": cannot rename the XDMF sidecar into place: " + ec.message());
+  }
+}
+
+std::string xdmf_path_for(const std::string& h5_path) {
+  const std::string ext = ".h5";
+  if (h5_path.size() > ext.size() && h5_path.compare(h5_path.size() - ext.size(), ext.size(), ext) == 0)
+    return h5_path.substr(0, h5_path.size() - ext.size()) + ".xdmf";
+  return h5_path + ".xdmf";
+}
+
+/// Opens an existing file read-write, clearing the "open for writing" mark a killed writer leaves.
+hid_t open_rdwr_clearing(const std::string& path) {
+  Handle fapl = latest_fapl();
+  hbool_t clear = true;
+  if (H5Pset(fapl.get(), "clear_status_flags", &clear) < 0) H5Eclear2(H5E_DEFAULT);  // private (h5clear's) property
+  return H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get());
+}
+
+/// One open extendible dataset and its number of rows.
+struct Series {
+  SeriesSpec spec;
+  Handle d;
+  hsize_t rows = 0;
+
+  void append(const void* buf, hsize_t n) {
+    if (n == 0) return;
+    std::vector<hsize_t> dims{rows + n}, start{rows}, count{n};
+    for (hsize_t r : spec.row) {
+      dims.push_back(r);
+      start.push_back(0);
+      count.push_back(r);
+    }
+    check(H5Dset_extent(d.get(), dims.data()), "extend " + spec.path);
+    Handle fs = own(H5Dget_space(d.get()), H5Sclose, "H5Dget_space");
+    check(H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+          "H5Sselect_hyperslab");
+    Handle ms = simple_space(count);
+    check(H5Dwrite(d.get(), spec.mem_type, ms.get(), fs.get(), H5P_DEFAULT, buf), "write " + spec.path);
+    rows += n;
+  }
+  void truncate(hsize_t n) {
+    std::vector<hsize_t> dims{n};
+    for (hsize_t r : spec.row) dims.push_back(r);
+    check(H5Dset_extent(d.get(), dims.data()), "truncate " + spec.path);
+    rows = n;
+  }
+};
+
+}  // namespace
+
+// =============================================================================================
+// H5mdWriter
+
+struct H5mdWriter::Impl {
+  std::string path;
+  RunMeta meta;
+  Handle file;
+  std::vector<Series> series;  // series_layout(meta) order
+  Series *f_step = nullptr, *f_time = nullptr, *pos = nullptr, *vel = nullptr, *angvel = nullptr, *coord = nullptr,
+         *c_offset = nullptr, *c_count = nullptr;
+  std::vector<Series*> walls;
+  Series *s_step = nullptr, *s_time = nullptr, *s_depth = nullptr, *s_vel = nullptr, *s_acc = nullptr,
+         *s_force = nullptr, *s_contacts = nullptr;
+  Series *c_pair = nullptr, *c_wall = nullptr, *c_fn = nullptr, *c_ft = nullptr, *c_delta = nullptr;
+  Handle id, species, radius, committed;
+  std::vector<std::uint32_t> ids;  // of the first frame
+  std::vector<double> times;       // of every frame (for the XDMF sidecar)
+  std::int64_t frames = 0, contacts = 0, samples_written = 0;
+  std::vector<KinematicsSample> pending;  // samples not written yet
+  bool closed = false;
+
+  /// Opens every dataset (file already in SWMR write mode) and sets the row counts to `c`.
+  void open_all(const H5mdCounts& c) {
+    series.clear();
+    walls.clear();
+    for (auto& s : series_layout(meta)) {
+      Series x{s, open_dataset(file.get(), s.path), 0};
+      x.rows = static_cast<hsize_t>(s.clock == Clock::frame    ? c.frames
+                                    : s.clock == Clock::sample ? c.samples
+                                                               : c.contacts);
+      series.push_back(std::move(x));
+    }
+    auto find = [&](const std::string& p) -> Series* {
+      for (auto& s : series)
+        if (s.spec.path == p) return &s;
+      return nullptr;
+    };
+    f_step = find(kFrameStep);
+    f_time = find(kFrameTime);
+    pos = find("/particles/all/position/value");
+    vel = find("/particles/all/velocity/value");
+    angvel = find("/particles/all/angular_velocity/value");
+    for (const auto& w : meta.wall_names) walls.push_back(find("/observables/walls/" + w + "/force/value"));
+    coord = find("/observables/coordination_number/value");
+    c_offset = find("/contacts/offset/value");
+    c_count = find("/contacts/count/value");
+    s_step = find(kSampleStep);
+    s_time = find(kSampleTime);
+    s_depth = find("/observables/intruder/depth/value");
+    s_vel = find("/observables/intruder/velocity/value");
+    s_acc = find("/observables/intruder/acceleration/value");
+    s_force = find("/observables/intruder/force/value");
+    s_contacts = find("/observables/intruder/contacts/value");
+    c_pair = find("/contacts/pair");
+    c_wall = find("/contacts/wall");
+    c_fn = find("/contacts/fn");
+    c_ft = find("/contacts/ft");
+    c_delta = find("/contacts/delta");
+    id = open_dataset(file.get(), "/particles/all/id");
+    species = open_dataset(file.get(), "/particles/all/species");
+    radius = open_dataset(file.get(), "/particles/all/radius");
+    committed = open_dataset(file.get(), kCommitted);
+    frames = c.frames;
+    samples_written = c.samples;
+    contacts = c.contacts;
+  }
+
+  void write_pending() {
+    if (pending.empty()) return;
+    const std::size_t n = pending.size();
+    std::vector<std::int64_t> step(n);
+    std::vector<double> time(n), depth(n), v(n), a(n), f(n);
+    std::vector<std::int32_t> nc(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& s = pending[i];
+      step[i] = s.step;
+      time[i] = s.time;
+      depth[i] = s.depth;
+      v[i] = s.velocity;
+      a[i] = s.acceleration;
+      f[i] = s.force;
+      nc[i] = s.contacts;
+    }
+    s_depth->append(depth.data(), n);
+    s_vel->append(v.data(), n);
+    s_acc->append(a.data(), n);
+    s_force->append(f.data(), n);
+    s_contacts->append(nc.data(), n);
+    s_step->append(step.data(), n);
+    s_time->append(time.data(), n);
+    samples_written += static_cast<std::int64_t>(n);
+    pending.clear();
+  }
+
+  void flush() {
+    write_pending();
+    for (auto& s : series) check(H5Dflush(s.d.get()), "flush " + s.spec.path);
+    for (hid_t d : {id.get(), species.get(), radius.get()}) check(H5Dflush(d), "flush particle data");
+    // Only now that every row is in the file do the counts say so.
+    const std::array<std::int64_t, 3> c{frames, samples_written, contacts};
+    check(H5Dwrite(committed.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.data()), "write committed");
+    check(H5Dflush(committed.get()), "flush committed");
+    check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "H5Fflush");
+    write_xdmf_text(path, xdmf_path_for(path), meta.n_particles, times, static_cast<std::size_t>(frames),
+                    meta.write_velocities);
+  }
+
+  /// Drops every handle without flushing.
+  void release() {
+    series.clear();
+    for (Handle* h : {&id, &species, &radius, &committed, &file}) h->reset();
+    closed = true;
+  }
+
+  void close() {
+    if (closed) return;
+    flush();
+    series.clear();
+    id.close("close id");
+    species.close("close species");
+    radius.close("close radius");
+    committed.close("close committed");
+    file.close("close the file");
+    closed = true;
+  }
+};
+
+H5mdWriter::H5mdWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+H5mdWriter::H5mdWriter(H5mdWriter&&) noexcept = default;
+H5mdWriter& H5mdWriter::operator=(H5mdWriter&& o) noexcept {
+  if (this != &o) {
+    try {
+      if (impl_) impl_->close();
+    } catch (...) {
+    }
+    impl_ = std::move(o.impl_);
+  }
+  return *this;
+}
+H5mdWriter::~H5mdWriter() {
+  if (!impl_) return;
+  QuietErrors q;
+  try {
+    impl_->close();
+  } catch (...) {
+  }
+}
+
+H5mdWriter::Impl& H5mdWriter::impl() const {
+  if (!impl_) throw std::logic_error("H5mdWriter: used after move");
+  if (impl_->closed) throw std::logic_error("H5mdWriter: " + impl_->path + " is closed");
+  return *impl_;
+}
+
+namespace {
+template <class F>
+auto with_path(const std::string& path, F&& f) -> decltype(f()) {
+  QuietErrors q;
+  try {
+    return f();
+  } catch (const H5Failure& e) {
+    throw std::runtime_error(path + ": HDF5: " + e.what());
+  }
+}
+}  // namespace
+
+H5mdWriter H5mdWriter::create(const std::string& path, const RunMeta& meta) {
+  validate_meta(path, meta);
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) || ec)
+    throw ParameterError(path + ": output file exists; refusing to overwrite it");
+  return with_path(path, [&] {
+    auto impl = std::make_unique<Impl>();
+    impl->path = path;
+    impl->meta = meta;
+    Handle fapl = latest_fapl();
+    Handle fcpl = creation_plist(H5P_FILE_CREATE);
+    const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get());
+    if (f < 0) {
+      const std::string msg = hdf5_message();
+      if (std::filesystem::exists(path, ec))
+        throw ParameterError(path + ": output file exists; refusing to overwrite it");
+      throw ParameterError(path + ": cannot create the output file (" + msg + ")");
+    }
+    impl->file = Handle(f, H5Fclose);
+    try {
+      create_layout(f, meta);
+      check(H5Fstart_swmr_write(f), "H5Fstart_swmr_write");
+      impl->open_all({});
+    } catch (...) {
+      impl->release();
+      std::filesystem::remove(path, ec);
+      throw;
+    }
+    return H5mdWriter(std::move(impl));
+  });
+}
+
+H5mdWriter H5mdWriter::reopen(const std::string& path, const Counts& keep) {
+  QuietErrors q;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw ParameterError(path + ": cannot resume: no such file");
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  const hid_t f = open_rdwr_clearing(path);
+  if (f < 0) throw ParameterError(path + ": cannot open for resuming (" + hdf5_message() + ")");
+  impl->file = Handle(f, H5Fclose);
+  try {
+    const std::string missing = missing_object(f);
+    if (!missing.empty()) throw ParameterError(path + ": not a quicksand output file: missing " + missing);
+    impl->meta = read_meta(f);
+    const H5mdCounts have = read_counts(f, impl->meta, false);
+    auto bad = [&](const std::string& what) { throw ParameterError(path + ": cannot resume: " + what); };
+    if (keep.frames < 0 || keep.samples < 0 || keep.contacts < 0) bad("negative counts to keep");
+    if (keep.frames > have.frames || keep.samples > have.samples || keep.contacts > have.contacts)
+      bad("asked to keep " + std::to_string(keep.frames) + " frames, " + std::to_string(keep.samples) + " samples, " +
+          std::to_string(keep.contacts) + " contacts; the file has " + std::to_string(have.frames) + ", " +
+          std::to_string(have.samples) + ", " + std::to_string(have.contacts) + " (as of its last flush)");
+    if (impl->meta.write_contacts) {
+      std::int64_t expect = have.contacts;
+      if (keep.frames < have.frames) {
+        Handle off = open_dataset(f, "/contacts/offset/value");
+        expect = read_rows<std::int64_t>(off.get(), H5T_NATIVE_INT64, static_cast<hsize_t>(keep.frames), 1).at(0);
+      }
+      if (keep.contacts != expect)
+        bad("frame " + std::to_string(keep.frames) + " starts at contact " + std::to_string(expect) + ", not " +
+            std::to_string(keep.contacts));
+    } else if (keep.contacts != 0) {
+      bad("the file has no contacts");
+    }
+    // Truncate everything to `keep`, record it, then write on in SWMR mode.
+    for (const auto& s : series_layout(impl->meta)) {
+      Series x{s, open_dataset(f, s.path), 0};
+      x.truncate(static_cast<hsize_t>(s.clock == Clock::frame    ? keep.frames
+                                      : s.clock == Clock::sample ? keep.samples
+                                                                 : keep.contacts));
+    }
+    {
+      Handle c = open_dataset(f, kCommitted);
+      const std::array<std::int64_t, 3> v{keep.frames, keep.samples, keep.contacts};
+      check(H5Dwrite(c.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write committed");
+    }
+    check(H5Fflush(f, H5F_SCOPE_GLOBAL), "H5Fflush");
+    check(H5Fstart_swmr_write(f), "H5Fstart_swmr_write");
+    impl->open_all(keep);
+    impl->times = read_rows<double>(impl->f_time->d.get(), H5T_NATIVE_DOUBLE, 0, static_cast<hsize_t>(keep.frames));
+    if (keep.frames > 0)
+      impl->ids = read_rows<std::uint32_t>(impl->id.get(), H5T_NATIVE_UINT32, 0, impl->meta.n_particles);
+    impl->flush();
+  } catch (const H5Failure& e) {
+    throw std::runtime_error(path + ": HDF5: " + e.what());
+  }
+  return H5mdWriter(std::move(impl));
+}
+
+void H5mdWriter::write_result(const std::string& path, const std::vector<std::pair<std::string, std::string>>& attrs) {
+  QuietErrors q;
+  Handle fapl = latest_fapl();
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get());
+  if (f < 0) throw ParameterError(path + ": cannot open to write the result (" + hdf5_message() + ")");
+  Handle file(f, H5Fclose);
+  try {
+    if (!exists(f, "/h5md")) throw ParameterError(path + ": not an H5MD file: missing /h5md");
+    Handle g = exists(f, "/result") ? open_group(f, "/result") : make_group(f, "/result", true);
+    for (const auto& [k, v] : attrs) {
+      if (k.empty()) throw ParameterError(path + ": empty result key");
+      if (H5Aexists(g.get(), k.c_str()) > 0) check(H5Adelete(g.get(), k.c_str()), "replace result '" + k + "'");
+      attr_string(g.get(), k, v);
+    }
+    g.close("close /result");
+    file.close("close the file");
+  } catch (const H5Failure& e) {
+    throw std::runtime_error(path + ": HDF5: " + e.what());
+  }
+}
+
+void H5mdWriter::write_frame(const Frame& fr) {
+  Impl& m = impl();
+  const std::size_t n = m.meta.n_particles;
+  auto bad = [&](const std::string& what) {
+    throw ParameterError(m.path + ": frame at step " + std::to_string(fr.step) + ": " + what);
+  };
+  if (fr.id.size() != n) bad("has " + std::to_string(fr.id.size()) + " particles, the file has " + std::to_string(n));
+  if (fr.material.size() != n || fr.radius.size() != n || fr.x.size() != n || fr.y.size() != n)
+    bad("material, radius, x, y must each have one entry per particle");
+  if (m.meta.write_velocities && (fr.vx.size() != n || fr.vy.size() != n || fr.w.size() != n))
+    bad("vx, vy, w must each have one entry per particle");
+  for (std::size_t i = 1; i < n; ++i)
+    if (!(fr.id[i - 1] < fr.id[i])) bad("particles are not ordered by id (at index " + std::to_string(i) + ")");
+  if (!m.ids.empty() && fr.id != m.ids) bad("particle ids differ from the first frame's");
+  const std::size_t nw = m.meta.wall_names.size();
+  if (fr.wall_fx.size() != nw || fr.wall_fy.size() != nw)
+    bad("wall_fx, wall_fy must have one entry per wall (" + std::to_string(nw) + ")");
+  std::int64_t pp = 0;
+  for (const auto& c : fr.contacts) {
+    if (c.wall && c.j >= nw) bad("wall contact with wall index " + std::to_string(c.j) + " out of range");
+    if (!c.wall) ++pp;
+  }
+
+  with_path(m.path, [&] {
+    if (m.ids.empty()) {
+      std::vector<std::int32_t> sp(fr.material.begin(), fr.material.end());
+      check(H5Dwrite(m.id.get(), H5T_NATIVE_UINT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, fr.id.data()), "write id");
+      check(H5Dwrite(m.species.get(), H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, sp.data()), "write species");
+      check(H5Dwrite(m.radius.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, fr.radius.data()),
+            "write radius");
+      m.ids = fr.id;
+    }
+    std::vector<double> buf(2 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      buf[2 * i] = fr.x[i];
+      buf[2 * i + 1] = fr.y[i];
+    }
+    m.pos->append(buf.data(), 1);
+    if (m.meta.write_velocities) {
+      for (std::size_t i = 0; i < n; ++i) {
+        buf[2 * i] = fr.vx[i];
+        buf[2 * i + 1] = fr.vy[i];
+      }
+      m.vel->append(buf.data(), 1);
+      m.angvel->append(fr.w.data(), 1);
+    }
+    for (std::size_t w = 0; w < nw; ++w) {
+      const std::array<double, 2> f{fr.wall_fx[w], fr.wall_fy[w]};
+      m.walls[w]->append(f.data(), 1);
+    }
+    const double z = 2.0 * static_cast<double>(pp) / static_cast<double>(n);
+    m.coord->append(&z, 1);
+    if (m.meta.write_contacts) {
+      const std::size_t nc = fr.contacts.size();
+      std::vector<std::uint32_t> pair(2 * nc);
+      std::vector<std::uint8_t> wall(nc);
+      std::vector<double> fn(nc), ft(nc), delta(nc);
+      for (std::size_t c = 0; c < nc; ++c) {
+        const auto& k = fr.contacts[c];
+        pair[2 * c] = k.i;
+        pair[2 * c + 1] = k.j;
+        wall[c] = k.wall ? 1 : 0;
+        fn[c] = k.fn;
+        ft[c] = k.ft;
+        delta[c] = k.delta;
+      }
+      m.c_pair->append(pair.data(), nc);
+      m.c_wall->append(wall.data(), nc);
+      m.c_fn->append(fn.data(), nc);
+      m.c_ft->append(ft.data(), nc);
+      m.c_delta->append(delta.data(), nc);
+      const std::int64_t off = m.contacts, cnt = static_cast<std::int64_t>(nc);
+      m.c_offset->append(&off, 1);
+      m.c_count->append(&cnt, 1);
+      m.contacts += cnt;
+    }
+    m.f_step->append(&fr.step, 1);
+    m.f_time->append(&fr.time, 1);
+    m.times.push_back(fr.time);
+    ++m.frames;
+  });
+}
+
+void H5mdWriter::write_sample(const KinematicsSample& s) {
+  Impl& m = impl();
+  m.pending.push_back(s);
+  if (m.pending.size() >= kSampleBuffer) with_path(m.path, [&] { m.write_pending(); });
+}
+
+void H5mdWriter::flush() {
+  Impl& m = impl();
+  with_path(m.path, [&] { m.flush(); });
+}
+
+void H5mdWriter::close() {
+  if (!impl_ || impl_->closed) return;
+  with_path(impl_->path, [&] { impl_->close(); });
+}
+
+H5mdWriter::Counts H5mdWriter::counts() const {
+  const Impl& m = impl();
+  return {m.frames, m.samples_written + static_cast<std::int64_t>(m.pending.size()), m.contacts};
+}
+
+const std::string& H5mdWriter::path() const {
+  if (!impl_) throw std::logic_error("H5mdWriter: used after move");
+  return impl_->path;
+}
+
+std::string H5mdWriter::xdmf_path() const { return xdmf_path_for(path()); }
+
+// =============================================================================================
+// H5mdReader
+
+struct H5mdReader::Impl {
+  std::string path;
+  Handle file;
+  bool swmr = false;
+  RunMeta meta;
+
+  [[noreturn]] void unreadable(const std::string& what) const { throw ParameterError(path + ": " + what); }
+
+  Handle dataset(const std::string& name) const {
+    Handle d = open_dataset(file.get(), name);
+    if (swmr) H5Drefresh(d.get());
+    return d;
+  }
+
+  template <class F>
+  auto guard(F&& f) const -> decltype(f()) {
+    QuietErrors q;
+    try {
+      return f();
+    } catch (const H5Failure& e) {
+      unreadable(std::string("cannot read the quicksand output: ") + e.what());
+    }
+  }
+};
+
+H5mdReader::H5mdReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  QuietErrors q;
+  Impl& m = *impl_;
+  m.path = path;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) m.unreadable("no such file");
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    m.unreadable("not an HDF5 file");
+  }
+  Handle fapl = latest_fapl();
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl.get());
+  m.swmr = f >= 0;
+  if (f < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  }
+  if (f < 0) m.unreadable("cannot open the HDF5 file (" + hdf5_message() + ")");
+  m.file = Handle(f, H5Fclose);
+  m.guard([&] {
+    const std::string missing = missing_object(f);
+    if (!missing.empty()) m.unreadable("not a quicksand output file: missing " + missing);
+    m.meta = read_meta(f);
+    return 0;
+  });
+}
+
+H5mdReader::H5mdReader(H5mdReader&&) noexcept = default;
+H5mdReader& H5mdReader::operator=(H5mdReader&&) noexcept = default;
+H5mdReader::~H5mdReader() = default;
+
+RunMeta H5mdReader::meta() const { return impl_->meta; }
+const std::string& H5mdReader::path() const { return impl_->path; }
+
+H5mdReader::Counts H5mdReader::counts() const {
+  return impl_->guard([&] { return read_counts(impl_->file.get(), impl_->meta, impl_->swmr); });
+}
+
+std::vector<std::int64_t> H5mdReader::frame_steps() const {
+  const auto c = counts();
+  return impl_->guard([&] {
+    Handle d = impl_->dataset(kFrameStep);
+    return read_rows<std::int64_t>(d.get(), H5T_NATIVE_INT64, 0, static_cast<hsize_t>(c.frames));
+  });
+}
+
+std::vector<double> H5mdReader::frame_times() const {
+  const auto c = counts();
+  return impl_->guard([&] {
+    Handle d = impl_->dataset(kFrameTime);
+    return read_rows<double>(d.get(), H5T_NATIVE_DOUBLE, 0, static_cast<hsize_t>(c.frames));
+  });
+}
+
+Frame H5mdReader::frame(std::int64_t k) const {
+  const Impl& m = *impl_;
+  const auto c = counts();
+  if (k < 0 || k >= c.frames)
+    m.unreadable("frame " + std::to_string(k) + " out of range (the file has " + std::to_string(c.frames) + ")");
+  return m.guard([&] {
+    const auto row = static_cast<hsize_t>(k);
+    const std::size_t n = m.meta.n_particles;
+    Frame f;
+    f.step = read_rows<std::int64_t>(m.dataset(kFrameStep).get(), H5T_NATIVE_INT64, row, 1).at(0);
+    f.time = read_rows<double>(m.dataset(kFrameTime).get(), H5T_NATIVE_DOUBLE, row, 1).at(0);
+    f.id = read_rows<std::uint32_t>(m.dataset("/particles/all/id").get(), H5T_NATIVE_UINT32, 0, n);
+    const auto sp = read_rows<std::int32_t>(m.dataset("/particles/all/species").get(), H5T_NATIVE_INT32, 0, n);
+    f.material.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (sp[i] < 0 || sp[i] > 255) m.unreadable("species " + std::to_string(sp[i]) + " out of range");
+      f.material[i] = static_cast<std::uint8_t>(sp[i]);
+    }
+    f.radius = read_rows<double>(m.dataset("/particles/all/radius").get(), H5T_NATIVE_DOUBLE, 0, n);
+    auto xy = read_rows<double>(m.dataset("/particles/all/position/value").get(), H5T_NATIVE_DOUBLE, row, 1);
+    f.x.resize(n);
+    f.y.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      f.x[i] = xy[2 * i];
+      f.y[i] = xy[2 * i + 1];
+    }
+    if (m.meta.write_velocities) {
+      xy = read_rows<double>(m.dataset("/particles/all/velocity/value").get(), H5T_NATIVE_DOUBLE, row, 1);
+      f.vx.resize(n);
+      f.vy.resize(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        f.vx[i] = xy[2 * i];
+        f.vy[i] = xy[2 * i + 1];
+      }
+      f.w = read_rows<double>(m.dataset("/particles/all/angular_velocity/value").get(), H5T_NATIVE_DOUBLE, row, 1);
+    }
+    for (const auto& w : m.meta.wall_names) {
+      const auto v =
+          read_rows<double>(m.dataset("/observables/walls/" + w + "/force/value").get(), H5T_NATIVE_DOUBLE, row, 1);
+      f.wall_fx.push_back(v.at(0));
+      f.wall_fy.push_back(v.at(1));
+    }
+    if (m.meta.write_contacts) {
+      const auto off = read_rows<std::int64_t>(m.dataset("/contacts/offset/value").get(), H5T_NATIVE_INT64, row, 1)[0];
+      const auto cnt = read_rows<std::int64_t>(m.dataset("/contacts/count/value").get(), H5T_NATIVE_INT64, row, 1)[0];
+      if (off < 0 || cnt < 0 || off + cnt > c.contacts)
+        m.unreadable("frame " + std::to_string(k) + ": contact rows [" + std::to_string(off) + ", " +
+                     std::to_string(off + cnt) + ") beyond the " + std::to_string(c.contacts) + " contacts");
+      const auto r0 = static_cast<hsize_t>(off), nc = static_cast<hsize_t>(cnt);
+      const auto pair = read_rows<std::uint32_t>(m.dataset("/contacts/pair").get(), H5T_NATIVE_UINT32, r0, nc);
+      const auto wall = read_rows<std::uint8_t>(m.dataset("/contacts/wall").get(), H5T_NATIVE_UINT8, r0, nc);
+      const auto fn = read_rows<double>(m.dataset("/contacts/fn").get(), H5T_NATIVE_DOUBLE, r0, nc);
+      const auto ft = read_rows<double>(m.dataset("/contacts/ft").get(), H5T_NATIVE_DOUBLE, r0, nc);
+      const auto delta = read_rows<double>(m.dataset("/contacts/delta").get(), H5T_NATIVE_DOUBLE, r0, nc);
+      f.contacts.resize(nc);
+      for (std::size_t i = 0; i < nc; ++i)
+        f.contacts[i] = FrameContact{pair[2 * i], pair[2 * i + 1], wall[i] != 0, fn[i], ft[i], delta[i]};
+    }
+    return f;
+  });
+}
+
+std::vector<KinematicsSample> H5mdReader::samples() const {
+  const Impl& m = *impl_;
+  const auto c = counts();
+  return m.guard([&] {
+    const auto n = static_cast<hsize_t>(c.samples);
+    const auto step = read_rows<std::int64_t>(m.dataset(kSampleStep).get(), H5T_NATIVE_INT64, 0, n);
+    const auto time = read_rows<double>(m.dataset(kSampleTime).get(), H5T_NATIVE_DOUBLE, 0, n);
+    const auto depth = read_rows<double>(m.dataset("/observables/intruder/depth/value").get(), H5T_NATIVE_DOUBLE, 0, n);
+    const auto v = read_rows<double>(m.dataset("/observables/intruder/velocity/value").get(), H5T_NATIVE_DOUBLE, 0, n);
+    const auto a =
+        read_rows<double>(m.dataset("/observables/intruder/acceleration/value").get(), H5T_NATIVE_DOUBLE, 0, n);
+    const auto f = read_rows<double>(m.dataset("/observables/intruder/force/value").get(), H5T_NATIVE_DOUBLE, 0, n);
+    const auto nc =
+        read_rows<std::int32_t>(m.dataset("/observables/intruder/contacts/value").get(), H5T_NATIVE_INT32, 0, n);
+    std::vector<KinematicsSample> out(n);
+    for (std::size_t i = 0; i < n; ++i) out[i] = {step[i], time[i], depth[i], v[i], a[i], f[i], nc[i]};
+    return out;
+  });
+}
+
+std::vector<std::pair<std::string, std::string>> H5mdReader::result() const {
+  const Impl& m = *impl_;
+  return m.guard([&] {
+    std::vector<std::pair<std::string, std::string>> out;
+    if (!exists(m.file.get(), "/result")) return out;
+    Handle g = open_group(m.file.get(), "/result");
+    for (const auto& name : attribute_names(g.get())) out.emplace_back(name, read_attr_string(g.get(), name));
+    return out;
+  });
+}
+
+// =============================================================================================
+
+void write_xdmf(const std::string& h5_path, const std::string& xdmf_path) {
+  H5mdReader r(h5_path);
+  const RunMeta m = r.meta();
+  const std::vector<double> times = r.frame_times();
+  // The HDF5 dimensions the sidecar declares are the dataset's own (a killed run may hold rows
+  // beyond its last flush); the grids are the flushed frames.
+  const auto rows = r.impl_->guard([&] {
+    Handle d = r.impl_->dataset("/particles/all/position/value");
+    return static_cast<std::size_t>(dataset_dims(d.get()).at(0));
+  });
+  QuietErrors q;
+  write_xdmf_text(h5_path, xdmf_path, m.n_particles, times, rows, m.write_velocities);
+}
+
+}  // namespace qs

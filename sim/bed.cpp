@@ -57,7 +57,8 @@ std::vector<WallSpec<2>> box_walls(double width, double floor, int material) {
 
 namespace qs {
 
-SettleReport settle(World<2, double>& w, double speed, std::int64_t check_steps, std::int64_t max_steps) {
+SettleReport settle(World<2, double>& w, double speed, std::int64_t check_steps, std::int64_t max_steps,
+                    const std::function<void(const SettleReport&)>& progress) {
   SettleReport rep;
   const auto t0 = w.time();
   const std::int64_t s0 = w.step_count();
@@ -77,6 +78,11 @@ SettleReport settle(World<2, double>& w, double speed, std::int64_t check_steps,
     const std::int64_t n = std::min(check_steps, max_steps - (w.step_count() - s0));
     w.run(n);
     speeds();
+    if (progress) {
+      rep.time = w.time() - t0;
+      rep.steps = w.step_count() - s0;
+      progress(rep);
+    }
   } while (rep.max_speed >= speed && w.step_count() - s0 < max_steps);
   rep.settled = rep.max_speed < speed;
   rep.time = w.time() - t0;

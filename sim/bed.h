@@ -6,6 +6,7 @@
 // [d (1 - spread), d (1 + spread)]. Everything derives from the seed (random.h).
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "sim/world.h"
@@ -45,7 +46,9 @@ struct SettleReport {
 /// Steps `w` (whose config carries the background damping) until every particle is slower than
 /// `speed`, checked every `check_steps` steps (at least one interval is run), or `max_steps` are done; then sets every
 /// velocity to zero (the bed is at rest by the criterion; the contact history is kept).
-SettleReport settle(World<2, double>& w, double speed, std::int64_t check_steps, std::int64_t max_steps);
+/// `progress`, if given, is called after every check with the report so far.
+SettleReport settle(World<2, double>& w, double speed, std::int64_t check_steps, std::int64_t max_steps,
+                    const std::function<void(const SettleReport&)>& progress = {});
 
 /// Free-surface height at the centre as the intruder sees it: the height z_s of the intruder's
 /// lowest point when it is lowered at x = x_c until it touches the first bed particle, i.e.

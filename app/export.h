@@ -1,0 +1,37 @@
+#pragma once
+// Export of a quicksand HDF5 file (app/h5md.h) to LAMMPS text dumps, for OVITO (which does not read
+// H5MD) and any tool that reads LAMMPS dumps.
+//
+// <prefix>.dump: every frame as a LAMMPS "dump custom" snapshot
+//   ITEM: TIMESTEP / <step>
+//   ITEM: NUMBER OF ATOMS / <N>
+//   ITEM: BOX BOUNDS ff ff pp / 0 W / 0 H / -0.01 0.01      (m; the simulation plane is z = 0)
+//   ITEM: ATOMS id type x y z vx vy vz radius omegaz
+//     id = quicksand id + 1 (LAMMPS ids start at 1), type = species (material index) + 1,
+//     x, y (m, y up), z = 0, vx, vy (m/s), vz = 0, radius (m), omegaz = angular velocity about the
+//     plane normal (rad/s). Velocities are 0 if the run did not write them.
+// <prefix>.contacts.dump: the contacts of every frame as a LAMMPS "dump local" snapshot
+//   ITEM: TIMESTEP / <step>
+//   ITEM: NUMBER OF ENTRIES / <C>
+//   ITEM: BOX BOUNDS ff ff pp / (as above)
+//   ITEM: ENTRIES id1 id2 wall fn ft delta
+//     id1 = LAMMPS atom id of particle i (quicksand id + 1);
+//     id2 = LAMMPS atom id of particle j, or, when wall = 1, the wall index + 1 (NOT an atom id);
+//     wall = 1 for a particle-wall contact, 0 for a particle-particle one;
+//     fn = normal force on i (N, >= 0), ft = tangential force on i along perp(n) (N), delta = overlap (m).
+//   In OVITO: load <prefix>.dump, then add a "Load trajectory" modifier with the contacts dump and map
+//   id1 -> Particle Identifiers.A, id2 -> Particle Identifiers.B (bonds; fn etc. become bond
+//   properties). Select and delete the bonds with wall == 1 first, or they connect to the atom whose
+//   id equals the wall index + 1.
+// Numbers are written in the shortest form that reads back to the same double.
+
+#include <string>
+
+namespace qs {
+
+/// Writes <out_prefix>.dump and <out_prefix>.contacts.dump (the latter only if the run wrote
+/// contacts) from every flushed frame of `h5_path`. Refuses (ParameterError naming the file) to
+/// overwrite either output file, and to read a file that is not quicksand output.
+void export_lammps_dump(const std::string& h5_path, const std::string& out_prefix);
+
+}  // namespace qs

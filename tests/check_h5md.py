@@ -1,0 +1,127 @@
+#!/usr/bin/env python3
+"""Independent check of a quicksand H5MD file with h5py (called by tests/test_h5md.cpp).
+
+usage: check_h5md.py FILE.h5 EXPECTED.json       layout + values
+       check_h5md.py --xdmf FILE.xdmf FILE.h5    the sidecar's grids resolve into the file
+
+Exit code 0 if everything holds; otherwise prints what failed and exits 1.
+"""
+import json
+import sys
+import xml.etree.ElementTree as ET
+
+import h5py
+import numpy as np
+
+failures = []
+
+
+def expect(cond, what):
+    if not cond:
+        failures.append(what)
+
+
+def s(v):
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def check_file(path, exp):
+    n, nf, ns, nc = exp["n"], exp["frames"], exp["samples"], exp["contacts"]
+    with h5py.File(path, "r") as f:
+        expect(list(f["h5md"].attrs["version"]) == [1, 1], "h5md version [1, 1]")
+        expect(s(f["h5md/creator"].attrs["name"]) == "quicksand", "creator name")
+        expect(s(f["h5md/creator"].attrs["version"]) == exp["code_version"], "creator version")
+        expect(s(f["h5md/author"].attrs["name"]) == "quicksand user", "author name")
+        box = f["particles/all/box"]
+        expect(int(box.attrs["dimension"]) == 2, "box dimension 2")
+        expect([s(b) for b in box.attrs["boundary"]] == ["none", "none"], "box boundary none none")
+        expect(list(box["edges"][()]) == exp["edges"], "box edges")
+        p = f["particles/all"]
+        for el, shape in (("position", (nf, n, 2)), ("velocity", (nf, n, 2)), ("angular_velocity", (nf, n))):
+            for d in ("step", "time", "value"):
+                expect(d in p[el], f"particles/all/{el}/{d} exists")
+            expect(p[el]["value"].shape == shape, f"{el} value shape {p[el]['value'].shape} != {shape}")
+            expect(p[el]["step"].shape == (nf,), f"{el} step shape")
+            expect(p[el]["value"].maxshape[0] is None, f"{el} value is extendible")
+            expect(p[el]["value"].chunks is not None, f"{el} value is chunked")
+            expect(p[el]["step"].id == p["position/step"].id, f"{el}/step is a hard link to position/step")
+        expect(s(p["position/value"].attrs["unit"]) == "m", "position unit m")
+        expect(s(p["velocity/value"].attrs["unit"]) == "m s-1", "velocity unit m s-1")
+        expect(s(p["position/time"].attrs["unit"]) == "s", "time unit s")
+        for d, dt in (("id", np.uint32), ("species", np.int32), ("radius", np.float64)):
+            expect(p[d].shape == (n,), f"{d} shape")
+            expect(p[d].dtype == dt, f"{d} dtype {p[d].dtype}")
+        expect(list(p["id"][()]) == exp["ids"], "ids")
+        expect(list(p["position/step"][()]) == exp["steps"], "frame steps")
+        for k, i, x, y in exp["positions"]:
+            expect(float(p["position/value"][k, i, 0]) == x and float(p["position/value"][k, i, 1]) == y,
+                   f"position[{k}][{i}]")
+        o = f["observables"]
+        for el in ("depth", "velocity", "acceleration", "force", "contacts"):
+            expect(o["intruder"][el]["value"].shape == (ns,), f"intruder {el} shape")
+            expect(o["intruder"][el]["step"].shape == (ns,), f"intruder {el} step shape")
+        expect(list(o["intruder/depth/value"][()]) == exp["depth"], "intruder depth values")
+        expect(s(o["intruder/force/value"].attrs["unit"]) == "N", "force unit N")
+        for w in exp["walls"]:
+            expect(o["walls"][w]["force/value"].shape == (nf, 2), f"wall {w} force shape")
+        expect(list(o["coordination_number/value"][()]) == exp["coordination"], "coordination number")
+        c = f["contacts"]
+        expect(c["pair"].shape == (nc, 2) and c["pair"].dtype == np.uint32, "contacts/pair [C][2] uint32")
+        for d in ("wall", "fn", "ft", "delta"):
+            expect(c[d].shape == (nc,), f"contacts/{d} shape")
+        off, cnt = c["offset/value"][()], c["count/value"][()]
+        expect(len(off) == nf and off[0] == 0, "contacts offset starts at 0")
+        expect(all(off[t + 1] == off[t] + cnt[t] for t in range(nf - 1)), "offset[t+1] = offset[t] + count[t]")
+        expect(int(cnt.sum()) == nc, "counts add up to the contacts")
+        expect(list(f["quicksand/committed"][()]) == [nf, ns, nc], "committed counts")
+        par = f["parameters"]
+        for k, v in exp["parameters"].items():
+            expect(k in par.attrs and s(par.attrs[k]) == v, f"parameter {k}")
+        expect(int(par.attrs["seed"]) == exp["seed"], "seed")
+        expect(s(par["scene_text"][()]) == exp["scene_text"], "scene_text")
+        expect([s(m) for m in par["material_names"][()]] == exp["materials"], "material names")
+
+
+def check_xdmf(xdmf, h5):
+    root = ET.parse(xdmf).getroot()
+    coll = root.find("Domain/Grid")
+    expect(coll is not None and coll.get("CollectionType") == "Temporal", "temporal collection")
+    grids = coll.findall("Grid")
+    with h5py.File(h5, "r") as f:
+        pos = f["particles/all/position/value"]
+        times = f["particles/all/position/time"][()]
+        expect(len(grids) == pos.shape[0], f"{len(grids)} grids for {pos.shape[0]} frames")
+        for k, g in enumerate(grids):
+            expect(float(g.find("Time").get("Value")) == times[k], f"grid {k} time")
+            topo = g.find("Topology")
+            expect(topo.get("TopologyType") == "Polyvertex", "Polyvertex")
+            expect(int(topo.get("NumberOfElements")) == pos.shape[1], "N nodes")
+            geo = g.find("Geometry")
+            expect(geo.get("GeometryType") == "XY", "XY geometry")
+            slab, data = geo.find("DataItem").findall("DataItem")
+            start = [int(v) for v in slab.text.split()][:3]
+            expect(start == [k, 0, 0], f"grid {k} hyperslab start {start}")
+            name, path = data.text.strip().rsplit(":", 1)
+            expect(path in f, f"{path} in file")
+            expect([int(d) for d in data.get("Dimensions").split()] == list(f[path].shape), "HDF dimensions")
+            for a in g.findall("Attribute"):
+                item = a.find("DataItem")
+                ref = item.findall("DataItem")[-1] if item.get("ItemType") == "HyperSlab" else item
+                expect(ref.text.strip().rsplit(":", 1)[1] in f, f"attribute {a.get('Name')} dataset exists")
+
+
+def main():
+    if sys.argv[1] == "--xdmf":
+        check_xdmf(sys.argv[2], sys.argv[3])
+    else:
+        with open(sys.argv[2]) as j:
+            check_file(sys.argv[1], json.load(j))
+    for msg in failures:
+        print("FAILED:", msg)
+    if not failures:
+        print("OK")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
