@@ -1,5 +1,6 @@
 # sim: the physics. No OpenGL, no files on disk.
 add_library(qs_sim STATIC
+  core.cpp
   material.cpp
   restitution.cpp
   world.cpp

@@ -26,6 +26,13 @@ struct ParameterError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A number for messages, `digits` significant digits ("%g" style).
+std::string format_number(double v, int digits = 4);
+
+/// Throws ParameterError "KEY = VALUE is out of range; allowed: ALLOWED", the one wording every
+/// range check uses.
+[[noreturn]] void refuse_range(const std::string& key, double value, const std::string& allowed);
+
 /// A run that went numerically wrong (non-finite value, excessive overlap, energy growth).
 struct NumericalFailure : std::runtime_error {
   NumericalFailure(const std::string& what, std::int64_t step_, std::int64_t particle_id_, std::string kind_)

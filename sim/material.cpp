@@ -8,10 +8,8 @@
 namespace qs {
 
 namespace {
-[[noreturn]] void refuse(std::string_view where, std::string_view key, double value, std::string_view allowed) {
-  std::ostringstream os;
-  os << where << ": " << key << " = " << value << " is out of range; allowed: " << allowed;
-  throw ParameterError(os.str());
+void refuse(std::string_view where, std::string_view key, double value, const std::string& allowed) {
+  refuse_range(std::string(where) + ": " + std::string(key), value, allowed);
 }
 }  // namespace
 

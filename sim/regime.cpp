@@ -11,15 +11,9 @@ namespace qs {
 
 namespace {
 
-std::string fmt_g(double v) {
-  std::ostringstream os;
-  os.precision(4);
-  os << v;
-  return os.str();
-}
-
-[[noreturn]] void refuse(const std::string& key, double value, const std::string& allowed) {
-  throw ParameterError("regime." + key + " = " + fmt_g(value) + " is out of range; allowed: " + allowed);
+std::string fmt_g(double v) { return format_number(v); }
+void refuse(const std::string& key, double value, const std::string& allowed) {
+  refuse_range("regime." + key, value, allowed);
 }
 
 std::string percent(double fraction) { return fmt_g(100.0 * fraction) + " %"; }

@@ -15,16 +15,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string fmt_g(double v) {
-  std::ostringstream os;
-  os.precision(4);
-  os << v;
-  return os.str();
-}
-
-[[noreturn]] void refuse(const std::string& key, double value, const std::string& allowed) {
-  throw ParameterError(key + " = " + fmt_g(value) + " is out of range; allowed: " + allowed);
-}
+std::string fmt_g(double v) { return format_number(v); }
+void refuse(const std::string& key, double value, const std::string& allowed) { refuse_range(key, value, allowed); }
 
 // Scoped stage timer: adds the elapsed wall time to one stage slot.
 struct StageTimer {
