@@ -13,7 +13,9 @@ int main(int argc, char** argv) {
   auto* run_cmd =
       app.add_subcommand("run", "run an experiment: prepare (or reuse) the bed, release the intruder, write HDF5");
   run_cmd->add_option("scene", run.scene, "scene file (TOML); default: the built-in quick scene");
-  run_cmd->add_option("--set", run.sets, "override a scene key, key=value (see `quicksand keys`)");
+  run_cmd->add_option("--set", run.sets, "override a scene key, key=value (see `quicksand keys`); repeatable")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   run_cmd->add_option("-o,--output", run.outdir, "output folder (default out/<scene name>)");
   run_cmd->add_flag("--overwrite", run.overwrite, "replace an existing output folder");
   run_cmd->add_option("--resume", run.resume, "continue the run whose output folder this is, from its last checkpoint");
@@ -23,7 +25,9 @@ int main(int argc, char** argv) {
   qs::RunOptions bed;
   auto* bed_cmd = app.add_subcommand("bed", "prepare (or reuse) the settled bed of a scene");
   bed_cmd->add_option("scene", bed.scene, "scene file (TOML); default: the built-in quick scene");
-  bed_cmd->add_option("--set", bed.sets, "override a scene key, key=value");
+  bed_cmd->add_option("--set", bed.sets, "override a scene key, key=value; repeatable")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 
   qs::FileOptions info;
   auto* info_cmd = app.add_subcommand("info", "summarise a result file");
