@@ -1,8 +1,10 @@
 // quicksand: a heavy sphere sinking into a granular bed, by DEM. Command-line entry point.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <iostream>
 
 #include "app/commands.h"
+#include "render/imgdiff.h"
 #include "sim/core.h"
 
 int main(int argc, char** argv) {
@@ -56,6 +58,18 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--rho-p", bench.rho_p, "bed density, kg/m^3")->capture_default_str();
   bench_cmd->add_option("--write-data", bench.write_data, "also write the (tiled) bed as a LAMMPS data file");
 
+  std::string diff_a, diff_b, diff_out;
+  qs::DiffOptions diff_opts;
+  auto* diff_cmd =
+      app.add_subcommand("imgdiff", "compare two PNG images (exit 0 within tolerance, 1 not, 2 unreadable)");
+  diff_cmd->add_option("a", diff_a, "first PNG")->required();
+  diff_cmd->add_option("b", diff_b, "second PNG")->required();
+  diff_cmd->add_option("--out", diff_out, "write a diff image highlighting where they differ");
+  diff_cmd->add_option("--threshold", diff_opts.threshold, "a pixel differs when a channel differs by more (0..255)")
+      ->capture_default_str();
+  diff_cmd->add_option("--tolerance", diff_opts.tolerance, "allowed fraction of differing pixels (0..1)")
+      ->capture_default_str();
+
   auto* keys_cmd = app.add_subcommand("keys", "list the scene keys with their defaults");
 
   try {
@@ -70,6 +84,7 @@ int main(int argc, char** argv) {
     if (*export_cmd) return qs::cmd_export(exp);
     if (*bench_cmd) return qs::cmd_bench(bench);
     if (*keys_cmd) return qs::cmd_keys();
+    if (*diff_cmd) return qs::imgdiff_main(diff_a, diff_b, diff_out, diff_opts, std::cout);
   } catch (const qs::ParameterError& e) {
     std::fprintf(stderr, "quicksand: error: %s\n", e.what());
     return 2;
