@@ -15,6 +15,7 @@ packages=(
   libbenchmark-dev     # micro-benchmarks
   libtomlplusplus-dev  # scene files
   libcli11-dev         # command line
+  libstb-dev fonts-dejavu-core  # text in renders (stb_truetype, DejaVu Sans)
   libfmt-dev           # formatting
   python3 python3-h5py python3-numpy  # optional format round-trip tests
 )
