@@ -20,6 +20,9 @@
 #include "app/h5md.h"
 #include "app/lammps_data.h"
 #include "app/scene.h"
+#include "render/frame_renderer.h"
+#include "render/gl_context.h"
+#include "render/png.h"
 #include "sim/core.h"
 #include "sim/world.h"
 
@@ -320,6 +323,45 @@ int cmd_info(const FileOptions& o) {
     std::printf("kinematics: last t = %.4g s, depth %.3f mm, v %.4f m/s; max depth %.3f mm, max speed %.4f m/s\n",
                 samples.back().time, 1e3 * samples.back().depth, samples.back().velocity, 1e3 * zmax, vmax);
   }
+  return 0;
+}
+
+int cmd_render(const RenderCmdOptions& o) {
+  namespace fs = std::filesystem;
+  const H5mdReader rd(o.file);
+  const RunMeta m = rd.meta();
+  const auto c = rd.counts();
+  const std::string outdir = o.outdir.empty() ? (fs::path(o.file).parent_path() / "frames").string() : o.outdir;
+  if (fs::exists(outdir) && !o.overwrite && !fs::is_empty(outdir))
+    throw ParameterError("output folder " + outdir +
+                         " exists and is not empty; refusing to overwrite (give --overwrite)");
+  const std::int64_t last = o.last < 0 ? c.frames - 1 : std::min(o.last, c.frames - 1);
+  if (o.first < 0 || o.every < 1) throw ParameterError("--first must be >= 0 and --every >= 1");
+  fs::create_directories(outdir);
+  RenderOptions ro;
+  ro.width = o.width;
+  ro.height = o.height;
+  ro.color_by = o.color_by;
+  ro.camera = o.camera;
+  ro.zoom = o.zoom;
+  ro.chain_threshold = o.chain_threshold;
+  ro.force_chains = !o.no_chains;
+  ro.overlays = !o.no_overlays;
+  check_render_options(ro);
+  auto ctx = make_gl_context(o.gl, o.width, o.height);
+  FrameRenderer fr(*ctx, ro, m.box_width, m.box_height);
+  const auto t0 = Clock::now();
+  std::int64_t n = 0;
+  for (std::int64_t k = o.first; k <= last; k += o.every) {
+    const Image img = fr.render(rd.frame(k));
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(n++));
+    write_png((fs::path(outdir) / name).string(), img, 1,
+              {{"Software", std::string("quicksand ") + kVersion}, {"Source", o.file}, {"Frame", std::to_string(k)}});
+  }
+  const double wall = seconds_since(t0);
+  std::printf("rendered %lld frames of %s into %s (%s, %dx%d): %.3g frames/s\n", static_cast<long long>(n),
+              o.file.c_str(), outdir.c_str(), ctx->backend().c_str(), o.width, o.height, n / std::max(wall, 1e-9));
   return 0;
 }
 

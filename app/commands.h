@@ -34,7 +34,21 @@ struct BenchOptions {
   std::string write_data;  // if set: write the (tiled) bed as a LAMMPS data file, for LAMMPS to step
 };
 
+struct RenderCmdOptions {
+  std::string file;           // run.h5
+  std::string outdir;         // default: <file's folder>/frames
+  std::string gl = "osmesa";  // osmesa | egl
+  int width = 1280, height = 720;
+  std::string color_by = "speed";
+  std::string camera = "bed";
+  double zoom = 4.0;
+  double chain_threshold = 0.0;
+  bool no_chains = false, no_overlays = false, overwrite = false;
+  std::int64_t first = 0, last = -1, every = 1;  // frames to render
+};
+
 int cmd_run(const RunOptions& o);
+int cmd_render(const RenderCmdOptions& o);
 int cmd_bed(const RunOptions& o);
 int cmd_info(const FileOptions& o);
 int cmd_export(const FileOptions& o);

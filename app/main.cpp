@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "render/gl_context.h"
 #include "render/imgdiff.h"
 #include "sim/core.h"
 
@@ -58,6 +59,29 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--rho-p", bench.rho_p, "bed density, kg/m^3")->capture_default_str();
   bench_cmd->add_option("--write-data", bench.write_data, "also write the (tiled) bed as a LAMMPS data file");
 
+  qs::RenderCmdOptions rnd;
+  auto* render_cmd =
+      app.add_subcommand("render", "re-render the frames of a result file into a PNG sequence (no display needed)");
+  render_cmd->add_option("file", rnd.file, "run.h5")->required();
+  render_cmd->add_option("-o,--output", rnd.outdir,
+                         "folder for frame_000000.png, ... (default: frames/ beside the file)");
+  render_cmd->add_option("--gl", rnd.gl, "osmesa | egl")
+      ->check(CLI::IsMember({"osmesa", "egl"}))
+      ->capture_default_str();
+  render_cmd->add_option("--width", rnd.width, "pixels")->capture_default_str();
+  render_cmd->add_option("--height", rnd.height, "pixels")->capture_default_str();
+  render_cmd->add_option("--color-by", rnd.color_by, "speed | vy | contacts | flat")->capture_default_str();
+  render_cmd->add_option("--camera", rnd.camera, "bed | follow")->capture_default_str();
+  render_cmd->add_option("--zoom", rnd.zoom, "follow camera: the view spans box width / zoom")->capture_default_str();
+  render_cmd->add_option("--chain-threshold", rnd.chain_threshold, "draw contacts with |Fn|/<Fn> at least this")
+      ->capture_default_str();
+  render_cmd->add_flag("--no-chains", rnd.no_chains, "no force chains");
+  render_cmd->add_flag("--no-overlays", rnd.no_overlays, "no time stamp, scale bar, colour bar");
+  render_cmd->add_flag("--overwrite", rnd.overwrite, "write into a non-empty output folder");
+  render_cmd->add_option("--first", rnd.first, "first frame")->capture_default_str();
+  render_cmd->add_option("--last", rnd.last, "last frame (-1: the last one)")->capture_default_str();
+  render_cmd->add_option("--every", rnd.every, "every n-th frame")->capture_default_str();
+
   std::string diff_a, diff_b, diff_out;
   qs::DiffOptions diff_opts;
   auto* diff_cmd =
@@ -84,9 +108,13 @@ int main(int argc, char** argv) {
     if (*export_cmd) return qs::cmd_export(exp);
     if (*bench_cmd) return qs::cmd_bench(bench);
     if (*keys_cmd) return qs::cmd_keys();
+    if (*render_cmd) return qs::cmd_render(rnd);
     if (*diff_cmd) return qs::imgdiff_main(diff_a, diff_b, diff_out, diff_opts, std::cout);
   } catch (const qs::ParameterError& e) {
     std::fprintf(stderr, "quicksand: error: %s\n", e.what());
+    return 2;
+  } catch (const qs::GlError& e) {
+    std::fprintf(stderr, "quicksand: %s\n", e.what());
     return 2;
   } catch (const qs::NumericalFailure& e) {
     std::fprintf(stderr, "quicksand: numerical failure: %s\n", e.what());

@@ -168,3 +168,29 @@ TEST_F(CliFixture, ExportWritesLammpsDumps) {
 
 }  // namespace
 }  // namespace qs
+
+namespace qs {
+namespace {
+
+TEST_F(CliFixture, RenderReplaysTheFramesOfAResultFile) {
+  const fs::path out = dir / "rnd";
+  ASSERT_EQ(run("run " + scene + " -q -o " + out.string() + " --set run.max_time=0.01"), 0) << output();
+  const auto frames = H5mdReader((out / "run.h5").string()).counts().frames;
+  ASSERT_EQ(run("render " + (out / "run.h5").string() + " --width 320 --height 240"), 0) << output();
+  std::int64_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(out / "frames")) pngs += e.path().extension() == ".png";
+  EXPECT_EQ(pngs, frames);
+  // the same frames with the other backend are identical pixel for pixel
+  ASSERT_EQ(
+      run("render " + (out / "run.h5").string() + " --width 320 --height 240 --gl egl -o " + (dir / "egl").string()), 0)
+      << output();
+  EXPECT_EQ(run("imgdiff " + (out / "frames" / "frame_000001.png").string() + " " +
+                (dir / "egl" / "frame_000001.png").string() + " --threshold 0"),
+            0)
+      << output();
+  // a non-empty output folder is refused
+  EXPECT_EQ(run("render " + (out / "run.h5").string() + " --width 320 --height 240"), 2);
+}
+
+}  // namespace
+}  // namespace qs
