@@ -19,6 +19,7 @@
 #include "app/export.h"
 #include "app/h5md.h"
 #include "app/lammps_data.h"
+#include "app/render_sink.h"
 #include "app/scene.h"
 #include "render/frame_renderer.h"
 #include "render/gl_context.h"
@@ -189,10 +190,28 @@ int cmd_run(const RunOptions& o) {
 
   std::unique_ptr<Experiment> exp;
   std::unique_ptr<H5Sink> sink;
+  // live rendering, with the options and box `quicksand render` uses on the file (so the two agree)
+  std::unique_ptr<RenderSink> renderer;
+  auto make_renderer = [&](double box_w, double box_h, std::int64_t first) {
+    if (!output || !s.render) return;
+    RenderOptions ro;
+    ro.width = s.render_width;
+    ro.height = s.render_height;
+    ro.color_by = s.render_color_by;
+    ro.camera = s.render_camera;
+    ro.zoom = s.render_zoom;
+    ro.chain_threshold = s.render_chain_threshold;
+    renderer =
+        std::make_unique<RenderSink>(ro, s.render_gl, box_w, box_h, (fs::path(outdir) / "frames").string(), first);
+  };
   if (resume) {
     if (!fs::exists(ck))
       throw ParameterError("--resume " + outdir + ": no checkpoint.bin (the run wrote none yet; start it again)");
     exp = std::make_unique<Experiment>(Experiment::from_checkpoint(s, ck));
+    {
+      const RunMeta m = H5mdReader(h5).meta();
+      make_renderer(m.box_width, m.box_height, exp->checkpoint_frames());
+    }
     sink = std::make_unique<H5Sink>(
         H5mdWriter::reopen(h5, {exp->checkpoint_frames(), exp->checkpoint_samples(), exp->checkpoint_contacts()}));
     say("resuming '" + s.name + "' from step " + std::to_string(exp->world().step_count()) +
@@ -200,6 +219,9 @@ int cmd_run(const RunOptions& o) {
   } else {
     const PreparedBed bed = prepare_bed(s, say);
     exp = std::make_unique<Experiment>(s, bed);
+    double top = 0;
+    for (const auto& p : bed.particles) top = std::max(top, p.x[1] + p.radius);
+    make_renderer(s.bed_width, top, 0);  // before any file is written: a missing GL backend stops here
     if (output) {
       // the folder is made only now, when the scene is known to run
       if (fs::exists(outdir))
@@ -213,8 +235,6 @@ int cmd_run(const RunOptions& o) {
       m.code_version = kVersion;
       m.seed = s.seed;
       m.box_width = s.bed_width;
-      double top = 0;
-      for (const auto& p : bed.particles) top = std::max(top, p.x[1] + p.radius);
       m.box_height = top;
       m.material_names = {"bed", "intruder", "wall"};
       m.wall_names = {"floor", "left", "right"};
@@ -226,6 +246,7 @@ int cmd_run(const RunOptions& o) {
       sink = std::make_unique<H5Sink>(H5mdWriter::create(h5, m));
     }
   }
+  TeeSink tee(sink.get(), renderer.get());
   const auto& w = exp->world();
   say("intruder: d_i = " + g4(s.intruder_d()) + " m, rho_i = " + g4(s.intruder_material.rho) +
       " kg/m^3, psi = " + g4(s.intruder_material.rho / s.bed_density()) +
@@ -239,7 +260,7 @@ int cmd_run(const RunOptions& o) {
   const bool tty = isatty(STDOUT_FILENO);
   auto last = Clock::now();
   ExperimentOptions eo;
-  eo.sink = sink.get();
+  eo.sink = sink || renderer ? static_cast<RunSink*>(&tee) : nullptr;
   eo.checkpoint_path = output ? ck : "";
   eo.stop = &g_stop;
   eo.log = say;
@@ -256,6 +277,13 @@ int cmd_run(const RunOptions& o) {
   };
   const ExperimentResult r = exp->run(eo);
   std::signal(SIGINT, SIG_DFL);
+  if (renderer) {
+    renderer->close();
+    say("rendered " + std::to_string(renderer->frames_rendered()) + " frames to " +
+        (fs::path(outdir) / "frames").string() + " on the render thread (" + g4(renderer->render_seconds()) +
+        " s of drawing and PNG encoding, " + std::to_string(renderer->waits()) +
+        " waits of the simulation for a full queue)");
+  }
   if (!o.quiet && tty) std::printf("\n");
 
   if (sink) {

@@ -180,6 +180,26 @@ std::vector<SceneKey> build_keys() {
   real("output.flush_interval", &Scene::flush_interval, "wall-clock seconds between flushes of the HDF5 file (> 0)");
   real("output.checkpoint_interval", &Scene::checkpoint_interval,
        "simulated time between checkpoints, s (>= 0; 0 = off)");
+  auto integer = [&](const std::string& key, int Scene::*f, int lo, int hi, const std::string& help) {
+    k.push_back({key, SceneKey::integer, help,
+                 [f, key, lo, hi](Scene& s, const KeyValue& v) {
+                   const auto n = as_int(key, v);
+                   if (n < lo || n > hi)
+                     throw ParameterError("key '" + key + "' = " + std::to_string(n) + " is out of range; allowed: " +
+                                          std::to_string(lo) + " .. " + std::to_string(hi));
+                   s.*f = static_cast<int>(n);
+                 },
+                 [f](const Scene& s) { return std::to_string(s.*f); }});
+  };
+  boolean("render.enabled", &Scene::render, "draw every output frame to OUTDIR/frames/frame_NNNNNN.png while running");
+  integer("render.width", &Scene::render_width, 16, 16384, "image width, pixels");
+  integer("render.height", &Scene::render_height, 16, 16384, "image height, pixels");
+  choice("render.gl", &Scene::render_gl, {"osmesa", "egl"}, "off-screen GL backend: osmesa | egl");
+  choice("render.color_by", &Scene::render_color_by, {"speed", "vy", "contacts", "flat"},
+         "bed particle colour: speed | vy | contacts | flat");
+  choice("render.camera", &Scene::render_camera, {"bed", "follow"}, "bed (whole box) | follow (the intruder)");
+  real("render.zoom", &Scene::render_zoom, "follow camera: the view spans box width / zoom (> 0)");
+  real("render.chain_threshold", &Scene::render_chain_threshold, "draw contacts with |Fn| / <Fn> at least this (>= 0)");
   auto rc = [&](const std::string& key, double RegimeCriteria::*f, const std::string& help) {
     k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.regime.*f = as_real(key, v); },
                  [f](const Scene& s) { return num(s.regime.*f); }});

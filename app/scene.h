@@ -65,6 +65,14 @@ struct Scene {
   bool write_contacts = true;
   double flush_interval = 2.0;        // s of wall time between flushes
   double checkpoint_interval = 0.05;  // s simulated between checkpoints; 0 = off
+  // live rendering (frames_NNNNNN.png in OUTDIR/frames, one per output frame)
+  bool render = true;
+  int render_width = 1280, render_height = 720;
+  std::string render_gl = "osmesa";
+  std::string render_color_by = "speed";
+  std::string render_camera = "bed";
+  double render_zoom = 4.0;
+  double render_chain_threshold = 0.0;
   // regime classification
   RegimeCriteria regime;
 

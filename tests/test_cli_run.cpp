@@ -37,7 +37,8 @@ struct CliFixture : ::testing::Test {
                          << "\"\n"
                             "[run]\nmax_time = 0.3\n"
                             "[output]\nframe_interval = 2e-3\nkinematics_interval = 2e-4\nflush_interval = 0.02\n"
-                            "checkpoint_interval = 0.01\n";
+                            "checkpoint_interval = 0.01\n"
+                            "[render]\nwidth = 160\nheight = 120\n";
     ASSERT_EQ(run("bed " + scene), 0) << "bed preparation";
   }
   void TearDown() override { fs::remove_all(dir); }
@@ -172,24 +173,43 @@ TEST_F(CliFixture, ExportWritesLammpsDumps) {
 namespace qs {
 namespace {
 
+TEST_F(CliFixture, LiveFramesEqualFramesReRenderedFromTheFile) {
+  const fs::path out = dir / "live";
+  ASSERT_EQ(run("run " + scene + " -o " + out.string() + " --set run.max_time=0.02"), 0) << output();
+  EXPECT_NE(output().find("on the render thread"), std::string::npos) << output();
+  const auto frames = H5mdReader((out / "run.h5").string()).counts().frames;
+  ASSERT_GT(frames, 5);
+  ASSERT_EQ(run("render " + (out / "run.h5").string() + " --width 160 --height 120 -o " + (dir / "replay").string()), 0)
+      << output();
+  for (std::int64_t k = 0; k < frames; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(k));
+    ASSERT_EQ(
+        run("imgdiff " + (out / "frames" / name).string() + " " + (dir / "replay" / name).string() + " --threshold 0"),
+        0)
+        << "frame " << k << ": " << output();
+  }
+}
+
 TEST_F(CliFixture, RenderReplaysTheFramesOfAResultFile) {
   const fs::path out = dir / "rnd";
   ASSERT_EQ(run("run " + scene + " -q -o " + out.string() + " --set run.max_time=0.01"), 0) << output();
   const auto frames = H5mdReader((out / "run.h5").string()).counts().frames;
-  ASSERT_EQ(run("render " + (out / "run.h5").string() + " --width 320 --height 240"), 0) << output();
+  ASSERT_EQ(run("render " + (out / "run.h5").string() + " --width 320 --height 240 -o " + (dir / "osm").string()), 0)
+      << output();
   std::int64_t pngs = 0;
-  for (const auto& e : fs::directory_iterator(out / "frames")) pngs += e.path().extension() == ".png";
+  for (const auto& e : fs::directory_iterator(dir / "osm")) pngs += e.path().extension() == ".png";
   EXPECT_EQ(pngs, frames);
   // the same frames with the other backend are identical pixel for pixel
   ASSERT_EQ(
       run("render " + (out / "run.h5").string() + " --width 320 --height 240 --gl egl -o " + (dir / "egl").string()), 0)
       << output();
-  EXPECT_EQ(run("imgdiff " + (out / "frames" / "frame_000001.png").string() + " " +
+  EXPECT_EQ(run("imgdiff " + (dir / "osm" / "frame_000001.png").string() + " " +
                 (dir / "egl" / "frame_000001.png").string() + " --threshold 0"),
             0)
       << output();
   // a non-empty output folder is refused
-  EXPECT_EQ(run("render " + (out / "run.h5").string() + " --width 320 --height 240"), 2);
+  EXPECT_EQ(run("render " + (out / "run.h5").string() + " --width 320 --height 240 -o " + (dir / "osm").string()), 2);
 }
 
 }  // namespace

@@ -1,0 +1,104 @@
+#include "app/render_sink.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "render/gl_context.h"
+#include "render/png.h"
+
+namespace qs {
+
+RenderSink::RenderSink(const RenderOptions& opt, const std::string& gl_backend, double box_width, double box_height,
+                       const std::string& outdir, std::int64_t first_index, std::size_t capacity)
+    : outdir_(outdir), capacity_(std::max<std::size_t>(1, capacity)), next_index_(first_index) {
+  check_render_options(opt);
+  thread_ = std::thread(&RenderSink::loop, this, opt, gl_backend, box_width, box_height);
+  // wait until the context exists (or failed), so a missing backend is reported before the run
+  std::unique_lock<std::mutex> lk(m_);
+  cv_.wait(lk, [&] { return ready_; });
+  if (error_) {
+    lk.unlock();
+    thread_.join();
+    std::rethrow_exception(error_);
+  }
+  std::filesystem::create_directories(outdir_);  // only once the context exists
+}
+
+RenderSink::~RenderSink() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+void RenderSink::frame(const Frame& f) {
+  std::unique_lock<std::mutex> lk(m_);
+  if (error_) std::rethrow_exception(error_);
+  if (queue_.size() >= capacity_) {
+    ++waits_;  // the simulation waits for the renderer rather than dropping a frame
+    cv_.wait(lk, [&] { return queue_.size() < capacity_ || error_; });
+    if (error_) std::rethrow_exception(error_);
+  }
+  queue_.push_back(f);
+  cv_.notify_all();
+}
+
+void RenderSink::close() {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lk(m_);
+    done_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+  if (error_) std::rethrow_exception(error_);
+}
+
+void RenderSink::loop(RenderOptions opt, std::string backend, double w, double h) {
+  std::unique_ptr<GlContext> ctx;
+  std::unique_ptr<FrameRenderer> fr;
+  try {
+    ctx = make_gl_context(backend, opt.width, opt.height);
+    fr = std::make_unique<FrameRenderer>(*ctx, opt, w, h);
+  } catch (...) {
+    std::lock_guard<std::mutex> lk(m_);
+    error_ = std::current_exception();
+    ready_ = true;
+    cv_.notify_all();
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lk(m_);
+    ready_ = true;
+  }
+  cv_.notify_all();
+  for (;;) {
+    Frame f;
+    {
+      std::unique_lock<std::mutex> lk(m_);
+      cv_.wait(lk, [&] { return !queue_.empty() || done_; });
+      if (queue_.empty()) return;  // done and drained
+      f = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    cv_.notify_all();
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      const Image img = fr->render(f);
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(next_index_++));
+      write_png((std::filesystem::path(outdir_) / name).string(), img, 1,
+                {{"Software", "quicksand"}, {"Step", std::to_string(f.step)}, {"Time", std::to_string(f.time)}});
+      seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      ++rendered_;
+    } catch (...) {
+      std::lock_guard<std::mutex> lk(m_);
+      error_ = std::current_exception();
+      cv_.notify_all();
+      return;
+    }
+  }
+}
+
+}  // namespace qs
