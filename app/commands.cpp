@@ -96,6 +96,7 @@ Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text)
     source = o.scene;
   }
   for (const std::string& a : o.sets) apply_setting(s, a);
+  if (!o.gl.empty()) apply_setting(s, "render.gl=" + o.gl);
   validate_scene(s, source);
   return s;
 }

@@ -14,6 +14,7 @@ struct RunOptions {
   std::string resume;             // output folder of a run to continue
   bool overwrite = false;         // replace an existing output folder
   bool no_output = false;         // no HDF5 file, no checkpoints
+  std::string gl;                 // render.gl override (osmesa | egl)
   bool quiet = false;
 };
 

@@ -22,7 +22,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("-o,--output", run.outdir, "output folder (default out/<scene name>)");
   run_cmd->add_flag("--overwrite", run.overwrite, "replace an existing output folder");
   run_cmd->add_option("--resume", run.resume, "continue the run whose output folder this is, from its last checkpoint");
-  run_cmd->add_flag("--no-output", run.no_output, "write nothing (no HDF5 file, no checkpoints)");
+  run_cmd->add_flag("--no-output", run.no_output, "write nothing (no HDF5 file, no checkpoints, no pictures)");
+  run_cmd->add_option("--gl", run.gl, "off-screen GL backend for the pictures: osmesa | egl (= --set render.gl=...)")
+      ->check(CLI::IsMember({"osmesa", "egl"}));
   run_cmd->add_flag("-q,--quiet", run.quiet, "only the summary");
 
   qs::RunOptions bed;
