@@ -150,7 +150,7 @@ std::string bed_key(const Scene& s) {
   mat(s.wall_material);
   os << s.law << ' ' << s.rolling << ' ' << s.skin << ' ' << s.tangential_damping_ratio << ';' << s.dt_rule << ' '
      << s.dt_fraction << ' ' << s.dt << ' ' << s.impact_speed << ';' << s.settle_speed << ' ' << s.settle_damping << ' '
-     << s.settle_max_time << ' ' << s.settle_check_interval << ' ' << s.settle_density;
+     << s.settle_max_time << ' ' << s.settle_check_interval << ' ' << s.settle_density << ' ' << s.settle_lattice_gap;
   // FNV-1a 64
   std::uint64_t h = 1469598103934665603ull;
   for (const char c : os.str()) {
@@ -183,6 +183,7 @@ PreparedBed prepare_bed(const Scene& s, const Log& log) {
     g.spread = s.bed_spread;
     g.width = s.bed_width;
     g.seed = s.seed;
+    g.lattice_gap = s.settle_lattice_gap;
     g.material = 0;
     settled = settle_world(s, generate_bed(g), s.settle_density, nullptr, log);
     settled.key = key;

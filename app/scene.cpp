@@ -167,6 +167,8 @@ std::vector<SceneKey> build_keys() {
   k.push_back({"settle.cache", SceneKey::text, "folder of settled beds, relative to the working directory",
                [](Scene& s, const KeyValue& v) { s.bed_cache = as_text("settle.cache", v); },
                [](const Scene& s) { return s.bed_cache; }});
+  real("settle.lattice_gap", &Scene::settle_lattice_gap,
+       "initial lattice spacing beyond the largest diameter, as a fraction of it (>= 0.001); smaller = denser start");
   real("settle.density", &Scene::settle_density,
        "bed density at which beds are sedimented, kg/m^3 (> 0); runs at another density re-equilibrate it");
   real("run.max_time", &Scene::max_time, "simulated-time limit after release, s (> 0)");
@@ -368,6 +370,7 @@ void validate_scene(const Scene& s, const std::string& source) {
   range("time.impact_speed", s.impact_speed, s.impact_speed > 0, "> 0 (m/s)");
   range("settle.speed", s.settle_speed, s.settle_speed > 0, "> 0 (m/s)");
   range("settle.density", s.settle_density, s.settle_density > 0, "> 0 (kg/m^3)");
+  range("settle.lattice_gap", s.settle_lattice_gap, s.settle_lattice_gap >= 0.001, ">= 0.001");
   range("settle.damping", s.settle_damping, s.settle_damping >= 0, ">= 0 (1/s)");
   range("settle.max_time", s.settle_max_time, s.settle_max_time > 0, "> 0 (s)");
   range("settle.check_interval", s.settle_check_interval, s.settle_check_interval > 0, "> 0 (s)");

@@ -53,6 +53,7 @@ struct Scene {
   double settle_check_interval = 1e-3;  // s simulated between speed checks
   std::string bed_cache = "beds";       // folder of settled beds, relative to the working directory
   double settle_density = 49.0;         // kg/m^3: every bed is sedimented at this density (psi = 100)
+  double settle_lattice_gap = 0.1;      // initial lattice spacing beyond the largest diameter, fraction of it
   // the experiment
   double max_time = 1.0;       // s after release
   double arrest_speed = 1e-3;  // m/s
