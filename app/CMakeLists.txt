@@ -2,7 +2,7 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
-add_library(qs_app STATIC scene.cpp lammps_data.cpp commands.cpp h5md.cpp export.cpp bed_prep.cpp experiment.cpp render_sink.cpp)
+add_library(qs_app STATIC scene.cpp lammps_data.cpp commands.cpp h5md.cpp export.cpp bed_prep.cpp experiment.cpp render_sink.cpp plot_cmd.cpp)
 target_link_libraries(qs_app PUBLIC qs_sim qs_render qs_flags CLI11::CLI11 tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
 target_include_directories(qs_app SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(qs_app PUBLIC ${HDF5_C_DEFINITIONS})

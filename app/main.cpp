@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "app/plot_cmd.h"
 #include "render/gl_context.h"
 #include "render/imgdiff.h"
 #include "sim/core.h"
@@ -96,6 +97,16 @@ int main(int argc, char** argv) {
   diff_cmd->add_option("--tolerance", diff_opts.tolerance, "allowed fraction of differing pixels (0..1)")
       ->capture_default_str();
 
+  std::vector<std::string> plot_files;
+  std::string plot_out, plot_gl = "osmesa";
+  int plot_width = 1600, plot_height = 700;
+  auto* plot_cmd = app.add_subcommand("plot", "plot depth and velocity vs time of one or more result files into a PNG");
+  plot_cmd->add_option("files", plot_files, "run.h5 files (one series each)")->required();
+  plot_cmd->add_option("-o,--output", plot_out, "PNG file to write (refused if it exists)")->required();
+  plot_cmd->add_option("--gl", plot_gl, "osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}))->capture_default_str();
+  plot_cmd->add_option("--width", plot_width, "pixels")->capture_default_str();
+  plot_cmd->add_option("--height", plot_height, "pixels")->capture_default_str();
+
   auto* keys_cmd = app.add_subcommand("keys", "list the scene keys with their defaults");
 
   try {
@@ -111,6 +122,7 @@ int main(int argc, char** argv) {
     if (*bench_cmd) return qs::cmd_bench(bench);
     if (*keys_cmd) return qs::cmd_keys();
     if (*render_cmd) return qs::cmd_render(rnd);
+    if (*plot_cmd) return qs::cmd_plot(plot_files, plot_out, plot_gl, plot_width, plot_height);
     if (*diff_cmd) return qs::imgdiff_main(diff_a, diff_b, diff_out, diff_opts, std::cout);
   } catch (const qs::ParameterError& e) {
     std::fprintf(stderr, "quicksand: error: %s\n", e.what());

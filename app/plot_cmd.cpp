@@ -1,0 +1,74 @@
+#include "app/plot_cmd.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "app/h5md.h"
+#include "render/gl_context.h"
+#include "render/plot.h"
+#include "render/png.h"
+#include "sim/core.h"
+
+namespace qs {
+
+namespace {
+
+std::string parameter(const RunMeta& m, const std::string& key) {
+  for (const auto& [k, v] : m.parameters) {
+    if (k == key) return v;
+  }
+  return {};
+}
+
+}  // namespace
+
+int cmd_plot(const std::vector<std::string>& files, const std::string& out, const std::string& gl, int width,
+             int height) {
+  namespace fs = std::filesystem;
+  if (files.empty()) throw ParameterError("plot: no result files given");
+  if (out.empty()) throw ParameterError("plot: no output file given");
+  if (fs::exists(out)) throw ParameterError("output file " + out + " exists; refusing to overwrite it");
+  Axes depth, velocity;
+  depth.title = "Depth";
+  depth.xlabel = "t (s)";
+  depth.ylabel = "depth (mm)";
+  depth.y_down = true;
+  velocity.title = "Velocity";
+  velocity.xlabel = "t (s)";
+  velocity.ylabel = "velocity (m/s)";
+  for (const std::string& file : files) {
+    const H5mdReader rd(file);
+    const RunMeta m = rd.meta();
+    const std::vector<KinematicsSample> samples = rd.samples();
+    if (samples.empty()) throw ParameterError(file + ": holds no kinematics samples to plot");
+    std::string name = parameter(m, "name");
+    if (name.empty()) name = fs::path(file).parent_path().filename().string();
+    if (name.empty()) name = fs::path(file).stem().string();
+    const std::string psi = parameter(m, "intruder.psi");
+    const std::string label = psi.empty() ? name : name + ", psi = " + psi;
+    Series d{label, {}, {}}, v{label, {}, {}};
+    d.x.reserve(samples.size()), d.y.reserve(samples.size());
+    v.x.reserve(samples.size()), v.y.reserve(samples.size());
+    for (const KinematicsSample& s : samples) {
+      d.x.push_back(s.time), d.y.push_back(s.depth * 1000.0);
+      v.x.push_back(s.time), v.y.push_back(s.velocity);
+    }
+    depth.series.push_back(std::move(d));
+    velocity.series.push_back(std::move(v));
+  }
+  PlotOptions po;
+  po.width = width, po.height = height;
+  plot_layout({depth, velocity}, po);  // refuses bad input before a GL context is made
+  auto ctx = make_gl_context(gl, width, height);
+  const Image img = plot_panels(*ctx, {depth, velocity}, po);
+  const fs::path parent = fs::path(out).parent_path();
+  if (!parent.empty()) fs::create_directories(parent);
+  std::string sources;
+  for (const std::string& f : files) sources += (sources.empty() ? "" : "; ") + f;
+  write_png(out, img, 6, {{"Software", "quicksand plot"}, {"Source", sources}});
+  std::printf("wrote %s: depth and velocity vs time of %zu run%s (%s, %dx%d)\n", out.c_str(), files.size(),
+              files.size() == 1 ? "" : "s", ctx->backend().c_str(), width, height);
+  return 0;
+}
+
+}  // namespace qs

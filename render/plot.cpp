@@ -1,0 +1,645 @@
+#include "render/plot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <initializer_list>
+#include <optional>
+
+#include "render/font.h"
+#include "sim/core.h"
+
+namespace qs {
+
+namespace {
+
+// ---- instance layouts and shaders: those of the frame renderer (render/frame_renderer.cpp) ----
+struct SegInst {
+  float x0, y0, x1, y1;  // ends, pixels
+  float hw;              // half width, pixels
+  float feather;         // 0: hard edges; 1: a 1 px coverage ramp across
+  std::uint8_t color[4];
+};
+struct GlyphInst {
+  float x0, y0, x1, y1;
+  float s0, t0, s1, t1;
+  std::uint8_t color[4];
+};
+static_assert(sizeof(SegInst) == 28 && sizeof(GlyphInst) == 36);
+
+constexpr const char* kCommonVs =
+    "#version 330 core\n"
+    "uniform vec2 u_viewport;\n"
+    "vec4 to_clip(vec2 p) { return vec4(p.x / u_viewport.x * 2.0 - 1.0, 1.0 - p.y / u_viewport.y * 2.0, 0.0, 1.0); }\n"
+    "vec2 corner() { return vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)); }\n";
+
+constexpr const char* kSegVs =
+    "layout(location = 0) in vec4 a_ends;\n"
+    "layout(location = 1) in vec2 a_w;\n"
+    "layout(location = 2) in vec4 a_color;\n"
+    "out float v_across;\n"
+    "flat out float v_hw;\n"
+    "flat out float v_feather;\n"
+    "flat out vec4 v_color;\n"
+    "void main() {\n"
+    "  vec2 c = corner();\n"
+    "  vec2 d = a_ends.zw - a_ends.xy;\n"
+    "  float len = length(d);\n"
+    "  vec2 dir = len > 0.0 ? d / len : vec2(1.0, 0.0);\n"
+    "  vec2 n = vec2(-dir.y, dir.x);\n"
+    "  float across = (c.y * 2.0 - 1.0) * (a_w.x + a_w.y);\n"
+    "  v_across = across; v_hw = a_w.x; v_feather = a_w.y; v_color = a_color;\n"
+    "  gl_Position = to_clip(a_ends.xy + d * c.x + n * across);\n"
+    "}\n";
+constexpr const char* kSegFs =
+    "#version 330 core\n"
+    "in float v_across;\n"
+    "flat in float v_hw;\n"
+    "flat in float v_feather;\n"
+    "flat in vec4 v_color;\n"
+    "out vec4 frag;\n"
+    "void main() {\n"
+    "  float a = v_feather > 0.0 ? clamp((v_hw - abs(v_across)) / v_feather + 0.5, 0.0, 1.0) : 1.0;\n"
+    "  a *= v_color.a;\n"
+    "  if (a <= 0.0) discard;\n"
+    "  frag = vec4(v_color.rgb * a, a);\n"
+    "}\n";
+
+constexpr const char* kTextVs =
+    "layout(location = 0) in vec4 a_rect;\n"
+    "layout(location = 1) in vec4 a_uv;\n"
+    "layout(location = 2) in vec4 a_color;\n"
+    "out vec2 v_uv;\n"
+    "flat out vec4 v_color;\n"
+    "void main() {\n"
+    "  vec2 c = corner();\n"
+    "  v_uv = mix(a_uv.xy, a_uv.zw, c);\n"
+    "  v_color = a_color;\n"
+    "  gl_Position = to_clip(mix(a_rect.xy, a_rect.zw, c));\n"
+    "}\n";
+constexpr const char* kTextFs =
+    "#version 330 core\n"
+    "uniform sampler2D u_atlas;\n"
+    "in vec2 v_uv;\n"
+    "flat in vec4 v_color;\n"
+    "out vec4 frag;\n"
+    "void main() {\n"
+    "  float a = texture(u_atlas, v_uv).r * v_color.a;\n"
+    "  if (a <= 0.0) discard;\n"
+    "  frag = vec4(v_color.rgb * a, a);\n"
+    "}\n";
+
+constexpr double kLineHalfWidth = 1.0;  // 2 px lines
+
+unsigned compile_shader(const GlFunctions& gl, GLenum kind, const std::string& src, const char* what) {
+  const GLuint s = gl.glCreateShader(kind);
+  const char* p = src.c_str();
+  gl.glShaderSource(s, 1, &p, nullptr);
+  gl.glCompileShader(s);
+  GLint ok = 0;
+  gl.glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[4096] = {};
+    gl.glGetShaderInfoLog(s, sizeof log, nullptr, log);
+    gl.glDeleteShader(s);
+    throw GlError(std::string("plot: the ") + what + " shader does not compile: " + log);
+  }
+  return s;
+}
+
+unsigned link_program(const GlFunctions& gl, const char* vs_body, const char* fs, const char* what) {
+  const GLuint v = compile_shader(gl, GL_VERTEX_SHADER, std::string(kCommonVs) + vs_body, what);
+  GLuint f = 0;
+  try {
+    f = compile_shader(gl, GL_FRAGMENT_SHADER, fs, what);
+  } catch (...) {
+    gl.glDeleteShader(v);
+    throw;
+  }
+  const GLuint p = gl.glCreateProgram();
+  gl.glAttachShader(p, v);
+  gl.glAttachShader(p, f);
+  gl.glLinkProgram(p);
+  gl.glDeleteShader(v);
+  gl.glDeleteShader(f);
+  GLint ok = 0;
+  gl.glGetProgramiv(p, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[4096] = {};
+    gl.glGetProgramInfoLog(p, sizeof log, nullptr, log);
+    gl.glDeleteProgram(p);
+    throw GlError(std::string("plot: the ") + what + " program does not link: " + log);
+  }
+  return p;
+}
+
+struct Attr {
+  GLuint loc;
+  GLint n;
+  GLenum type;
+  std::size_t offset;
+};
+
+void make_layer(const GlFunctions& gl, unsigned& vao, unsigned& vbo, GLsizei stride,
+                std::initializer_list<Attr> attrs) {
+  gl.glGenVertexArrays(1, &vao);
+  gl.glBindVertexArray(vao);
+  gl.glGenBuffers(1, &vbo);
+  gl.glBindBuffer(GL_ARRAY_BUFFER, vbo);
+  for (const Attr& a : attrs) {
+    gl.glVertexAttribPointer(a.loc, a.n, a.type, a.type == GL_UNSIGNED_BYTE ? GL_TRUE : GL_FALSE, stride,
+                             reinterpret_cast<const void*>(a.offset));
+    gl.glEnableVertexAttribArray(a.loc);
+    gl.glVertexAttribDivisor(a.loc, 1);
+  }
+  gl.glBindVertexArray(0);
+}
+
+// Every GL object of one plot_panels call, deleted on the way out (also when something throws).
+struct GlObjects {
+  const GlFunctions& gl;
+  unsigned prog_seg = 0, prog_text = 0;
+  unsigned vao[3] = {}, vbo[3] = {};  // grid + series + rects share the segment layout; glyphs
+  unsigned tex = 0;
+  explicit GlObjects(const GlFunctions& g) : gl(g) {}
+  GlObjects(const GlObjects&) = delete;
+  GlObjects& operator=(const GlObjects&) = delete;
+  ~GlObjects() {
+    for (int k = 0; k < 3; ++k) {
+      if (vbo[k]) gl.glDeleteBuffers(1, &vbo[k]);
+      if (vao[k]) gl.glDeleteVertexArrays(1, &vao[k]);
+    }
+    if (tex) gl.glDeleteTextures(1, &tex);
+    if (prog_seg) gl.glDeleteProgram(prog_seg);
+    if (prog_text) gl.glDeleteProgram(prog_text);
+  }
+};
+
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+std::string panel_name(const Axes& a, std::size_t p) {
+  return "plot panel " + std::to_string(p + 1) + (a.title.empty() ? "" : " (" + quoted(a.title) + ")");
+}
+std::string series_name(const Series& s, std::size_t k) {
+  return "series " + std::to_string(k + 1) + (s.label.empty() ? "" : " (" + quoted(s.label) + ")");
+}
+
+void check_panels(const std::vector<Axes>& panels) {
+  if (panels.empty()) throw ParameterError("plot: no panels to draw");
+  for (std::size_t p = 0; p < panels.size(); ++p) {
+    const Axes& a = panels[p];
+    for (std::size_t k = 0; k < a.series.size(); ++k) {
+      const Series& s = a.series[k];
+      const std::string who = panel_name(a, p) + ", " + series_name(s, k);
+      if (s.x.empty() && s.y.empty()) throw ParameterError(who + ": is empty (no points)");
+      if (s.x.size() != s.y.size()) {
+        throw ParameterError(who + ": x has " + std::to_string(s.x.size()) + " values but y has " +
+                             std::to_string(s.y.size()));
+      }
+      for (std::size_t i = 0; i < s.x.size(); ++i) {
+        if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+          throw ParameterError(who + ": point " + std::to_string(i) + " (x = " + format_number(s.x[i]) +
+                               ", y = " + format_number(s.y[i]) + ") is not finite");
+        }
+      }
+    }
+    const auto check_range = [&](double lo, double hi, const char* axis) {
+      if (std::isinf(lo) || std::isinf(hi) || (!std::isnan(lo) && !std::isnan(hi) && !(lo < hi))) {
+        throw ParameterError(panel_name(a, p) + ": the " + axis + " range [" + format_number(lo) + ", " +
+                             format_number(hi) + "] is not allowed; allowed: finite, min < max (NaN: from the data)");
+      }
+    };
+    check_range(a.xmin, a.xmax, "x");
+    check_range(a.ymin, a.ymax, "y");
+  }
+}
+
+// An axis range: the given bounds, the missing ones from the data with a 5 % margin.
+std::array<double, 2> axis_range(double given_lo, double given_hi, double data_lo, double data_hi) {
+  if (!(data_lo <= data_hi)) data_lo = 0, data_hi = 1;  // no data
+  double lo = std::isnan(given_lo) ? data_lo : given_lo;
+  double hi = std::isnan(given_hi) ? data_hi : given_hi;
+  if (!(lo < hi)) {  // degenerate (or a given bound beyond the data): widen the data side(s)
+    const double c = std::isnan(given_lo) ? (std::isnan(given_hi) ? lo : hi) : lo;
+    const double d = c == 0 ? 1.0 : std::abs(c) * 0.1;
+    if (std::isnan(given_lo)) lo = std::isnan(given_hi) ? c - d : hi - 2 * d;
+    if (std::isnan(given_hi)) hi = std::isnan(given_lo) ? c + d : lo + 2 * d;
+  }
+  const double m = 0.05 * (hi - lo);
+  if (std::isnan(given_lo)) lo -= m;
+  if (std::isnan(given_hi)) hi += m;
+  return {lo, hi};
+}
+
+double tick_step(const std::vector<double>& t) { return t.size() >= 2 ? t[1] - t[0] : 1.0; }
+
+struct Rect {
+  int x0, y0, x1, y1;
+};
+
+// Everything placed, per panel, plus the ticks and their labels.
+struct Placed {
+  PanelLayout lay;
+  std::vector<double> xt, yt;  // ticks inside the ranges
+  double xstep = 1, ystep = 1;
+};
+
+struct Metrics {
+  double fh, tick, pad, row;
+};
+
+Metrics metrics(const Font& f) {
+  const double fh = f.pixel_height();
+  return {fh, std::round(fh * 0.4), std::round(fh * 0.5), std::round(fh * 1.3)};
+}
+
+float font_px(const PlotOptions& opt, std::size_t panels) {
+  const double per_panel = static_cast<double>(opt.width) / static_cast<double>(panels);
+  return static_cast<float>(std::clamp(std::round(std::min(opt.height / 34.0, per_panel / 28.0)), 10.0, 32.0));
+}
+
+// The polyline of a series in pixels, points closer than 0.75 px to the last kept one dropped
+// (the last point is always kept).
+std::vector<std::array<double, 2>> pixel_polyline(const PanelLayout& lay, const Series& s) {
+  std::vector<std::array<double, 2>> out;
+  out.reserve(s.x.size());
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    const auto p = lay.to_pixel(s.x[i], s.y[i]);
+    if (!out.empty() && i + 1 < s.x.size() && std::hypot(p[0] - out.back()[0], p[1] - out.back()[1]) < 0.75) continue;
+    out.push_back(p);
+  }
+  return out;
+}
+
+std::vector<Placed> place(const std::vector<Axes>& panels, const PlotOptions& opt, const Font& font) {
+  const Metrics m = metrics(font);
+  const int W = opt.width, H = opt.height;
+  const std::size_t n = panels.size();
+  std::vector<Placed> out(n);
+  for (std::size_t p = 0; p < n; ++p) {
+    const Axes& a = panels[p];
+    Placed& pl = out[p];
+    double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo, y_lo = x_lo, y_hi = -x_lo;
+    for (const Series& s : a.series) {
+      for (double v : s.x) x_lo = std::min(x_lo, v), x_hi = std::max(x_hi, v);
+      for (double v : s.y) y_lo = std::min(y_lo, v), y_hi = std::max(y_hi, v);
+    }
+    const auto xr = axis_range(a.xmin, a.xmax, x_lo, x_hi);
+    const auto yr = axis_range(a.ymin, a.ymax, y_lo, y_hi);
+    PanelLayout& L = pl.lay;
+    L.xmin = xr[0], L.xmax = xr[1], L.ymin = yr[0], L.ymax = yr[1], L.y_down = a.y_down;
+    const auto inside = [](const std::vector<double>& t, double lo, double hi) {
+      std::vector<double> r;
+      const double eps = (hi - lo) * 1e-9;
+      for (double v : t) {
+        if (v >= lo - eps && v <= hi + eps) r.push_back(v);
+      }
+      return r;
+    };
+    const auto xt = nice_ticks(L.xmin, L.xmax), yt = nice_ticks(L.ymin, L.ymax);
+    pl.xstep = tick_step(xt), pl.ystep = tick_step(yt);
+    pl.xt = inside(xt, L.xmin, L.xmax), pl.yt = inside(yt, L.ymin, L.ymax);
+    double label_w = 0;
+    for (double v : pl.yt) label_w = std::max<double>(label_w, font.text_width(format_tick(v, pl.ystep)));
+
+    const int px0 = static_cast<int>(p * static_cast<std::size_t>(W) / n);
+    const int px1 = static_cast<int>((p + 1) * static_cast<std::size_t>(W) / n);
+    Rect r{};
+    r.x0 = px0 + static_cast<int>(std::ceil(m.pad + label_w + m.pad * 0.6 + m.tick));
+    r.x1 = px1 - static_cast<int>(std::round(m.fh * 1.4));
+    r.y0 = static_cast<int>(std::round(m.fh * 0.4 + m.row * 2.2));
+    r.y1 = H - static_cast<int>(std::round(m.tick + m.row * 2.3));
+    if (r.x1 - r.x0 < 8 || r.y1 - r.y0 < 8) {
+      throw ParameterError(panel_name(a, p) + ": the image " + std::to_string(W) + "x" + std::to_string(H) +
+                           " is too small for " + std::to_string(n) + " panel(s)");
+    }
+    L.area = {r.x0, r.y0, r.x1, r.y1};
+
+    // the legend, in the corner covering the fewest data points
+    if (a.series.size() > 1) {
+      double text_w = 0;
+      for (const Series& s : a.series) text_w = std::max<double>(text_w, font.text_width(s.label));
+      const int sw = static_cast<int>(std::round(m.fh * 1.8));
+      const int lw = static_cast<int>(std::ceil(m.pad + sw + m.pad + text_w + m.pad));
+      const int lh = static_cast<int>(m.pad * 2 + m.row * static_cast<double>(a.series.size()));
+      const int inset = static_cast<int>(m.pad);
+      const std::array<Rect, 4> corners{Rect{r.x1 - inset - lw, r.y0 + inset, r.x1 - inset, r.y0 + inset + lh},
+                                        Rect{r.x0 + inset, r.y0 + inset, r.x0 + inset + lw, r.y0 + inset + lh},
+                                        Rect{r.x1 - inset - lw, r.y1 - inset - lh, r.x1 - inset, r.y1 - inset},
+                                        Rect{r.x0 + inset, r.y1 - inset - lh, r.x0 + inset + lw, r.y1 - inset}};
+      std::array<std::size_t, 4> hits{};
+      for (const Series& s : a.series) {
+        const auto poly = pixel_polyline(L, s);
+        for (std::size_t i = 0; i < poly.size(); ++i) {
+          const auto& q0 = poly[i];
+          const auto& q1 = i + 1 < poly.size() ? poly[i + 1] : poly[i];
+          const double len = std::hypot(q1[0] - q0[0], q1[1] - q0[1]);
+          const int steps = std::clamp(static_cast<int>(std::ceil(len / 3.0)), 1, 64);
+          for (int k = 0; k < steps; ++k) {
+            const double t = static_cast<double>(k) / steps;
+            const double x = q0[0] + (q1[0] - q0[0]) * t, y = q0[1] + (q1[1] - q0[1]) * t;
+            for (std::size_t c = 0; c < 4; ++c) {
+              const Rect& b = corners[c];
+              if (x >= b.x0 - 2 && x < b.x1 + 2 && y >= b.y0 - 2 && y < b.y1 + 2) ++hits[c];
+            }
+          }
+        }
+      }
+      const std::size_t best = static_cast<std::size_t>(std::min_element(hits.begin(), hits.end()) - hits.begin());
+      const Rect& b = corners[best];
+      L.legend = {b.x0, b.y0, b.x1, b.y1};
+      const int sh = std::max(3, static_cast<int>(std::round(m.fh * 0.3)));
+      for (std::size_t k = 0; k < a.series.size(); ++k) {
+        const double cy = b.y0 + m.pad + m.row * (static_cast<double>(k) + 0.5);
+        const int y0 = static_cast<int>(std::round(cy - sh / 2.0));
+        const int x0 = b.x0 + static_cast<int>(m.pad);
+        L.swatches.push_back({x0, y0, x0 + sw, y0 + sh});
+      }
+    }
+  }
+  return out;
+}
+
+void check_options(const PlotOptions& opt) {
+  if (opt.width < 1 || opt.width > 16384 || opt.height < 1 || opt.height > 16384) {
+    throw ParameterError("plot options width x height = " + std::to_string(opt.width) + "x" +
+                         std::to_string(opt.height) + " is out of range; allowed: 1 .. 16384 each");
+  }
+}
+
+std::array<std::uint8_t, 4> rgba(const Rgb& c, std::uint8_t a = 255) { return {c[0], c[1], c[2], a}; }
+
+}  // namespace
+
+Rgb plot_color(std::size_t k) {
+  static constexpr std::array<Rgb, 10> kTableau10{{{31, 119, 180},
+                                                   {255, 127, 14},
+                                                   {44, 160, 44},
+                                                   {214, 39, 40},
+                                                   {148, 103, 189},
+                                                   {140, 86, 75},
+                                                   {227, 119, 194},
+                                                   {127, 127, 127},
+                                                   {188, 189, 34},
+                                                   {23, 190, 207}}};
+  return kTableau10[k % kTableau10.size()];
+}
+
+std::vector<double> nice_ticks(double lo, double hi, int target) {
+  if (!std::isfinite(lo) || !std::isfinite(hi)) {
+    throw ParameterError("nice_ticks: the range [" + format_number(lo) + ", " + format_number(hi) + "] is not finite");
+  }
+  if (target < 1)
+    throw ParameterError("nice_ticks: target = " + std::to_string(target) + " is out of range; allowed: >= 1");
+  if (lo > hi) std::swap(lo, hi);
+  if (lo == hi) {
+    const double d = lo == 0 ? 1.0 : std::abs(lo) * 0.1;
+    lo -= d, hi += d;
+  }
+  const double raw = (hi - lo) / target;
+  int e = static_cast<int>(std::floor(std::log10(raw)));
+  double mant = 10;
+  for (double c : {1.0, 2.0, 5.0, 10.0}) {
+    if (c * std::pow(10.0, e) >= raw * (1 - 1e-12)) {
+      mant = c;
+      break;
+    }
+  }
+  if (mant == 10) mant = 1, ++e;
+  // value k * mant * 10^e, computed so that it is the double nearest the decimal
+  const double p10 = std::pow(10.0, std::abs(e));
+  const auto value = [&](double k) { return e >= 0 ? k * mant * p10 : k * mant / p10; };
+  const double step = value(1);
+  const double k0 = std::floor(lo / step + 1e-9), k1 = std::ceil(hi / step - 1e-9);
+  std::vector<double> t;
+  for (double k = k0; k <= k1; k += 1) {
+    const double v = value(k);
+    t.push_back(v == 0 ? 0.0 : v);
+  }
+  return t;
+}
+
+std::string format_tick(double v, double step) {
+  char buf[64];
+  if (v == 0) return "0";
+  const double a = std::abs(v);
+  if (a >= 1e6 || a < 1e-4 || !(step > 0)) {
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+  }
+  const int decimals = std::clamp(static_cast<int>(std::ceil(-std::log10(step) - 1e-9)), 0, 10);
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  std::string s = buf;
+  if (s == "-0" || s.find_first_not_of("-0.") == std::string::npos) return "0";
+  return s;
+}
+
+std::array<double, 2> PanelLayout::to_pixel(double x, double y) const {
+  const double u = (x - xmin) / (xmax - xmin), w = (y - ymin) / (ymax - ymin);
+  const double px = area[0] + u * (area[2] - area[0]);
+  const double py = y_down ? area[1] + w * (area[3] - area[1]) : area[3] - w * (area[3] - area[1]);
+  return {px, py};
+}
+
+std::vector<PanelLayout> plot_layout(const std::vector<Axes>& panels, const PlotOptions& opt) {
+  check_options(opt);
+  check_panels(panels);
+  const Font font = Font::load(opt.font, font_px(opt, panels.size()));
+  std::vector<PanelLayout> out;
+  for (Placed& p : place(panels, opt, font)) out.push_back(std::move(p.lay));
+  return out;
+}
+
+Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOptions& opt) {
+  check_options(opt);
+  check_panels(panels);
+  if (ctx.width() != opt.width || ctx.height() != opt.height) {
+    throw ParameterError("plot: the GL context is " + std::to_string(ctx.width()) + "x" + std::to_string(ctx.height()) +
+                         " but the plot is " + std::to_string(opt.width) + "x" + std::to_string(opt.height));
+  }
+  const Font font = Font::load(opt.font, font_px(opt, panels.size()));
+  const std::vector<Placed> placed = place(panels, opt, font);
+  const Metrics m = metrics(font);
+  const int W = opt.width, H = opt.height;
+
+  std::vector<SegInst> grid, rects;
+  std::vector<std::vector<SegInst>> lines(panels.size());
+  std::vector<GlyphInst> glyphs;
+  const auto rect_into = [](std::vector<SegInst>& v, double x0, double y0, double x1, double y1, const Rgb& c) {
+    const auto cc = rgba(c);
+    SegInst q{static_cast<float>(x0),
+              static_cast<float>((y0 + y1) / 2),
+              static_cast<float>(x1),
+              static_cast<float>((y0 + y1) / 2),
+              static_cast<float>((y1 - y0) / 2),
+              0.0f,
+              {}};
+    std::copy(cc.begin(), cc.end(), q.color);
+    v.push_back(q);
+  };
+  const auto text = [&](const std::string& str, double x, double baseline) {
+    const auto tc = rgba(kPlotFrame);
+    for (const GlyphQuad& g :
+         font.layout(str, static_cast<float>(std::round(x)), static_cast<float>(std::round(baseline)))) {
+      GlyphInst q{g.x0, g.y0, g.x1, g.y1, g.s0, g.t0, g.s1, g.t1, {}};
+      std::copy(tc.begin(), tc.end(), q.color);
+      glyphs.push_back(q);
+    }
+  };
+  const double mid = (font.ascent() + font.descent()) / 2;  // baseline offset that centres digits
+
+  for (std::size_t p = 0; p < panels.size(); ++p) {
+    const Axes& a = panels[p];
+    const Placed& pl = placed[p];
+    const PanelLayout& L = pl.lay;
+    const int x0 = L.area[0], y0 = L.area[1], x1 = L.area[2], y1 = L.area[3];
+    const int panel_x0 = static_cast<int>(p * static_cast<std::size_t>(W) / panels.size());
+    const int panel_x1 = static_cast<int>((p + 1) * static_cast<std::size_t>(W) / panels.size());
+
+    // grid, ticks and tick labels
+    for (double v : pl.xt) {
+      const int c = std::clamp(static_cast<int>(std::floor(L.to_pixel(v, L.ymin)[0])), x0, x1 - 1);
+      rect_into(grid, c, y0, c + 1, y1, kPlotGrid);
+      rect_into(rects, c, y1 + 1, c + 1, y1 + 1 + m.tick, kPlotFrame);
+      const std::string s = format_tick(v, pl.xstep);
+      text(s, c + 0.5 - font.text_width(s) / 2, y1 + 1 + m.tick + m.fh * 0.2 + font.ascent());
+    }
+    for (double v : pl.yt) {
+      const int r = std::clamp(static_cast<int>(std::floor(L.to_pixel(L.xmin, v)[1])), y0, y1 - 1);
+      rect_into(grid, x0, r, x1, r + 1, kPlotGrid);
+      rect_into(rects, x0 - 1 - m.tick, r, x0 - 1, r + 1, kPlotFrame);
+      const std::string s = format_tick(v, pl.ystep);
+      text(s, x0 - 1 - m.tick - m.pad * 0.6 - font.text_width(s), r + 0.5 + mid);
+    }
+    // the series
+    for (std::size_t k = 0; k < a.series.size(); ++k) {
+      const auto col = rgba(plot_color(k));
+      const auto poly = pixel_polyline(L, a.series[k]);
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        if (poly.size() > 1 && i + 1 == poly.size()) break;
+        const auto& q0 = poly[i];
+        const auto& q1 = poly.size() > 1 ? poly[i + 1] : poly[i];
+        // extend each end by half the width along the segment: the joins have no gaps
+        const double dx = q1[0] - q0[0], dy = q1[1] - q0[1], len = std::hypot(dx, dy);
+        const double ux = len > 0 ? dx / len : 1.0, uy = len > 0 ? dy / len : 0.0, e = kLineHalfWidth * 0.5;
+        SegInst q{static_cast<float>(q0[0] - ux * e),
+                  static_cast<float>(q0[1] - uy * e),
+                  static_cast<float>(q1[0] + ux * e),
+                  static_cast<float>(q1[1] + uy * e),
+                  static_cast<float>(kLineHalfWidth),
+                  1.0f,
+                  {}};
+        std::copy(col.begin(), col.end(), q.color);
+        lines[p].push_back(q);
+      }
+    }
+    // the frame (1 px, just outside the area)
+    rect_into(rects, x0 - 1, y0 - 1, x1 + 1, y0, kPlotFrame);
+    rect_into(rects, x0 - 1, y1, x1 + 1, y1 + 1, kPlotFrame);
+    rect_into(rects, x0 - 1, y0, x0, y1, kPlotFrame);
+    rect_into(rects, x1, y0, x1 + 1, y1, kPlotFrame);
+    // titles
+    const double centre = (x0 + x1) / 2.0;
+    if (!a.title.empty()) text(a.title, centre - font.text_width(a.title) / 2, m.fh * 0.4 + font.ascent());
+    if (!a.ylabel.empty()) {
+      const double lx = std::max<double>(panel_x0 + m.pad, x0 - font.text_width(a.ylabel) / 2);
+      text(a.ylabel, std::min<double>(lx, panel_x1 - m.pad - font.text_width(a.ylabel)), y0 - m.pad);
+    }
+    if (!a.xlabel.empty()) text(a.xlabel, centre - font.text_width(a.xlabel) / 2, H - m.pad * 0.6 + font.descent());
+    // the legend
+    if (!L.swatches.empty()) {
+      const auto& b = L.legend;
+      rect_into(rects, b[0], b[1], b[2], b[3], kPlotFrame);
+      rect_into(rects, b[0] + 1, b[1] + 1, b[2] - 1, b[3] - 1, kPlotBackground);
+      for (std::size_t k = 0; k < L.swatches.size(); ++k) {
+        const auto& s = L.swatches[k];
+        rect_into(rects, s[0], s[1], s[2], s[3], plot_color(k));
+        text(a.series[k].label, s[2] + m.pad, (s[1] + s[3]) / 2.0 + mid);
+      }
+    }
+  }
+
+  // ---- draw ----
+  ctx.make_current();
+  const GlFunctions& gl = ctx.gl();
+  GlObjects o(gl);
+  o.prog_seg = link_program(gl, kSegVs, kSegFs, "segment");
+  o.prog_text = link_program(gl, kTextVs, kTextFs, "text");
+  const int u_seg_vp = gl.glGetUniformLocation(o.prog_seg, "u_viewport");
+  const int u_text_vp = gl.glGetUniformLocation(o.prog_text, "u_viewport");
+  const int u_text_atlas = gl.glGetUniformLocation(o.prog_text, "u_atlas");
+  for (int k = 0; k < 2; ++k) {
+    make_layer(gl, o.vao[k], o.vbo[k], sizeof(SegInst),
+               {{0, 4, GL_FLOAT, offsetof(SegInst, x0)},
+                {1, 2, GL_FLOAT, offsetof(SegInst, hw)},
+                {2, 4, GL_UNSIGNED_BYTE, offsetof(SegInst, color)}});
+  }
+  make_layer(gl, o.vao[2], o.vbo[2], sizeof(GlyphInst),
+             {{0, 4, GL_FLOAT, offsetof(GlyphInst, x0)},
+              {1, 4, GL_FLOAT, offsetof(GlyphInst, s0)},
+              {2, 4, GL_UNSIGNED_BYTE, offsetof(GlyphInst, color)}});
+  gl.glGenTextures(1, &o.tex);
+  gl.glActiveTexture(GL_TEXTURE0);
+  gl.glBindTexture(GL_TEXTURE_2D, o.tex);
+  gl.glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  gl.glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, font.atlas_width(), font.atlas_height(), 0, GL_RED, GL_UNSIGNED_BYTE,
+                  font.atlas().data());
+  gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  gl.glBindTexture(GL_TEXTURE_2D, 0);
+
+  gl.glBindFramebuffer(GL_FRAMEBUFFER, ctx.framebuffer());
+  gl.glViewport(0, 0, W, H);
+  gl.glDisable(GL_DEPTH_TEST);
+  gl.glDisable(GL_SCISSOR_TEST);
+  gl.glClearColor(kPlotBackground[0] / 255.0f, kPlotBackground[1] / 255.0f, kPlotBackground[2] / 255.0f, 1.0f);
+  gl.glClear(GL_COLOR_BUFFER_BIT);
+  gl.glEnable(GL_BLEND);
+  gl.glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  const auto draw = [&](unsigned prog, int u_vp, int layer, const void* data, std::size_t count, std::size_t size) {
+    if (count == 0) return;
+    gl.glUseProgram(prog);
+    gl.glUniform2f(u_vp, static_cast<float>(W), static_cast<float>(H));
+    gl.glBindVertexArray(o.vao[layer]);
+    gl.glBindBuffer(GL_ARRAY_BUFFER, o.vbo[layer]);
+    gl.glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(count * size), data, GL_STREAM_DRAW);
+    gl.glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(count));
+  };
+  draw(o.prog_seg, u_seg_vp, 0, grid.data(), grid.size(), sizeof(SegInst));
+  gl.glEnable(GL_SCISSOR_TEST);
+  for (std::size_t p = 0; p < panels.size(); ++p) {  // each panel's series clipped to its plot area
+    const auto& ar = placed[p].lay.area;
+    gl.glScissor(ar[0], H - ar[3], ar[2] - ar[0], ar[3] - ar[1]);
+    draw(o.prog_seg, u_seg_vp, 1, lines[p].data(), lines[p].size(), sizeof(SegInst));
+  }
+  gl.glDisable(GL_SCISSOR_TEST);
+  draw(o.prog_seg, u_seg_vp, 0, rects.data(), rects.size(), sizeof(SegInst));
+  if (!glyphs.empty()) {
+    gl.glActiveTexture(GL_TEXTURE0);
+    gl.glBindTexture(GL_TEXTURE_2D, o.tex);
+    gl.glUseProgram(o.prog_text);
+    gl.glUniform1i(u_text_atlas, 0);
+    draw(o.prog_text, u_text_vp, 2, glyphs.data(), glyphs.size(), sizeof(GlyphInst));
+    gl.glBindTexture(GL_TEXTURE_2D, 0);
+  }
+  gl.glBindVertexArray(0);
+  gl.glUseProgram(0);
+  gl.glDisable(GL_BLEND);
+  const GLenum err = gl.glGetError();
+  if (err != GL_NO_ERROR) throw GlError("plot: GL error " + std::to_string(err) + " while drawing");
+
+  std::vector<std::uint8_t> px;
+  ctx.read_pixels(px);
+  Image img;
+  img.width = W, img.height = H, img.channels = 3;
+  img.pixels.resize(static_cast<std::size_t>(W) * static_cast<std::size_t>(H) * 3);
+  for (std::size_t s = 0, d = 0; d < img.pixels.size(); s += 4, d += 3) {
+    img.pixels[d] = px[s], img.pixels[d + 1] = px[s + 1], img.pixels[d + 2] = px[s + 2];
+  }
+  return img;
+}
+
+}  // namespace qs

@@ -1,0 +1,338 @@
+// Kinematics plots (render/plot.h) and the `plot` command (app/plot_cmd.h): tick choice, geometry
+// of a straight line in the plot area (and its flip with y_down), the frame, the legend, refused
+// input, a golden image shared by every GL backend, and the command end to end on small files.
+//
+// Regenerate the golden on purpose: QS_UPDATE_GOLDEN=1 build/bin/qs_tests --gtest_filter='Plot*Golden*'
+// writes tests/golden/plot_small.png from the first available backend (and says so).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/h5md.h"
+#include "app/plot_cmd.h"
+#include "render/gl_context.h"
+#include "render/imgdiff.h"
+#include "render/plot.h"
+#include "render/png.h"
+#include "sim/core.h"
+
+namespace {
+
+// llvmpipe reads LP_NUM_THREADS when its first context is created: set it before any test runs.
+const bool kSingleThreadedLlvmpipe = [] { return setenv("LP_NUM_THREADS", "1", 0) == 0; }();
+
+namespace fs = std::filesystem;
+using qs::Rgb;
+
+#define QS_MAKE_OR_SKIP(var, backend, w, h)                    \
+  std::unique_ptr<qs::GlContext> var;                          \
+  try {                                                        \
+    var = qs::make_gl_context(backend, w, h);                  \
+  } catch (const qs::GlError& e) {                             \
+    GTEST_SKIP() << "backend " << backend << ": " << e.what(); \
+  }
+
+std::string first_backend() {
+  const auto b = qs::available_gl_backends();
+  return b.empty() ? std::string("osmesa") : b.front();
+}
+
+Rgb px(const qs::Image& img, int x, int y) {
+  const std::uint8_t* p = img.at(x, y);
+  return {p[0], p[1], p[2]};
+}
+std::string str(const Rgb& c) {
+  return "(" + std::to_string(c[0]) + "," + std::to_string(c[1]) + "," + std::to_string(c[2]) + ")";
+}
+// Whether some pixel within +-1 px of (x, y) is exactly c.
+bool near_has(const qs::Image& img, double x, double y, const Rgb& c) {
+  const int i = static_cast<int>(std::floor(x)), j = static_cast<int>(std::floor(y));
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      if (i + dx >= 0 && i + dx < img.width && j + dy >= 0 && j + dy < img.height && px(img, i + dx, j + dy) == c)
+        return true;
+    }
+  }
+  return false;
+}
+
+void expect_ticks(const std::vector<double>& got, const std::vector<double>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  for (std::size_t k = 0; k < got.size(); ++k) EXPECT_NEAR(got[k], want[k], 1e-12) << "tick " << k;
+}
+
+qs::Axes diagonal(bool y_down) {
+  qs::Axes a;
+  a.title = "diagonal";
+  a.xlabel = "x";
+  a.ylabel = "y";
+  a.y_down = y_down;
+  a.series.push_back({"y = x", {0.0, 1.0}, {0.0, 1.0}});
+  return a;
+}
+
+// Two synthetic runs: v = A t exp(-t / tau) (m/s), depth its integral (mm), t in [0, 0.2] s.
+std::vector<qs::Axes> golden_panels() {
+  qs::Axes depth, vel;
+  depth.title = "Depth", depth.xlabel = "t (s)", depth.ylabel = "depth (mm)", depth.y_down = true;
+  vel.title = "Velocity", vel.xlabel = "t (s)", vel.ylabel = "velocity (m/s)";
+  const double amp[2] = {8.0, 5.0}, tau[2] = {0.04, 0.06};
+  const char* labels[2] = {"quick, psi = 10", "quick, psi = 100"};
+  for (int r = 0; r < 2; ++r) {
+    qs::Series d{labels[r], {}, {}}, v{labels[r], {}, {}};
+    double z = 0, t_prev = 0, v_prev = 0;
+    for (int k = 0; k <= 200; ++k) {
+      const double t = 0.001 * k, vv = amp[r] * t * std::exp(-t / tau[r]);
+      z += 0.5 * (vv + v_prev) * (t - t_prev);
+      t_prev = t, v_prev = vv;
+      d.x.push_back(t), d.y.push_back(z * 1000.0);
+      v.x.push_back(t), v.y.push_back(vv);
+    }
+    depth.series.push_back(d);
+    vel.series.push_back(v);
+  }
+  return {depth, vel};
+}
+
+TEST(PlotTicks, NiceSteps) {
+  expect_ticks(qs::nice_ticks(0, 1), {0, 0.2, 0.4, 0.6, 0.8, 1.0});
+  const auto t = qs::nice_ticks(0, 0.37);
+  ASSERT_GE(t.size(), 2u);
+  const double step = t[1] - t[0];
+  EXPECT_TRUE(std::abs(step - 0.05) < 1e-12 || std::abs(step - 0.1) < 1e-12) << step;
+  EXPECT_LE(t.front(), 0.0);
+  EXPECT_GE(t.back(), 0.37);
+  expect_ticks(qs::nice_ticks(-3, 17), {-5, 0, 5, 10, 15, 20});
+  expect_ticks(qs::nice_ticks(17, -3), {-5, 0, 5, 10, 15, 20});  // swapped
+  // degenerate ranges: widened, still 1-2-5 steps covering the value
+  for (double v : {0.0, 5.0, -0.003}) {
+    const auto d = qs::nice_ticks(v, v);
+    ASSERT_GE(d.size(), 2u) << v;
+    EXPECT_LT(d.front(), v);
+    EXPECT_GT(d.back(), v);
+  }
+  // exact decimals, no -0
+  const auto n = qs::nice_ticks(-0.3, 0.3);
+  for (double v : n) EXPECT_FALSE(v == 0 && std::signbit(v));
+  EXPECT_EQ(qs::format_tick(0.05, 0.05), "0.05");
+  EXPECT_EQ(qs::format_tick(100, 20), "100");
+  EXPECT_EQ(qs::format_tick(0.6000000000000001, 0.2), "0.6");
+  EXPECT_EQ(qs::format_tick(-5, 5), "-5");
+  EXPECT_THROW(qs::nice_ticks(0, std::numeric_limits<double>::infinity()), qs::ParameterError);
+  EXPECT_THROW(qs::nice_ticks(0, 1, 0), qs::ParameterError);
+}
+
+TEST(PlotGeometry, DiagonalLineFrameAndFlip) {
+  qs::PlotOptions o;
+  o.width = 400, o.height = 300;
+  QS_MAKE_OR_SKIP(ctx, first_backend(), o.width, o.height);
+  const Rgb line = qs::plot_color(0);
+  for (bool down : {false, true}) {
+    SCOPED_TRACE(down ? "y_down" : "y up");
+    const std::vector<qs::Axes> panels{diagonal(down)};
+    const auto lay = qs::plot_layout(panels, o);
+    ASSERT_EQ(lay.size(), 1u);
+    const auto& A = lay[0].area;
+    const qs::Image img = qs::plot_panels(*ctx, panels, o);
+    ASSERT_EQ(img.width, o.width);
+    ASSERT_EQ(img.height, o.height);
+    // the line is along the diagonal of the plot area (5 % margins on both axes)
+    for (double t = 0.1; t < 0.95; t += 0.1) {
+      const auto p = lay[0].to_pixel(t, t);
+      EXPECT_TRUE(near_has(img, p[0], p[1], line)) << "t = " << t << " at " << p[0] << ", " << p[1];
+      const auto q = lay[0].to_pixel(t, 1 - t + (t < 0.5 ? 0.3 : -0.3));  // well off the line
+      EXPECT_NE(px(img, static_cast<int>(q[0]), static_cast<int>(q[1])), line);
+    }
+    // the frame, 1 px just outside the area
+    const int mx = (A[0] + A[2]) / 2, my = (A[1] + A[3]) / 2;
+    EXPECT_EQ(px(img, A[0] - 1, my), qs::kPlotFrame) << str(px(img, A[0] - 1, my));
+    EXPECT_EQ(px(img, A[2], my), qs::kPlotFrame);
+    EXPECT_EQ(px(img, mx, A[1] - 1), qs::kPlotFrame);
+    EXPECT_EQ(px(img, mx, A[3]), qs::kPlotFrame);
+    // near the left corners: the line is at the bottom-left without y_down, top-left with it
+    const double w = A[2] - A[0], h = A[3] - A[1];
+    const double cx = A[0] + 0.1 * w, top = A[1] + 0.1 * h, bottom = A[3] - 0.1 * h;
+    EXPECT_EQ(near_has(img, cx, top, line), down);
+    EXPECT_EQ(near_has(img, cx, bottom, line), !down);
+    // one series: no legend
+    EXPECT_TRUE(lay[0].swatches.empty());
+  }
+}
+
+TEST(PlotLegend, TwoSeriesGetALegend) {
+  qs::PlotOptions o;
+  o.width = 400, o.height = 300;
+  QS_MAKE_OR_SKIP(ctx, first_backend(), o.width, o.height);
+  qs::Axes a = diagonal(false);
+  a.series.push_back({"y = x / 2", {0.0, 1.0}, {0.0, 0.5}});
+  const std::vector<qs::Axes> panels{a};
+  const auto lay = qs::plot_layout(panels, o);
+  ASSERT_EQ(lay[0].swatches.size(), 2u);
+  const qs::Image img = qs::plot_panels(*ctx, panels, o);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto& s = lay[0].swatches[k];
+    const Rgb c = px(img, (s[0] + s[2]) / 2, (s[1] + s[3]) / 2);
+    EXPECT_EQ(c, qs::plot_color(k)) << "swatch " << k << ": " << str(c);
+  }
+  EXPECT_NE(qs::plot_color(0), qs::plot_color(1));
+  // the legend sits inside the plot area, framed, and avoids the data (top left is empty here)
+  const auto& L = lay[0].legend;
+  const auto& A = lay[0].area;
+  EXPECT_GE(L[0], A[0]);
+  EXPECT_LE(L[2], A[2]);
+  EXPECT_GE(L[1], A[1]);
+  EXPECT_LE(L[3], A[3]);
+  EXPECT_EQ(px(img, L[0], (L[1] + L[3]) / 2), qs::kPlotFrame);
+  EXPECT_LT(L[0], (A[0] + A[2]) / 2);
+  EXPECT_LT(L[1], (A[1] + A[3]) / 2);
+  // the second series is drawn too
+  const auto p = lay[0].to_pixel(0.5, 0.25);
+  EXPECT_TRUE(near_has(img, p[0], p[1], qs::plot_color(1)));
+}
+
+TEST(PlotInput, RefusedNamingPanelAndSeries) {
+  qs::PlotOptions o;
+  o.width = 400, o.height = 300;
+  const auto message = [&](const std::vector<qs::Axes>& panels) -> std::string {
+    try {
+      qs::plot_layout(panels, o);
+    } catch (const qs::ParameterError& e) {
+      return e.what();
+    }
+    return "(nothing thrown)";
+  };
+  auto panels = golden_panels();
+  panels[1].series[1].x.clear(), panels[1].series[1].y.clear();
+  std::string m = message(panels);
+  EXPECT_NE(m.find("plot panel 2 ('Velocity')"), std::string::npos) << m;
+  EXPECT_NE(m.find("series 2 ('quick, psi = 100')"), std::string::npos) << m;
+  EXPECT_NE(m.find("empty"), std::string::npos) << m;
+
+  panels = golden_panels();
+  panels[0].series[0].y[17] = std::numeric_limits<double>::quiet_NaN();
+  m = message(panels);
+  EXPECT_NE(m.find("plot panel 1 ('Depth')"), std::string::npos) << m;
+  EXPECT_NE(m.find("series 1 ('quick, psi = 10')"), std::string::npos) << m;
+  EXPECT_NE(m.find("point 17"), std::string::npos) << m;
+  EXPECT_NE(m.find("not finite"), std::string::npos) << m;
+
+  panels = golden_panels();
+  panels[0].series[1].x.pop_back();
+  m = message(panels);
+  EXPECT_NE(m.find("series 2"), std::string::npos) << m;
+  EXPECT_NE(m.find("200 values but y has 201"), std::string::npos) << m;
+
+  panels = golden_panels();
+  panels[0].xmin = 1, panels[0].xmax = 0;
+  EXPECT_NE(message(panels).find("x range"), std::string::npos);
+  EXPECT_NE(message({}).find("no panels"), std::string::npos);
+
+  // plot_panels refuses the same, and a context of the wrong size
+  QS_MAKE_OR_SKIP(ctx, first_backend(), o.width, o.height);
+  panels = golden_panels();
+  panels[0].series[0].x[3] = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(qs::plot_panels(*ctx, panels, o), qs::ParameterError);
+  qs::PlotOptions big = o;
+  big.width = 500;
+  EXPECT_THROW(qs::plot_panels(*ctx, golden_panels(), big), qs::ParameterError);
+}
+
+// Two panels (depth with y_down, velocity), two synthetic runs each, 640x280: every available
+// backend must match tests/golden/plot_small.png (threshold 2, at most 0.1 % of the pixels).
+TEST(PlotGolden, SmallMatchesGoldenOnEveryBackend) {
+  const std::string golden = std::string(QS_SOURCE_DIR) + "/tests/golden/plot_small.png";
+  const auto backends = qs::available_gl_backends();
+  if (backends.empty()) GTEST_SKIP() << "no GL backend";
+  qs::PlotOptions o;
+  o.width = 640, o.height = 280;
+  const char* update = std::getenv("QS_UPDATE_GOLDEN");
+  if (update != nullptr && std::string(update) == "1") {
+    auto ctx = qs::make_gl_context(backends.front(), o.width, o.height);
+    qs::write_png(golden, qs::plot_panels(*ctx, golden_panels(), o), 9);
+    std::cout << "  QS_UPDATE_GOLDEN=1: wrote " << golden << " (backend " << backends.front() << ")\n";
+    return;
+  }
+  const qs::Image want = qs::read_png(golden);
+  qs::DiffOptions d;
+  d.threshold = 2;
+  d.tolerance = 0.001;
+  for (const std::string& b : backends) {
+    SCOPED_TRACE("backend " + b);
+    auto ctx = qs::make_gl_context(b, o.width, o.height);
+    const qs::Image got = qs::plot_panels(*ctx, golden_panels(), o);
+    EXPECT_TRUE(qs::plot_panels(*ctx, golden_panels(), o).pixels == got.pixels) << "not deterministic";
+    const qs::DiffResult res = qs::compare_images(got, want, d);
+    std::cout << "  " << b << ": max channel difference " << res.max_channel_diff << ", " << res.differing_pixels
+              << " of " << res.total_pixels << " pixels beyond 2\n";
+    if (!res.within) {
+      const std::string dir = ::testing::TempDir();
+      const std::string got_path = dir + "plot_small_" + b + ".png", diff_path = dir + "plot_small_" + b + "_diff.png";
+      qs::write_png(got_path, got);
+      qs::write_png(diff_path, qs::diff_image(got, want, d));
+      ADD_FAILURE() << "differs from " << golden << ": " << res.differing_pixels << " pixels (" << res.fraction * 100
+                    << " %), max channel difference " << res.max_channel_diff << "; rendered: " << got_path
+                    << ", diff: " << diff_path << " (regenerate on purpose with QS_UPDATE_GOLDEN=1)";
+    }
+  }
+}
+
+// The command: two small result files -> one PNG of the requested size; an existing output is
+// refused, naming it; a missing input is refused.
+TEST(PlotCommand, WritesOnePngAndRefusesToOverwrite) {
+  const auto backends = qs::available_gl_backends();
+  if (backends.empty()) GTEST_SKIP() << "no GL backend";
+  const fs::path dir = fs::path(::testing::TempDir()) / "qs_plot_cmd";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::vector<std::string> files;
+  for (int r = 0; r < 2; ++r) {
+    qs::RunMeta m;
+    m.parameters = {{"name", "quick"}, {"intruder.psi", r == 0 ? "10" : "100"}};
+    m.scene_text = "# test\n";
+    m.code_version = "test";
+    m.box_width = 0.1, m.box_height = 0.1;
+    m.material_names = {"bed", "intruder"};
+    m.wall_names = {"floor", "left", "right"};
+    m.intruder_id = 1;
+    m.n_particles = 2;
+    m.dt = 1e-6;
+    const std::string path = (dir / ("run" + std::to_string(r) + ".h5")).string();
+    auto w = qs::H5mdWriter::create(path, m);
+    for (int k = 0; k <= 50; ++k) {
+      qs::KinematicsSample s;
+      s.step = k;
+      s.time = 0.002 * k;
+      s.velocity = (r + 1) * 0.5 * s.time;
+      s.depth = (r + 1) * 0.25 * s.time * s.time;
+      w.write_sample(s);
+    }
+    w.close();
+    files.push_back(path);
+  }
+  const std::string out = (dir / "plots" / "kinematics.png").string();
+  ASSERT_EQ(qs::cmd_plot(files, out, backends.front(), 480, 220), 0);
+  const qs::Image img = qs::read_png(out);
+  EXPECT_EQ(img.width, 480);
+  EXPECT_EQ(img.height, 220);
+  try {
+    qs::cmd_plot(files, out, backends.front(), 480, 220);
+    ADD_FAILURE() << "an existing output was overwritten";
+  } catch (const qs::ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find(out), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(qs::cmd_plot({(dir / "missing.h5").string()}, (dir / "other.png").string(), backends.front(), 480, 220),
+               qs::ParameterError);
+  EXPECT_FALSE(fs::exists(dir / "other.png"));
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+}  // namespace
