@@ -8,6 +8,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -19,6 +20,7 @@
 #include "app/export.h"
 #include "app/h5md.h"
 #include "app/lammps_data.h"
+#include "app/plot_cmd.h"
 #include "app/render_sink.h"
 #include "app/scene.h"
 #include "render/frame_renderer.h"
@@ -225,9 +227,12 @@ int cmd_run(const RunOptions& o) {
     make_renderer(s.bed_width, top, 0);  // before any file is written: a missing GL backend stops here
     if (output) {
       // the folder is made only now, when the scene is known to run
-      if (fs::exists(outdir))
-        for (const char* f : {"run.h5", "run.xdmf", "checkpoint.bin", "scene.toml", "checkpoint.bin.tmp"})
+      if (fs::exists(outdir)) {  // --overwrite: replace what a run writes there, nothing else
+        for (const char* f :
+             {"run.h5", "run.xdmf", "checkpoint.bin", "scene.toml", "checkpoint.bin.tmp", "kinematics.png", "run.mp4"})
           fs::remove(fs::path(outdir) / f);
+        fs::remove_all(fs::path(outdir) / "frames");
+      }
       fs::create_directories(outdir);
       std::ofstream(fs::path(outdir) / "scene.toml") << scene_toml(s);
       RunMeta m;
@@ -307,6 +312,24 @@ int cmd_run(const RunOptions& o) {
     for (int st = 0; st < kNumStages; ++st)
       res.emplace_back(std::string("stage_seconds.") + kStageNames[st], g4(r.stages.seconds[st]));
     H5mdWriter::write_result(h5, res);
+  }
+  if (renderer) {
+    // the run's kinematics plot, and an MP4 of the frames if ffmpeg is installed
+    const std::string plot = (fs::path(outdir) / "kinematics.png").string();
+    fs::remove(plot);
+    cmd_plot({h5}, plot, s.render_gl, 1600, 700);
+    if (s.render_mp4) {
+      if (std::system("command -v ffmpeg > /dev/null 2>&1") == 0) {
+        const std::string mp4 = (fs::path(outdir) / "run.mp4").string();
+        const std::string cmd = "ffmpeg -y -loglevel error -framerate " + std::to_string(s.render_fps) + " -i '" +
+                                (fs::path(outdir) / "frames" / "frame_%06d.png").string() +
+                                "' -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p '" + mp4 + "'";
+        say(std::system(cmd.c_str()) == 0 ? "wrote " + mp4 : "ffmpeg failed; no MP4 (the PNG frames are complete)");
+      } else {
+        say("no MP4: ffmpeg is not installed (apt-get install ffmpeg); the PNG frames are in " +
+            (fs::path(outdir) / "frames").string());
+      }
+    }
   }
   std::printf("%s after %.4f s simulated, %lld steps, %.1f s wall (%.3g particle-steps/s)\n",
               r.interrupted ? "interrupted" : "done", r.time, static_cast<long long>(r.steps), r.wall_seconds,

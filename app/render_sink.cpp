@@ -22,7 +22,6 @@ RenderSink::RenderSink(const RenderOptions& opt, const std::string& gl_backend, 
     thread_.join();
     std::rethrow_exception(error_);
   }
-  std::filesystem::create_directories(outdir_);  // only once the context exists
 }
 
 RenderSink::~RenderSink() {
@@ -86,6 +85,7 @@ void RenderSink::loop(RenderOptions opt, std::string backend, double w, double h
     try {
       const auto t0 = std::chrono::steady_clock::now();
       const Image img = fr->render(f);
+      if (rendered_ == 0) std::filesystem::create_directories(outdir_);  // with the first picture
       char name[32];
       std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(next_index_++));
       write_png((std::filesystem::path(outdir_) / name).string(), img, 1,

@@ -202,6 +202,8 @@ std::vector<SceneKey> build_keys() {
   choice("render.camera", &Scene::render_camera, {"bed", "follow"}, "bed (whole box) | follow (the intruder)");
   real("render.zoom", &Scene::render_zoom, "follow camera: the view spans box width / zoom (> 0)");
   real("render.chain_threshold", &Scene::render_chain_threshold, "draw contacts with |Fn| / <Fn> at least this (>= 0)");
+  integer("render.fps", &Scene::render_fps, 1, 240, "frame rate of the MP4 made from the frames");
+  boolean("render.mp4", &Scene::render_mp4, "make OUTDIR/run.mp4 with ffmpeg at the end, when ffmpeg is installed");
   auto rc = [&](const std::string& key, double RegimeCriteria::*f, const std::string& help) {
     k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.regime.*f = as_real(key, v); },
                  [f](const Scene& s) { return num(s.regime.*f); }});

@@ -74,6 +74,8 @@ struct Scene {
   std::string render_camera = "bed";
   double render_zoom = 4.0;
   double render_chain_threshold = 0.0;
+  int render_fps = 30;     // frame rate of the MP4 made from the sequence (when ffmpeg exists)
+  bool render_mp4 = true;  // make OUTDIR/run.mp4 at the end if ffmpeg is on the machine
   // regime classification
   RegimeCriteria regime;
 

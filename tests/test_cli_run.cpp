@@ -214,3 +214,22 @@ TEST_F(CliFixture, RenderReplaysTheFramesOfAResultFile) {
 
 }  // namespace
 }  // namespace qs
+
+namespace qs {
+namespace {
+
+TEST_F(CliFixture, RunEndsWithTheKinematicsPlotAndAnMp4WhenFfmpegExists) {
+  const fs::path out = dir / "movie";
+  ASSERT_EQ(run("run " + scene + " -o " + out.string() + " --set run.max_time=0.01"), 0) << output();
+  EXPECT_TRUE(fs::exists(out / "kinematics.png"));
+  const bool ffmpeg = std::system("command -v ffmpeg > /dev/null 2>&1") == 0;
+  if (!ffmpeg) {
+    EXPECT_NE(output().find("no MP4: ffmpeg is not installed"), std::string::npos) << output();
+    GTEST_SKIP() << "ffmpeg is not installed: the MP4 is optional";
+  }
+  EXPECT_TRUE(fs::exists(out / "run.mp4")) << output();
+  EXPECT_GT(fs::file_size(out / "run.mp4"), 1000u);
+}
+
+}  // namespace
+}  // namespace qs
