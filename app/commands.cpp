@@ -136,6 +136,15 @@ std::string g4(double v) {
 
 }  // namespace
 
+// every particle's height in frame 0 (the release), by id: the origin layer of the "layer" colouring
+std::vector<double> origin_heights(const H5mdReader& rd) {
+  const Frame f0 = rd.frame(0);
+  std::vector<double> y(f0.id.size(), 0.0);
+  for (std::size_t k = 0; k < f0.id.size(); ++k)
+    if (f0.id[k] < y.size()) y[f0.id[k]] = f0.y[k];
+  return y;
+}
+
 int cmd_bed(const RunOptions& o) {
   std::string source, text;
   const Scene s = resolve_scene(o, source, text);
@@ -195,7 +204,7 @@ int cmd_run(const RunOptions& o) {
   std::unique_ptr<H5Sink> sink;
   // live rendering, with the options and box `quicksand render` uses on the file (so the two agree)
   std::unique_ptr<RenderSink> renderer;
-  auto make_renderer = [&](double box_w, double box_h, std::int64_t first) {
+  auto make_renderer = [&](double box_w, double box_h, std::int64_t first, std::vector<double> origin = {}) {
     if (!output || !s.render) return;
     RenderOptions ro;
     ro.width = s.render_width;
@@ -204,16 +213,17 @@ int cmd_run(const RunOptions& o) {
     ro.camera = s.render_camera;
     ro.zoom = s.render_zoom;
     ro.chain_threshold = s.render_chain_threshold;
-    renderer =
-        std::make_unique<RenderSink>(ro, s.render_gl, box_w, box_h, (fs::path(outdir) / "frames").string(), first);
+    renderer = std::make_unique<RenderSink>(ro, s.render_gl, box_w, box_h, (fs::path(outdir) / "frames").string(),
+                                            first, std::move(origin));
   };
   if (resume) {
     if (!fs::exists(ck))
       throw ParameterError("--resume " + outdir + ": no checkpoint.bin (the run wrote none yet; start it again)");
     exp = std::make_unique<Experiment>(Experiment::from_checkpoint(s, ck));
     {
-      const RunMeta m = H5mdReader(h5).meta();
-      make_renderer(m.box_width, m.box_height, exp->checkpoint_frames());
+      const H5mdReader rd(h5);
+      const RunMeta m = rd.meta();
+      make_renderer(m.box_width, m.box_height, exp->checkpoint_frames(), origin_heights(rd));
     }
     sink = std::make_unique<H5Sink>(
         H5mdWriter::reopen(h5, {exp->checkpoint_frames(), exp->checkpoint_samples(), exp->checkpoint_contacts()}));
@@ -402,6 +412,7 @@ int cmd_render(const RenderCmdOptions& o) {
   check_render_options(ro);
   auto ctx = make_gl_context(o.gl, o.width, o.height);
   FrameRenderer fr(*ctx, ro, m.box_width, m.box_height);
+  if (ro.color_by == "layer") fr.set_origin_heights(origin_heights(rd));
   const auto t0 = Clock::now();
   std::int64_t n = 0;
   for (std::int64_t k = o.first; k <= last; k += o.every) {

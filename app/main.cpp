@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   render_cmd->add_option("--width", rnd.width, "pixels")->capture_default_str();
   render_cmd->add_option("--height", rnd.height, "pixels")->capture_default_str();
-  render_cmd->add_option("--color-by", rnd.color_by, "speed | vy | contacts | flat")->capture_default_str();
+  render_cmd->add_option("--color-by", rnd.color_by, "speed | vy | contacts | layer | flat")->capture_default_str();
   render_cmd->add_option("--camera", rnd.camera, "bed | follow")->capture_default_str();
   render_cmd->add_option("--zoom", rnd.zoom, "follow camera: the view spans box width / zoom")->capture_default_str();
   render_cmd->add_option("--chain-threshold", rnd.chain_threshold, "draw contacts with |Fn|/<Fn> at least this")

@@ -10,8 +10,12 @@
 namespace qs {
 
 RenderSink::RenderSink(const RenderOptions& opt, const std::string& gl_backend, double box_width, double box_height,
-                       const std::string& outdir, std::int64_t first_index, std::size_t capacity)
-    : outdir_(outdir), capacity_(std::max<std::size_t>(1, capacity)), next_index_(first_index) {
+                       const std::string& outdir, std::int64_t first_index, std::vector<double> origin_y,
+                       std::size_t capacity)
+    : outdir_(outdir),
+      capacity_(std::max<std::size_t>(1, capacity)),
+      next_index_(first_index),
+      origin_y_(std::move(origin_y)) {
   check_render_options(opt);
   thread_ = std::thread(&RenderSink::loop, this, opt, gl_backend, box_width, box_height);
   // wait until the context exists (or failed), so a missing backend is reported before the run
@@ -60,6 +64,7 @@ void RenderSink::loop(RenderOptions opt, std::string backend, double w, double h
   try {
     ctx = make_gl_context(backend, opt.width, opt.height);
     fr = std::make_unique<FrameRenderer>(*ctx, opt, w, h);
+    if (!origin_y_.empty()) fr->set_origin_heights(origin_y_);
   } catch (...) {
     std::lock_guard<std::mutex> lk(m_);
     error_ = std::current_exception();
@@ -84,6 +89,12 @@ void RenderSink::loop(RenderOptions opt, std::string backend, double w, double h
     cv_.notify_all();
     try {
       const auto t0 = std::chrono::steady_clock::now();
+      if (origin_y_.empty()) {  // the release frame: where every particle started
+        origin_y_.assign(f.id.size(), 0.0);
+        for (std::size_t k = 0; k < f.id.size(); ++k)
+          if (f.id[k] < origin_y_.size()) origin_y_[f.id[k]] = f.y[k];
+        fr->set_origin_heights(origin_y_);
+      }
       const Image img = fr->render(f);
       if (rendered_ == 0) std::filesystem::create_directories(outdir_);  // with the first picture
       char name[32];

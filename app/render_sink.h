@@ -20,7 +20,8 @@ class RenderSink final : public RunSink {
  public:
   /// Creates the GL context on the render thread and fails here (GlError) if it cannot.
   RenderSink(const RenderOptions& opt, const std::string& gl_backend, double box_width, double box_height,
-             const std::string& outdir, std::int64_t first_index, std::size_t capacity = 4);
+             const std::string& outdir, std::int64_t first_index, std::vector<double> origin_y = {},
+             std::size_t capacity = 4);
   ~RenderSink() override;
   void sample(const KinematicsSample&) override {}
   void frame(const Frame& f) override;
@@ -42,6 +43,7 @@ class RenderSink final : public RunSink {
   std::exception_ptr error_;
   std::thread thread_;
   std::int64_t next_index_, rendered_ = 0, waits_ = 0;
+  std::vector<double> origin_y_;  // release heights by id (color_by = layer); empty: from the first frame
   double seconds_ = 0;
 };
 

@@ -197,8 +197,8 @@ std::vector<SceneKey> build_keys() {
   integer("render.width", &Scene::render_width, 16, 16384, "image width, pixels");
   integer("render.height", &Scene::render_height, 16, 16384, "image height, pixels");
   choice("render.gl", &Scene::render_gl, {"osmesa", "egl"}, "off-screen GL backend: osmesa | egl");
-  choice("render.color_by", &Scene::render_color_by, {"speed", "vy", "contacts", "flat"},
-         "bed particle colour: speed | vy | contacts | flat");
+  choice("render.color_by", &Scene::render_color_by, {"speed", "vy", "contacts", "layer", "flat"},
+         "bed particle colour: speed | vy | contacts | layer (depth of origin, striped) | flat");
   choice("render.camera", &Scene::render_camera, {"bed", "follow"}, "bed (whole box) | follow (the intruder)");
   real("render.zoom", &Scene::render_zoom, "follow camera: the view spans box width / zoom (> 0)");
   real("render.chain_threshold", &Scene::render_chain_threshold, "draw contacts with |Fn| / <Fn> at least this (>= 0)");

@@ -236,8 +236,9 @@ void check_render_options(const RenderOptions& o) {
   };
   if (o.width < 1 || o.width > 16384) bad("width", std::to_string(o.width), "1 .. 16384");
   if (o.height < 1 || o.height > 16384) bad("height", std::to_string(o.height), "1 .. 16384");
-  if (o.color_by != "speed" && o.color_by != "vy" && o.color_by != "contacts" && o.color_by != "flat") {
-    bad("color_by", "'" + o.color_by + "'", "speed, vy, contacts, flat");
+  if (o.color_by != "speed" && o.color_by != "vy" && o.color_by != "contacts" && o.color_by != "layer" &&
+      o.color_by != "flat") {
+    bad("color_by", "'" + o.color_by + "'", "speed, vy, contacts, layer, flat");
   }
   if (o.camera != "bed" && o.camera != "follow") bad("camera", "'" + o.camera + "'", "bed, follow");
   if (!(o.zoom > 0) || !std::isfinite(o.zoom)) bad("zoom", format_number(o.zoom), "zoom > 0 (finite)");
@@ -425,6 +426,18 @@ Image FrameRenderer::render(const Frame& f) {
         if (j < n) field[j] += 1;
       }
     }
+  } else if (opt_.color_by == "layer") {
+    // stripes by the layer each particle started in: 4 mean diameters, alternating 0 / 1
+    double dsum = 0, top = -std::numeric_limits<double>::infinity();
+    std::size_t nb = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (f.id[k] >= origin_y_.size())
+        throw ParameterError("color_by = layer needs the release heights of every particle (frame 0)");
+      if (material(k) == 0) dsum += 2 * f.radius[k], ++nb, top = std::max(top, origin_y_[f.id[k]]);
+    }
+    const double thick = nb ? 4 * dsum / static_cast<double>(nb) : 1.0;
+    for (std::size_t k = 0; k < n; ++k)
+      field[k] = static_cast<double>(static_cast<long long>(std::floor((top - origin_y_[f.id[k]]) / thick)) % 2);
   } else if (opt_.color_by != "flat") {
     for (std::size_t k = 0; k < n; ++k) {
       const double vx = f.vx.empty() ? 0.0 : f.vx[k], vy = f.vy.empty() ? 0.0 : f.vy[k];
@@ -589,6 +602,7 @@ Image FrameRenderer::render(const Frame& f) {
     if (opt_.color_by == "speed") field_name = "speed (m/s)";
     if (opt_.color_by == "vy") field_name = "vy (m/s)";
     if (opt_.color_by == "contacts") field_name = "contacts";
+    if (opt_.color_by == "layer") field_name = "origin layer";
     if (!field_name.empty()) text(field_name, W - fh * 0.5 - font.text_width(field_name), top_base);
     // colour bar, right band
     if (!field_name.empty()) {

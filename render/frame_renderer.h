@@ -47,7 +47,7 @@ namespace qs {
 
 struct RenderOptions {
   int width = 1280, height = 720;  // pixels, 1 .. 16384; must equal the GL context's size
-  std::string color_by = "speed";  // speed | vy | contacts | flat
+  std::string color_by = "speed";  // speed | vy | contacts | layer (depth of origin) | flat
   std::string colormap = "viridis";
   double range_min = std::numeric_limits<double>::quiet_NaN();  // NaN: the field's min over the bed particles
   double range_max = std::numeric_limits<double>::quiet_NaN();  // NaN: the field's max
@@ -97,6 +97,9 @@ class FrameRenderer {
   /// The colour range used by the last render (the field's min and max, or the options').
   std::array<double, 2> last_range() const { return {lo_, hi_}; }
   const RenderOptions& options() const { return opt_; }
+  /// For color_by = "layer": every particle's height at release (frame 0), by id, m. Particles
+  /// are striped by the horizontal layer of the bed they started in, 4 mean diameters thick.
+  void set_origin_heights(std::vector<double> y_by_id) { origin_y_ = std::move(y_by_id); }
 
  private:
   struct Layer {
@@ -106,6 +109,7 @@ class FrameRenderer {
   void upload(const Layer& l, const void* data, std::size_t bytes);
 
   GlContext& ctx_;
+  std::vector<double> origin_y_;
   RenderOptions opt_;
   double box_w_, box_h_;
   Colormap cmap_;

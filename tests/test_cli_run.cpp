@@ -233,3 +233,23 @@ TEST_F(CliFixture, RunEndsWithTheKinematicsPlotAndAnMp4WhenFfmpegExists) {
 
 }  // namespace
 }  // namespace qs
+
+namespace qs {
+namespace {
+
+TEST_F(CliFixture, OriginLayerColouringIsTheSameLiveAndReplayed) {
+  const fs::path out = dir / "layer";
+  ASSERT_EQ(run("run " + scene + " -o " + out.string() + " --set run.max_time=0.01 --set render.color_by=layer"), 0)
+      << output();
+  ASSERT_EQ(run("render " + (out / "run.h5").string() + " --width 160 --height 120 --color-by layer -o " +
+                (dir / "replay").string()),
+            0)
+      << output();
+  EXPECT_EQ(run("imgdiff " + (out / "frames" / "frame_000002.png").string() + " " +
+                (dir / "replay" / "frame_000002.png").string() + " --threshold 0"),
+            0)
+      << output();
+}
+
+}  // namespace
+}  // namespace qs

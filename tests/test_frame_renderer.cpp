@@ -252,7 +252,7 @@ TEST(FrameRenderer, RefusesBadOptionsNamingThem) {
     try {
       qs::check_render_options(m);
     } catch (const qs::ParameterError& e) {
-      EXPECT_NE(std::string(e.what()).find("speed, vy, contacts, flat"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("speed, vy, contacts, layer, flat"), std::string::npos) << e.what();
     }
   }
   // through the constructor too, before any GL work; and a missing colour map / font names the file
