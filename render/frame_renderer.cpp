@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <unordered_map>
 
+#include "render/gl_util.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -127,69 +128,12 @@ constexpr const char* kTextFs =
     "  frag = vec4(v_color.rgb * a, a);\n"
     "}\n";
 
-unsigned compile_shader(const GlFunctions& gl, GLenum kind, const std::string& src, const char* what) {
-  const GLuint s = gl.glCreateShader(kind);
-  const char* p = src.c_str();
-  gl.glShaderSource(s, 1, &p, nullptr);
-  gl.glCompileShader(s);
-  GLint ok = 0;
-  gl.glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[4096] = {};
-    gl.glGetShaderInfoLog(s, sizeof log, nullptr, log);
-    gl.glDeleteShader(s);
-    throw GlError(std::string("frame renderer: the ") + what + " shader does not compile: " + log);
-  }
-  return s;
-}
-
+// shared helpers (render/gl_util.h), named for this file's messages
 unsigned link_program(const GlFunctions& gl, const char* vs_body, const char* fs, const char* what) {
-  const GLuint v = compile_shader(gl, GL_VERTEX_SHADER, std::string(kCommonVs) + vs_body, what);
-  GLuint f = 0;
-  try {
-    f = compile_shader(gl, GL_FRAGMENT_SHADER, fs, what);
-  } catch (...) {
-    gl.glDeleteShader(v);
-    throw;
-  }
-  const GLuint p = gl.glCreateProgram();
-  gl.glAttachShader(p, v);
-  gl.glAttachShader(p, f);
-  gl.glLinkProgram(p);
-  gl.glDeleteShader(v);
-  gl.glDeleteShader(f);
-  GLint ok = 0;
-  gl.glGetProgramiv(p, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[4096] = {};
-    gl.glGetProgramInfoLog(p, sizeof log, nullptr, log);
-    gl.glDeleteProgram(p);
-    throw GlError(std::string("frame renderer: the ") + what + " program does not link: " + log);
-  }
-  return p;
+  return glu::link_program(gl, kCommonVs, vs_body, fs, "frame renderer", what);
 }
-
-struct Attr {
-  GLuint loc;
-  GLint n;
-  GLenum type;
-  std::size_t offset;
-};
-
-void make_layer(const GlFunctions& gl, unsigned& vao, unsigned& vbo, GLsizei stride,
-                std::initializer_list<Attr> attrs) {
-  gl.glGenVertexArrays(1, &vao);
-  gl.glBindVertexArray(vao);
-  gl.glGenBuffers(1, &vbo);
-  gl.glBindBuffer(GL_ARRAY_BUFFER, vbo);
-  for (const Attr& a : attrs) {
-    gl.glVertexAttribPointer(a.loc, a.n, a.type, a.type == GL_UNSIGNED_BYTE ? GL_TRUE : GL_FALSE, stride,
-                             reinterpret_cast<const void*>(a.offset));
-    gl.glEnableVertexAttribArray(a.loc);
-    gl.glVertexAttribDivisor(a.loc, 1);
-  }
-  gl.glBindVertexArray(0);
-}
+using glu::Attr;
+using glu::make_layer;
 
 std::string fmt(const char* f, double v) {
   char buf[64];
