@@ -5,6 +5,7 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/osmesa.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -13,6 +14,106 @@
 #include <mutex>
 #include <new>
 #include <utility>
+
+// ---- the GL libraries are loaded at run time -------------------------------------------------
+// quicksand does not link libOSMesa or libEGL: they are dlopen'ed when a context is first asked
+// for, so a user who only wants data needs no GL library installed, and a missing one is a
+// GlError naming it, not a loader failure at start-up.
+namespace qs {
+namespace {
+
+template <class F>
+F load_symbol(void* lib, const char* name, const char* libname) {
+  void* p = dlsym(lib, name);
+  if (!p) throw GlError(std::string(libname) + " has no symbol " + name);
+  return reinterpret_cast<F>(p);
+}
+
+void* open_library(const char* const* names, const char* backend, const char* hint) {
+  std::string tried;
+  for (const char* const* n = names; *n; ++n) {
+    if (void* h = dlopen(*n, RTLD_NOW | RTLD_LOCAL)) return h;
+    tried += (tried.empty() ? "" : ", ") + std::string(*n);
+  }
+  throw GlError(std::string("GL backend '") + backend + "': cannot load " + tried + " (hint: " + hint + ")");
+}
+
+struct OsmesaApi {
+  decltype(&::OSMesaCreateContextAttribs) CreateContextAttribs;
+  decltype(&::OSMesaDestroyContext) DestroyContext;
+  decltype(&::OSMesaGetCurrentContext) GetCurrentContext;
+  decltype(&::OSMesaMakeCurrent) MakeCurrent;
+  decltype(&::OSMesaGetProcAddress) GetProcAddress;
+};
+
+const OsmesaApi& osmesa_api() {
+  static const OsmesaApi api = [] {
+    static const char* const names[] = {"libOSMesa.so.8", "libOSMesa.so", nullptr};
+    void* h = open_library(names, "osmesa", "install libosmesa6 (apt-get install libosmesa6-dev), or try --gl egl");
+    const char* L = "libOSMesa";
+    return OsmesaApi{load_symbol<decltype(&::OSMesaCreateContextAttribs)>(h, "OSMesaCreateContextAttribs", L),
+                     load_symbol<decltype(&::OSMesaDestroyContext)>(h, "OSMesaDestroyContext", L),
+                     load_symbol<decltype(&::OSMesaGetCurrentContext)>(h, "OSMesaGetCurrentContext", L),
+                     load_symbol<decltype(&::OSMesaMakeCurrent)>(h, "OSMesaMakeCurrent", L),
+                     load_symbol<decltype(&::OSMesaGetProcAddress)>(h, "OSMesaGetProcAddress", L)};
+  }();
+  return api;
+}
+
+struct EglApi {
+  decltype(&::eglBindAPI) BindAPI;
+  decltype(&::eglChooseConfig) ChooseConfig;
+  decltype(&::eglCreateContext) CreateContext;
+  decltype(&::eglDestroyContext) DestroyContext;
+  decltype(&::eglGetCurrentContext) GetCurrentContext;
+  decltype(&::eglGetError) GetError;
+  decltype(&::eglGetProcAddress) GetProcAddress;
+  decltype(&::eglInitialize) Initialize;
+  decltype(&::eglMakeCurrent) MakeCurrent;
+  decltype(&::eglQueryString) QueryString;
+  decltype(&::eglTerminate) Terminate;
+};
+
+const EglApi& egl_api() {
+  static const EglApi api = [] {
+    static const char* const names[] = {"libEGL.so.1", "libEGL.so", nullptr};
+    void* h =
+        open_library(names, "egl", "install libegl1 and libegl-mesa0 (apt-get install libegl-dev), or try --gl osmesa");
+    const char* L = "libEGL";
+    return EglApi{load_symbol<decltype(&::eglBindAPI)>(h, "eglBindAPI", L),
+                  load_symbol<decltype(&::eglChooseConfig)>(h, "eglChooseConfig", L),
+                  load_symbol<decltype(&::eglCreateContext)>(h, "eglCreateContext", L),
+                  load_symbol<decltype(&::eglDestroyContext)>(h, "eglDestroyContext", L),
+                  load_symbol<decltype(&::eglGetCurrentContext)>(h, "eglGetCurrentContext", L),
+                  load_symbol<decltype(&::eglGetError)>(h, "eglGetError", L),
+                  load_symbol<decltype(&::eglGetProcAddress)>(h, "eglGetProcAddress", L),
+                  load_symbol<decltype(&::eglInitialize)>(h, "eglInitialize", L),
+                  load_symbol<decltype(&::eglMakeCurrent)>(h, "eglMakeCurrent", L),
+                  load_symbol<decltype(&::eglQueryString)>(h, "eglQueryString", L),
+                  load_symbol<decltype(&::eglTerminate)>(h, "eglTerminate", L)};
+  }();
+  return api;
+}
+
+}  // namespace
+}  // namespace qs
+
+#define OSMesaCreateContextAttribs qs::osmesa_api().CreateContextAttribs
+#define OSMesaDestroyContext qs::osmesa_api().DestroyContext
+#define OSMesaGetCurrentContext qs::osmesa_api().GetCurrentContext
+#define OSMesaMakeCurrent qs::osmesa_api().MakeCurrent
+#define OSMesaGetProcAddress qs::osmesa_api().GetProcAddress
+#define eglBindAPI qs::egl_api().BindAPI
+#define eglChooseConfig qs::egl_api().ChooseConfig
+#define eglCreateContext qs::egl_api().CreateContext
+#define eglDestroyContext qs::egl_api().DestroyContext
+#define eglGetCurrentContext qs::egl_api().GetCurrentContext
+#define eglGetError qs::egl_api().GetError
+#define eglGetProcAddress qs::egl_api().GetProcAddress
+#define eglInitialize qs::egl_api().Initialize
+#define eglMakeCurrent qs::egl_api().MakeCurrent
+#define eglQueryString qs::egl_api().QueryString
+#define eglTerminate qs::egl_api().Terminate
 
 namespace qs {
 namespace {
@@ -179,7 +280,7 @@ class OsmesaContext final : public GlContext {
       }
       bind_native();
       mark_current();
-      init_gl(&OSMesaGetProcAddress);
+      init_gl(OSMesaGetProcAddress);
     } catch (...) {
       teardown(true);
       throw;
@@ -323,7 +424,7 @@ class EglContext final : public GlContext {
       }
       bind_native();
       mark_current();
-      init_gl(&eglGetProcAddress);
+      init_gl(eglGetProcAddress);
     } catch (...) {
       teardown(true);
       throw;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <memory>
@@ -406,3 +407,24 @@ TEST(GlContextLifetime, TwentyContextsInARowPerBackend) {
 }
 
 }  // namespace
+
+namespace qs {
+namespace {
+
+// A user who only wants data needs no GL library: the binary does not link OSMesa or EGL (they
+// are loaded when a context is first made), and a run without pictures never loads them.
+TEST(GlContextLoading, TheBinaryDoesNotLinkTheGlLibraries) {
+  FILE* f = popen((std::string("ldd ") + QS_BINARY + " 2>&1").c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  std::string out;
+  char buf[512];
+  while (fgets(buf, sizeof buf, f)) out += buf;
+  pclose(f);
+  ASSERT_NE(out.find("libc.so"), std::string::npos) << out;  // ldd did run
+  EXPECT_EQ(out.find("libOSMesa"), std::string::npos) << out;
+  EXPECT_EQ(out.find("libEGL"), std::string::npos) << out;
+  EXPECT_EQ(out.find("libGL"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace qs
