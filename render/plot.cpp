@@ -29,67 +29,12 @@ struct GlyphInst {
 };
 static_assert(sizeof(SegInst) == 28 && sizeof(GlyphInst) == 36);
 
-constexpr const char* kCommonVs =
-    "#version 330 core\n"
-    "uniform vec2 u_viewport;\n"
-    "vec4 to_clip(vec2 p) { return vec4(p.x / u_viewport.x * 2.0 - 1.0, 1.0 - p.y / u_viewport.y * 2.0, 0.0, 1.0); }\n"
-    "vec2 corner() { return vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)); }\n";
+using glu::kCommonVs;
 
-constexpr const char* kSegVs =
-    "layout(location = 0) in vec4 a_ends;\n"
-    "layout(location = 1) in vec2 a_w;\n"
-    "layout(location = 2) in vec4 a_color;\n"
-    "out float v_across;\n"
-    "flat out float v_hw;\n"
-    "flat out float v_feather;\n"
-    "flat out vec4 v_color;\n"
-    "void main() {\n"
-    "  vec2 c = corner();\n"
-    "  vec2 d = a_ends.zw - a_ends.xy;\n"
-    "  float len = length(d);\n"
-    "  vec2 dir = len > 0.0 ? d / len : vec2(1.0, 0.0);\n"
-    "  vec2 n = vec2(-dir.y, dir.x);\n"
-    "  float across = (c.y * 2.0 - 1.0) * (a_w.x + a_w.y);\n"
-    "  v_across = across; v_hw = a_w.x; v_feather = a_w.y; v_color = a_color;\n"
-    "  gl_Position = to_clip(a_ends.xy + d * c.x + n * across);\n"
-    "}\n";
-constexpr const char* kSegFs =
-    "#version 330 core\n"
-    "in float v_across;\n"
-    "flat in float v_hw;\n"
-    "flat in float v_feather;\n"
-    "flat in vec4 v_color;\n"
-    "out vec4 frag;\n"
-    "void main() {\n"
-    "  float a = v_feather > 0.0 ? clamp((v_hw - abs(v_across)) / v_feather + 0.5, 0.0, 1.0) : 1.0;\n"
-    "  a *= v_color.a;\n"
-    "  if (a <= 0.0) discard;\n"
-    "  frag = vec4(v_color.rgb * a, a);\n"
-    "}\n";
-
-constexpr const char* kTextVs =
-    "layout(location = 0) in vec4 a_rect;\n"
-    "layout(location = 1) in vec4 a_uv;\n"
-    "layout(location = 2) in vec4 a_color;\n"
-    "out vec2 v_uv;\n"
-    "flat out vec4 v_color;\n"
-    "void main() {\n"
-    "  vec2 c = corner();\n"
-    "  v_uv = mix(a_uv.xy, a_uv.zw, c);\n"
-    "  v_color = a_color;\n"
-    "  gl_Position = to_clip(mix(a_rect.xy, a_rect.zw, c));\n"
-    "}\n";
-constexpr const char* kTextFs =
-    "#version 330 core\n"
-    "uniform sampler2D u_atlas;\n"
-    "in vec2 v_uv;\n"
-    "flat in vec4 v_color;\n"
-    "out vec4 frag;\n"
-    "void main() {\n"
-    "  float a = texture(u_atlas, v_uv).r * v_color.a;\n"
-    "  if (a <= 0.0) discard;\n"
-    "  frag = vec4(v_color.rgb * a, a);\n"
-    "}\n";
+using glu::kSegFs;
+using glu::kSegVs;
+using glu::kTextFs;
+using glu::kTextVs;
 
 constexpr double kLineHalfWidth = 1.0;  // 2 px lines
 
