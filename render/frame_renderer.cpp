@@ -561,15 +561,7 @@ Image FrameRenderer::render(const Frame& f) {
   const GLenum err = gl.glGetError();
   if (err != GL_NO_ERROR) throw GlError("frame renderer: GL error " + std::to_string(err) + " while drawing");
 
-  std::vector<std::uint8_t> px;
-  ctx_.read_pixels(px);
-  Image img;
-  img.width = W, img.height = H, img.channels = 3;
-  img.pixels.resize(static_cast<std::size_t>(W) * static_cast<std::size_t>(H) * 3);
-  for (std::size_t p = 0, q = 0; q < img.pixels.size(); p += 4, q += 3) {
-    img.pixels[q] = px[p], img.pixels[q + 1] = px[p + 1], img.pixels[q + 2] = px[p + 2];
-  }
-  return img;
+  return glu::read_rgb(ctx_);
 }
 
 }  // namespace qs

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "render/gl_context.h"
+#include "render/png.h"
 
 namespace qs::glu {
 
@@ -143,6 +144,19 @@ inline void make_layer(const GlFunctions& gl, unsigned& vao, unsigned& vbo, GLsi
     gl.glVertexAttribDivisor(a.loc, 1);
   }
   gl.glBindVertexArray(0);
+}
+
+/// The context's framebuffer as an RGB Image, row 0 at the top.
+inline Image read_rgb(const GlContext& ctx) {
+  std::vector<std::uint8_t> px;
+  ctx.read_pixels(px);
+  Image img;
+  img.width = ctx.width(), img.height = ctx.height(), img.channels = 3;
+  img.pixels.resize(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height) * 3);
+  for (std::size_t s = 0, d = 0; d < img.pixels.size(); s += 4, d += 3) {
+    img.pixels[d] = px[s], img.pixels[d + 1] = px[s + 1], img.pixels[d + 2] = px[s + 2];
+  }
+  return img;
 }
 
 }  // namespace qs::glu

@@ -520,15 +520,7 @@ Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOpt
   const GLenum err = gl.glGetError();
   if (err != GL_NO_ERROR) throw GlError("plot: GL error " + std::to_string(err) + " while drawing");
 
-  std::vector<std::uint8_t> px;
-  ctx.read_pixels(px);
-  Image img;
-  img.width = W, img.height = H, img.channels = 3;
-  img.pixels.resize(static_cast<std::size_t>(W) * static_cast<std::size_t>(H) * 3);
-  for (std::size_t s = 0, d = 0; d < img.pixels.size(); s += 4, d += 3) {
-    img.pixels[d] = px[s], img.pixels[d + 1] = px[s + 1], img.pixels[d + 2] = px[s + 2];
-  }
-  return img;
+  return glu::read_rgb(ctx);
 }
 
 }  // namespace qs
