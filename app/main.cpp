@@ -6,6 +6,7 @@
 #include "app/commands.h"
 #include "app/model_cmd.h"
 #include "app/plot_cmd.h"
+#include "app/sweep.h"
 #include "render/gl_build.h"
 #include "render/imgdiff.h"
 #include "sim/core.h"
@@ -152,6 +153,20 @@ int main(int argc, char** argv) {
   cmp_cmd->add_flag("!--no-plot", cmp.plot, "print the table only");
   cmp_cmd->add_option("--gl", cmp.gl, "osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}))->capture_default_str();
 
+  qs::SweepOptions swp;
+  auto* sweep_cmd = app.add_subcommand(
+      "sweep", "run a family of cases (the values of some scene keys) N at a time; resumable; DIR/sweep.csv");
+  sweep_cmd->add_option("file", swp.file, "sweep file (TOML: base, [vary], [set]; see docs/sweeps.md)");
+  sweep_cmd->add_option("-o,--output", swp.outdir, "sweep folder (default sweeps/<sweep file name>)");
+  sweep_cmd->add_option("--resume", swp.resume, "continue the sweep in this folder (its own sweep file)");
+  sweep_cmd->add_option("-j,--jobs", swp.jobs, "cases at a time (default: cores / threads per case)");
+  sweep_cmd->add_option("--refine", swp.refine, "bisect this varied key between cases of different regimes");
+  sweep_cmd->add_option("--refine-width", swp.refine_width, "relative width at which a boundary is located")
+      ->capture_default_str();
+  sweep_cmd->add_option("--refine-rounds", swp.refine_max_rounds, "bisection rounds at most")->capture_default_str();
+  sweep_cmd->add_flag("--retry-failed", swp.retry_failed, "run failed cases again");
+  sweep_cmd->add_flag("-q,--quiet", swp.quiet, "no progress lines");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -169,6 +184,7 @@ int main(int argc, char** argv) {
     if (*model_cmd) return qs::cmd_model(mdl);
     if (*fit_cmd) return qs::cmd_fit(fit);
     if (*cmp_cmd) return qs::cmd_compare_experiments(cmp);
+    if (*sweep_cmd) return qs::cmd_sweep(swp);
     if (*diff_cmd) return qs::imgdiff_main(diff_a, diff_b, diff_out, diff_opts, std::cout);
   } catch (const qs::ParameterError& e) {
     std::fprintf(stderr, "quicksand: error: %s\n", e.what());

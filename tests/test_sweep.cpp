@@ -1,0 +1,294 @@
+// Sweeps: expansion and refusal of sweep files, the --refine bisection on a synthetic regime
+// function, and `quicksand sweep` end to end on the tiny bed: skip finished, resume interrupted
+// (equal to an uninterrupted sweep), a failing case that does not stop the others, one sweep per
+// folder.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "app/sweep.h"
+#include "sim/core.h"
+
+namespace qs {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// ---- sweep files ----
+
+TEST(SweepSpec, ExpandsTheProductInFileOrderWithRanges) {
+  const SweepSpec s = parse_sweep(
+      "[vary]\n"
+      "intruder.psi = [10, 100]\n"
+      "intruder.zeta = { from = 2, to = 3, n = 3 }\n"
+      "bed.seed = { from = 1, to = 2, step = 1 }\n"
+      "[set]\nrun.max_time = 0.5\n",
+      "s.toml");
+  ASSERT_EQ(s.axes.size(), 3u);
+  EXPECT_EQ(s.axes[1].values, (std::vector<std::string>{"2", "2.5", "3"}));
+  EXPECT_EQ(s.axes[2].values, (std::vector<std::string>{"1", "2"}));
+  ASSERT_EQ(s.sets.size(), 1u);
+  EXPECT_EQ(s.sets[0], (std::pair<std::string, std::string>{"run.max_time", "0.5"}));
+  const auto cases = expand_sweep(s);
+  ASSERT_EQ(cases.size(), 12u);  // 2 x 3 x 2
+  EXPECT_EQ(cases[0].name, "psi=10_zeta=2_seed=1");
+  EXPECT_EQ(cases[1].name, "psi=10_zeta=2_seed=2");  // the last key varies fastest
+  EXPECT_EQ(cases[2].name, "psi=10_zeta=2.5_seed=1");
+  EXPECT_EQ(cases[11].name, "psi=100_zeta=3_seed=2");
+}
+
+TEST(SweepSpec, LogRangesEndExactlyAndNestedTablesAreKeys) {
+  const SweepSpec s = parse_sweep("[vary.intruder]\npsi = { from = 1, to = 350, n = 5, scale = \"log\" }\n", "s.toml");
+  ASSERT_EQ(s.axes.size(), 1u);
+  EXPECT_EQ(s.axes[0].key, "intruder.psi");
+  ASSERT_EQ(s.axes[0].values.size(), 5u);
+  EXPECT_EQ(s.axes[0].values.front(), "1");
+  EXPECT_EQ(s.axes[0].values.back(), "350");
+  // 350^(1/4) = 4.3253..., the geometric progression
+  EXPECT_NEAR(std::stod(s.axes[0].values[1]), std::pow(350.0, 0.25), 1e-12);
+}
+
+TEST(SweepSpec, CaseNamesUseWholeKeysWhereLeavesCollide) {
+  EXPECT_EQ(case_name({{"bed.material.mu", "0.3"}, {"intruder.material.mu", "0.5"}}),
+            "bed-material-mu=0.3_intruder-material-mu=0.5");
+  EXPECT_EQ(case_name({{"render.gl", "a/b c"}}), "gl=a_b_c");
+}
+
+// Each bad sweep file is refused with the file, the line and the key at fault.
+TEST(SweepSpec, BadFilesAreRefusedByName) {
+  struct Bad {
+    const char* text;
+    const char* expect;  // regex on the message
+  };
+  const Bad bad[] = {
+      {"[vary]\nintruder.psii = [1, 2]\n", "s\\.toml:2.*intruder\\.psii"},
+      {"[vary]\nintruder.psi = [10, -1]\n", "s\\.toml:2.*psi"},
+      {"[vary]\nintruder.psi = []\n", "s\\.toml:2.*empty"},
+      {"[vary]\nintruder.psi = [10, 10]\n", "s\\.toml:2.*twice"},
+      {"[vary]\nintruder.psi = 10\n", "s\\.toml:2.*\\[set\\]"},
+      {"[vary]\nintruder.psi = { from = 1, to = 5 }\n", "s\\.toml:2.*n"},
+      {"[vary]\nintruder.psi = { from = 1, to = 5, n = 3, scale = \"cubic\" }\n", "s\\.toml:2.*scale"},
+      {"[vary]\nintruder.psi = { from = 0, to = 5, n = 3, scale = \"log\" }\n", "s\\.toml:2.*log"},
+      {"[vary]\nintruder.psi = { from = 1, to = 5, bogus = 3 }\n", "s\\.toml:2.*bogus"},
+      {"[vary]\nintruder.psi = [1, 2]\n[set]\nintruder.psi = 3\n", "s\\.toml:2.*both varied and set"},
+      {"[set]\nrun.max_time = 1\n", "s\\.toml.*nothing to vary"},
+      {"bases = \"x.toml\"\n[vary]\nintruder.psi = [1]\n", "s\\.toml:1.*bases"},
+      {"[vary]\nintruder.psi = [1, 2]\n[set]\nrun.max_tim = 1\n", "run\\.max_tim"},
+      {"base = \"/nonexistent/scene.toml\"\n[vary]\nintruder.psi = [1]\n", "nonexistent"},
+      {"[vary\n", "s\\.toml:1.*TOML"},
+  };
+  for (const Bad& b : bad) {
+    try {
+      expand_sweep(parse_sweep(b.text, "s.toml"));
+      ADD_FAILURE() << "accepted: " << b.text;
+    } catch (const ParameterError& e) {
+      EXPECT_TRUE(std::regex_search(e.what(), std::regex(b.expect))) << b.text << " -> " << e.what();
+    }
+  }
+}
+
+// ---- --refine on a synthetic regime function ----
+
+TEST(SweepRefine, BisectsEachBoundaryToTheStatedWidth) {
+  // arrested below 37.3, terminal velocity below 81, accelerating above: two boundaries
+  auto regime = [](double psi) { return psi < 37.3 ? 1 : (psi < 81.0 ? 3 : 2); };
+  std::vector<std::pair<double, int>> known;
+  for (double p : {1.0, 2.0, 5.0, 10.0, 20.0, 35.0, 50.0, 70.0, 100.0, 150.0, 200.0, 350.0})
+    known.emplace_back(p, regime(p));
+  int runs = 0;
+  for (int round = 0; round < 20; ++round) {
+    const auto next = refine_points(known, 0.1);
+    if (next.empty()) break;
+    for (double p : next) known.emplace_back(p, regime(p)), ++runs;
+  }
+  EXPECT_TRUE(refine_points(known, 0.1).empty());
+  std::sort(known.begin(), known.end());
+  int boundaries = 0;
+  for (std::size_t i = 0; i + 1 < known.size(); ++i) {
+    if (known[i].second == known[i + 1].second) continue;
+    ++boundaries;
+    const double lo = known[i].first, hi = known[i + 1].first;
+    EXPECT_LE((hi - lo) / lo, 0.1) << lo << " .. " << hi;
+    EXPECT_TRUE((lo < 37.3 && 37.3 <= hi) || (lo < 81.0 && 81.0 <= hi)) << lo << " .. " << hi;
+  }
+  EXPECT_EQ(boundaries, 2);
+  EXPECT_LE(runs, 8);  // 35..50 and 70..100 each need a few geometric bisections, not a scan
+  // a single regime needs nothing; a boundary already narrow enough needs nothing
+  EXPECT_TRUE(refine_points({{1, 1}, {10, 1}, {100, 1}}, 0.1).empty());
+  EXPECT_TRUE(refine_points({{10, 1}, {10.5, 2}}, 0.1).empty());
+  EXPECT_EQ(refine_points({{10, 1}, {40, 2}}, 0.1), std::vector<double>{20.0});  // geometric midpoint
+}
+
+// ---- `quicksand sweep` end to end on the tiny bed ----
+
+struct SweepCli : ::testing::Test {
+  fs::path dir;
+
+  void SetUp() override {
+    dir = fs::temp_directory_path() / ("qs-sweep-" + std::to_string(getpid()) + "-" +
+                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    // 150 particles, 10x softer than the paper's bed, short runs
+    std::ofstream(dir / "tiny.toml") << "name = \"tiny\"\n"
+                                        "[bed]\ncount = 150\nwidth = 0.04\n"
+                                        "[bed.material]\nE = 3.37e8\n[wall.material]\nE = 3.37e8\n"
+                                        "[settle]\nspeed = 1e-3\nmax_time = 1.0\nreequilibrate_time = 0.05\n"
+                                        "cache = \""
+                                     << (dir / "beds").string()
+                                     << "\"\n"
+                                        "[run]\nmax_time = 0.08\n"
+                                        "[output]\nframe_interval = 1e-2\nkinematics_interval = 5e-4\n"
+                                        "checkpoint_interval = 0.005\nflush_interval = 0.02\n"
+                                        "[render]\nenabled = false\n";
+    ASSERT_EQ(run("bed tiny.toml"), 0) << output();  // the shared bed, sedimented once
+  }
+  void TearDown() override { fs::remove_all(dir); }
+
+  int run(const std::string& args) {
+    const std::string cmd = "cd " + dir.string() + " && " + QS_BINARY + " " + args + " > out.txt 2>&1";
+    const int st = std::system(cmd.c_str());
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  }
+  std::string output() { return slurp(dir / "out.txt"); }
+  pid_t spawn(const std::string& args) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      if (chdir(dir.c_str()) != 0) _exit(127);
+      execl("/bin/sh", "sh", "-c", ("exec " + std::string(QS_BINARY) + " " + args + " > bg.txt 2>&1").c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    return pid;
+  }
+  // the summary without the wall-time column (it differs between attempts)
+  static std::string without_wall(const std::string& csv) {
+    std::stringstream in(csv), out;
+    std::string line;
+    int wall_col = -1;
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      std::stringstream ls(line);
+      std::string x;
+      while (std::getline(ls, x, ',')) f.push_back(x);
+      if (wall_col < 0)
+        for (std::size_t i = 0; i < f.size(); ++i)
+          if (f[i] == "wall_s") wall_col = static_cast<int>(i);
+      for (std::size_t i = 0; i < f.size(); ++i)
+        if (static_cast<int>(i) != wall_col) out << f[i] << ",";
+      out << "\n";
+    }
+    return out.str();
+  }
+  // how many times each case was started afresh (not resumed), from the case logs
+  int fresh_starts(const fs::path& sweep) {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(sweep / ".sweep" / "logs")) {
+      const std::string log = slurp(e.path());
+      std::size_t pos = 0, k = 0;
+      while ((pos = log.find("== sweep: starting", pos)) != std::string::npos) ++k, ++pos;
+      EXPECT_LE(k, 1u) << e.path() << " was started afresh twice";
+      n += static_cast<int>(k);
+    }
+    return n;
+  }
+};
+
+TEST_F(SweepCli, RefusesABadSweepFileBeforeRunningAnything) {
+  std::ofstream(dir / "bad.toml") << "base = \"tiny.toml\"\n[vary]\nintruder.psi = [10, 0]\n";
+  EXPECT_EQ(run("sweep bad.toml -o sw"), 2);
+  EXPECT_NE(output().find("bad.toml:3"), std::string::npos) << output();
+  EXPECT_FALSE(fs::exists(dir / "sw"));
+}
+
+TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
+  std::ofstream(dir / "s.toml") << "base = \"tiny.toml\"\n[vary]\nintruder.psi = [20, 60, 150]\n";
+  ASSERT_EQ(run("sweep s.toml -o whole -j 2"), 0) << output();
+  const std::string whole = slurp(dir / "whole" / "sweep.csv");
+  EXPECT_NE(whole.find("finished"), std::string::npos) << whole;
+
+  // the same sweep, interrupted once its cases have checkpoints, then continued twice over
+  const pid_t pid = spawn("sweep s.toml -o parts -j 2");
+  bool have_checkpoint = false;
+  for (int k = 0; k < 3000 && !have_checkpoint; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    have_checkpoint = fs::exists(dir / "parts" / "psi=20" / "checkpoint.bin");
+  }
+  ASSERT_TRUE(have_checkpoint);
+  kill(pid, SIGINT);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFEXITED(st));
+  const int first = WEXITSTATUS(st);
+  EXPECT_TRUE(first == 130 || first == 0) << slurp(dir / "bg.txt");  // 0 only if it had already ended
+  ASSERT_EQ(run("sweep s.toml -o parts -j 2"), 0) << output();
+  ASSERT_EQ(run("sweep --resume parts"), 0) << output();  // nothing left: runs nothing
+  EXPECT_EQ(output().find("starting"), std::string::npos) << output();
+  EXPECT_EQ(output().find("resuming"), std::string::npos) << output();
+  EXPECT_EQ(fresh_starts(dir / "parts"), 3);
+  if (first == 130) {  // the interrupted cases were resumed from their checkpoints, not started again
+    bool resumed = false;
+    for (const auto& e : fs::directory_iterator(dir / "parts" / ".sweep" / "logs"))
+      resumed |= slurp(e.path()).find("== sweep: resuming") != std::string::npos;
+    EXPECT_TRUE(resumed);
+  }  // every case started afresh exactly once
+  EXPECT_EQ(without_wall(slurp(dir / "parts" / "sweep.csv")), without_wall(whole));
+  // a second sweep on a folder in use is refused at once
+  const pid_t busy = spawn("sweep s.toml -o busy -j 1");
+  for (int k = 0; k < 3000 && !fs::exists(dir / "busy" / ".sweep" / "lock"); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(run("sweep s.toml -o busy"), 2);
+  EXPECT_NE(output().find("another `quicksand sweep` is running"), std::string::npos) << output();
+  kill(busy, SIGTERM);
+  waitpid(busy, &st, 0);
+  EXPECT_TRUE(WIFEXITED(st) && (WEXITSTATUS(st) == 143 || WEXITSTATUS(st) == 0)) << st;
+  // and a different sweep file is refused on an existing sweep's folder
+  std::ofstream(dir / "other.toml") << "base = \"tiny.toml\"\n[vary]\nintruder.psi = [20, 30]\n";
+  EXPECT_EQ(run("sweep other.toml -o whole"), 2);
+  EXPECT_NE(output().find("holds another sweep"), std::string::npos) << output();
+}
+
+TEST_F(SweepCli, AFailingCaseIsRecordedAndTheOthersGoOn) {
+  // the second case's bed cache cannot be written: that case fails, the others finish
+  std::ofstream(dir / "s.toml") << "base = \"tiny.toml\"\n[vary]\nsettle.cache = [\"" << (dir / "beds").string()
+                                << "\", \"/proc/qs-no-such-folder\"]\nintruder.psi = [30, 90]\n";
+  EXPECT_EQ(run("sweep s.toml -o sw -j 2"), 1) << output();
+  const std::string csv = slurp(dir / "sw" / "sweep.csv");
+  int finished = 0, failed = 0;
+  std::stringstream in(csv);
+  std::string line;
+  while (std::getline(in, line)) {
+    finished += line.find(",finished,") != std::string::npos;
+    if (line.find(",failed,") != std::string::npos) {
+      ++failed;
+      EXPECT_NE(line.find("/proc/qs-no-such-folder,"), std::string::npos) << line;  // the failing case
+      EXPECT_TRUE(std::regex_search(line, std::regex(",[1-9][0-9]*,failed,")));     // its exit code
+      EXPECT_NE(line.find("quicksand:"), std::string::npos) << line;                // and its reason
+    }
+  }
+  EXPECT_EQ(finished, 2) << csv;
+  EXPECT_EQ(failed, 2) << csv;
+  // a failed case is not run again unless asked
+  EXPECT_EQ(run("sweep s.toml -o sw -j 2"), 1) << output();
+  EXPECT_EQ(output().find("starting"), std::string::npos) << output();
+}
+
+}  // namespace
+}  // namespace qs
