@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "app/figures_cmd.h"
 #include "app/model_cmd.h"
 #include "app/plot_cmd.h"
 #include "app/sweep.h"
@@ -167,6 +168,18 @@ int main(int argc, char** argv) {
   sweep_cmd->add_flag("--retry-failed", swp.retry_failed, "run failed cases again");
   sweep_cmd->add_flag("-q,--quiet", swp.quiet, "no progress lines");
 
+  qs::FiguresOptions figs;
+  auto* figures_cmd = app.add_subcommand(
+      "figures", "the paper's figures from a sweep folder: Fig. 2 family, Z_max/d_i vs psi with the model, regime map");
+  figures_cmd->add_option("dir", figs.dir, "sweep folder (holding sweep.csv)")->required();
+  figures_cmd->add_option("-o,--output", figs.outdir, "folder for the PNGs (default DIR/figures)");
+  figures_cmd->add_flag("--overwrite", figs.overwrite, "replace existing figures");
+  figures_cmd->add_option("--gl", figs.gl, "osmesa | egl")
+      ->check(CLI::IsMember({"osmesa", "egl"}))
+      ->capture_default_str();
+  figures_cmd->add_option("--width", figs.width, "pixels")->capture_default_str();
+  figures_cmd->add_option("--height", figs.height, "pixels")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -185,6 +198,7 @@ int main(int argc, char** argv) {
     if (*fit_cmd) return qs::cmd_fit(fit);
     if (*cmp_cmd) return qs::cmd_compare_experiments(cmp);
     if (*sweep_cmd) return qs::cmd_sweep(swp);
+    if (*figures_cmd) return qs::cmd_figures(figs);
     if (*diff_cmd) return qs::imgdiff_main(diff_a, diff_b, diff_out, diff_opts, std::cout);
   } catch (const qs::ParameterError& e) {
     std::fprintf(stderr, "quicksand: error: %s\n", e.what());

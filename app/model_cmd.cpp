@@ -339,6 +339,44 @@ int cmd_model(const ModelCmdOptions& o) {
   return 0;
 }
 
+RunForModel read_run_for_model(const std::string& file, const ModelInput& over) {
+  const H5mdReader rd(file);
+  const RunMeta m = rd.meta();
+  RunForModel r;
+  r.samples = rd.samples();
+  r.regime = "unfinished";
+  r.H = m.z_surface;
+  for (const auto& [k, v] : rd.result()) {
+    if (k == "regime") r.regime = v;
+    if (k == "bed_depth") r.H = parse_number(file + ": result bed_depth", v);
+  }
+  Params& p = r.p;
+  p.d_i = run_number(m, file, "resolved.intruder_diameter");
+  p.rho_i = run_number(m, file, "intruder.material.rho");
+  p.rho_p = run_number(m, file, "resolved.bed_density");
+  p.D = run_number(m, file, "bed.width");
+  // wall friction: the simulator mixes particle and wall friction by their geometric mean
+  p.mu_w = std::sqrt(run_number(m, file, "bed.material.friction") * run_number(m, file, "wall.material.friction"));
+  // porosity: 1 - the bed's area fraction below the free surface in the first frame
+  if (rd.counts().frames < 1) throw ParameterError(file + ": holds no frame to measure the bed's porosity from");
+  const Frame f0 = rd.frame(0);
+  double area = 0;
+  for (std::size_t i = 0; i < f0.id.size(); ++i)
+    if (f0.id[i] != m.intruder_id && f0.y[i] < m.z_surface) area += std::numbers::pi * f0.radius[i] * f0.radius[i];
+  p.eps = 1 - area / (m.box_width * m.z_surface);
+  if (given(over, "eps")) p.eps = over.p.eps;
+  if (given(over, "mu_w")) p.mu_w = over.p.mu_w;
+  if (given(over, "K")) p.K = over.p.K;
+  if (given(over, "g")) p.g = over.p.g;
+  model::validate(p);
+  // the run's folder names it (out/<scene name> by default, or what -o said); else the scene name
+  r.name = fs::path(file).parent_path().filename().string();
+  if (r.name.empty()) r.name = m.parameter("name");
+  r.zeta = p.d_i / run_number(m, file, "bed.diameter");
+  for (const auto& s : r.samples) r.z_max = std::max(r.z_max, s.depth);
+  return r;
+}
+
 int cmd_fit(const FitCmdOptions& o) {
   if (o.files.empty()) throw ParameterError("fit: no result files given");
   ModelInput over;
@@ -360,43 +398,17 @@ int cmd_fit(const FitCmdOptions& o) {
   };
   std::vector<RunInfo> runs;
   for (const std::string& file : o.files) {
-    const H5mdReader rd(file);
-    const RunMeta m = rd.meta();
-    const std::vector<KinematicsSample> smp = rd.samples();
+    const RunForModel rm = read_run_for_model(file, over);
+    const Params& p = rm.p;
+    const std::vector<KinematicsSample>& smp = rm.samples;
+    const std::string& regime = rm.regime;
+    const double H = rm.H;
     if (smp.size() < 3)
       throw ParameterError(file + ": holds " + std::to_string(smp.size()) +
                            " kinematics samples; a fit needs at least 3");
-    std::string regime = "unfinished";
-    double H = m.z_surface;
-    for (const auto& [k, v] : rd.result()) {
-      if (k == "regime") regime = v;
-      if (k == "bed_depth") H = parse_number(file + ": result bed_depth", v);
-    }
-    Params p;
-    p.d_i = run_number(m, file, "resolved.intruder_diameter");
-    p.rho_i = run_number(m, file, "intruder.material.rho");
-    p.rho_p = run_number(m, file, "resolved.bed_density");
-    p.D = run_number(m, file, "bed.width");
-    // wall friction: the simulator mixes particle and wall friction by their geometric mean
-    p.mu_w = std::sqrt(run_number(m, file, "bed.material.friction") * run_number(m, file, "wall.material.friction"));
-    // porosity: 1 - the bed's area fraction below the free surface in the first frame
-    if (rd.counts().frames < 1) throw ParameterError(file + ": holds no frame to measure the bed's porosity from");
-    const Frame f0 = rd.frame(0);
-    double area = 0;
-    for (std::size_t i = 0; i < f0.id.size(); ++i)
-      if (f0.id[i] != m.intruder_id && f0.y[i] < m.z_surface) area += std::numbers::pi * f0.radius[i] * f0.radius[i];
-    p.eps = 1 - area / (m.box_width * m.z_surface);
-    if (given(over, "eps")) p.eps = over.p.eps;
-    if (given(over, "mu_w")) p.mu_w = over.p.mu_w;
-    if (given(over, "K")) p.K = over.p.K;
-    if (given(over, "g")) p.g = over.p.g;
-    model::validate(p);
-    // the run's folder names it (out/<scene name> by default, or what -o said); else the scene name
-    std::string name = fs::path(file).parent_path().filename().string();
-    if (name.empty()) name = m.parameter("name");
+    const std::string name = rm.name;
     const double psi = p.rho_i / p.rho_p;
-    double zmax = 0;
-    for (const auto& s : smp) zmax = std::max(zmax, s.depth);
+    const double zmax = rm.z_max;
     runs.push_back({file, name + ", psi = " + g(psi, 4), regime, psi, zmax, H});
     if (regime == "arrested") pts.push_back({p, zmax, runs.back().label});
     model::Curve c;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "sim/frame.h"
 #include "sim/model/penetration.h"
 
 namespace qs {
@@ -67,6 +68,18 @@ struct FitCmdOptions {
   int width = 1600, height = 700;
 };
 int cmd_fit(const FitCmdOptions& o);
+
+/// What the model needs of one result file: its parameters as the model reads them (d_i, rho_i,
+/// rho_p, the box width as D, mu_w = sqrt(mu_bed mu_wall) as the simulator mixes frictions, the
+/// porosity from the first frame below the free surface; `over` sets eps, mu_w, K or g), the bed
+/// depth H (m), its samples, regime, deepest point (m), zeta and a name (its folder).
+struct RunForModel {
+  model::Params p;
+  double H = 0, z_max = 0, zeta = 0;
+  std::string regime, name;
+  std::vector<KinematicsSample> samples;
+};
+RunForModel read_run_for_model(const std::string& file, const ModelInput& over = {});
 
 struct CompareOptions {
   std::string data;  // folder of data sets (*.toml); default: the assets' experiments/

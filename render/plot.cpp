@@ -132,7 +132,20 @@ struct Placed {
   PanelLayout lay;
   std::vector<double> xt, yt;  // ticks inside the ranges
   double xstep = 1, ystep = 1;
+  std::vector<std::string> xlabels;  // the labels of xt
 };
+
+// Ticks of a log10 axis over [lo, hi] (log10 values): 1, 2, 5 x 10^k (1 x 10^k beyond 4 decades).
+std::vector<double> log10_ticks(double lo, double hi) {
+  std::vector<double> t;
+  const bool sparse = hi - lo > 4;
+  for (int k = static_cast<int>(std::floor(lo)) - 1; k <= static_cast<int>(std::ceil(hi)); ++k)
+    for (double mant : {1.0, 2.0, 5.0}) {
+      if (sparse && mant != 1.0) continue;
+      t.push_back(k + std::log10(mant));
+    }
+  return t;
+}
 
 struct Metrics {
   double fh, tick, pad, row;
@@ -186,9 +199,18 @@ std::vector<Placed> place(const std::vector<Axes>& panels, const PlotOptions& op
       }
       return r;
     };
-    const auto xt = nice_ticks(L.xmin, L.xmax), yt = nice_ticks(L.ymin, L.ymax);
-    pl.xstep = tick_step(xt), pl.ystep = tick_step(yt);
+    const auto xt = a.x_log10 ? log10_ticks(L.xmin, L.xmax) : nice_ticks(L.xmin, L.xmax),
+               yt = nice_ticks(L.ymin, L.ymax);
+    pl.xstep = a.x_log10 ? 1 : tick_step(xt), pl.ystep = tick_step(yt);
     pl.xt = inside(xt, L.xmin, L.xmax), pl.yt = inside(yt, L.ymin, L.ymax);
+    for (double v : pl.xt) {
+      if (!a.x_log10) {
+        pl.xlabels.push_back(format_tick(v, pl.xstep));
+        continue;
+      }
+      const double q = std::pow(10.0, v);
+      pl.xlabels.push_back(format_tick(q, std::pow(10.0, std::floor(v + 1e-9))));
+    }
     double label_w = 0;
     for (double v : pl.yt) label_w = std::max<double>(label_w, font.text_width(format_tick(v, pl.ystep)));
 
@@ -206,12 +228,15 @@ std::vector<Placed> place(const std::vector<Axes>& panels, const PlotOptions& op
     L.area = {r.x0, r.y0, r.x1, r.y1};
 
     // the legend, in the corner covering the fewest data points
-    if (a.series.size() > 1) {
+    std::vector<std::size_t> labelled;  // series with a label get a legend row; unlabelled ones (error bars) none
+    for (std::size_t k = 0; k < a.series.size(); ++k)
+      if (!a.series[k].label.empty()) labelled.push_back(k);
+    if (labelled.size() > 1) {
       double text_w = 0;
-      for (const Series& s : a.series) text_w = std::max<double>(text_w, font.text_width(s.label));
+      for (std::size_t k : labelled) text_w = std::max<double>(text_w, font.text_width(a.series[k].label));
       const int sw = static_cast<int>(std::round(m.fh * 1.8));
       const int lw = static_cast<int>(std::ceil(m.pad + sw + m.pad + text_w + m.pad));
-      const int lh = static_cast<int>(m.pad * 2 + m.row * static_cast<double>(a.series.size()));
+      const int lh = static_cast<int>(m.pad * 2 + m.row * static_cast<double>(labelled.size()));
       const int inset = static_cast<int>(m.pad);
       const std::array<Rect, 4> corners{Rect{r.x1 - inset - lw, r.y0 + inset, r.x1 - inset, r.y0 + inset + lh},
                                         Rect{r.x0 + inset, r.y0 + inset, r.x0 + inset + lw, r.y0 + inset + lh},
@@ -239,11 +264,12 @@ std::vector<Placed> place(const std::vector<Axes>& panels, const PlotOptions& op
       const Rect& b = corners[best];
       L.legend = {b.x0, b.y0, b.x1, b.y1};
       const int sh = std::max(3, static_cast<int>(std::round(m.fh * 0.3)));
-      for (std::size_t k = 0; k < a.series.size(); ++k) {
-        const double cy = b.y0 + m.pad + m.row * (static_cast<double>(k) + 0.5);
+      for (std::size_t row = 0; row < labelled.size(); ++row) {
+        const double cy = b.y0 + m.pad + m.row * (static_cast<double>(row) + 0.5);
         const int y0 = static_cast<int>(std::round(cy - sh / 2.0));
         const int x0 = b.x0 + static_cast<int>(m.pad);
         L.swatches.push_back({x0, y0, x0 + sw, y0 + sh});
+        L.legend_series.push_back(labelled[row]);
       }
     }
   }
@@ -387,11 +413,12 @@ Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOpt
     const int panel_x1 = static_cast<int>((p + 1) * static_cast<std::size_t>(W) / panels.size());
 
     // grid, ticks and tick labels
-    for (double v : pl.xt) {
+    for (std::size_t i = 0; i < pl.xt.size(); ++i) {
+      const double v = pl.xt[i];
       const int c = std::clamp(static_cast<int>(std::floor(L.to_pixel(v, L.ymin)[0])), x0, x1 - 1);
       rect_into(grid, c, y0, c + 1, y1, kPlotGrid);
       rect_into(rects, c, y1 + 1, c + 1, y1 + 1 + m.tick, kPlotFrame);
-      const std::string s = format_tick(v, pl.xstep);
+      const std::string& s = pl.xlabels[i];
       text(s, c + 0.5 - font.text_width(s) / 2, y1 + 1 + m.tick + m.fh * 0.2 + font.ascent());
     }
     for (double v : pl.yt) {
@@ -458,8 +485,9 @@ Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOpt
       const auto& b = L.legend;
       rect_into(rects, b[0], b[1], b[2], b[3], kPlotFrame);
       rect_into(rects, b[0] + 1, b[1] + 1, b[2] - 1, b[3] - 1, kPlotBackground);
-      for (std::size_t k = 0; k < L.swatches.size(); ++k) {
-        const auto& s = L.swatches[k];
+      for (std::size_t row = 0; row < L.swatches.size(); ++row) {
+        const auto& s = L.swatches[row];
+        const std::size_t k = L.legend_series[row];
         const int c = a.series[k].color;
         rect_into(rects, s[0], s[1], s[2], s[3], plot_color(c >= 0 ? static_cast<std::size_t>(c) : k));
         text(a.series[k].label, s[2] + m.pad, (s[1] + s[3]) / 2.0 + mid);

@@ -9,8 +9,9 @@
 //   order of the series: the Tableau 10 palette); a 1 px frame around the plot area; outward tick
 //   marks with labels from nice_ticks (inside the axis range only, compact decimals: "0.05",
 //   "100"); the x-axis title centred below, the y-axis title above the plot area's left edge
-//   (text is not rotated), the panel title centred on top; with more than one series a legend
-//   box (white, framed) listing each label beside a swatch of its colour, in the corner of the
+//   (text is not rotated), the panel title centred on top; with more than one labelled series a
+//   legend box (white, framed) listing each label (series without one, e.g. error bars, are not
+//   listed) beside a swatch of its colour, in the corner of the
 //   plot area that covers the fewest data points (ties: top right, top left, bottom right, bottom
 //   left).
 // Text is DejaVu Sans (PlotOptions::font) baked by Font at a size that follows the image size.
@@ -44,6 +45,9 @@ struct Axes {
   double xmin = std::numeric_limits<double>::quiet_NaN(), xmax = std::numeric_limits<double>::quiet_NaN();
   double ymin = std::numeric_limits<double>::quiet_NaN(), ymax = std::numeric_limits<double>::quiet_NaN();
   bool y_down = false;  // depth grows downwards: ymin at the top of the plot area
+  // x values are log10 of the quantity shown: ticks at 1, 2, 5 x 10^k of it (1 x 10^k only when
+  // the range spans more than 4 decades), labelled with the quantity ("1", "20", "0.5")
+  bool x_log10 = false;
 };
 
 struct PlotOptions {
@@ -77,7 +81,8 @@ struct PanelLayout {
   double xmin = 0, xmax = 1, ymin = 0, ymax = 1;  // the axis ranges used
   bool y_down = false;
   std::array<int, 4> legend{};               // the legend box (all 0 when there is none)
-  std::vector<std::array<int, 4>> swatches;  // one per series when there is a legend
+  std::vector<std::array<int, 4>> swatches;  // one per labelled series when there is a legend
+  std::vector<std::size_t> legend_series;    // the series of each swatch (series without a label have none)
   /// The continuous pixel position of data point (x, y).
   std::array<double, 2> to_pixel(double x, double y) const;
 };

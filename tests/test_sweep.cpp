@@ -222,6 +222,13 @@ TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
   ASSERT_EQ(run("sweep s.toml -o whole -j 2"), 0) << output();
   const std::string whole = slurp(dir / "whole" / "sweep.csv");
   EXPECT_NE(whole.find("finished"), std::string::npos) << whole;
+  if (QS_WITH_GL) {  // the figures of the finished sweep
+    ASSERT_EQ(run("figures whole --width 640 --height 320"), 0) << output();
+    for (const char* f : {"fig2-zeta2.png", "zmax.png", "regime-map.png"})
+      EXPECT_GT(fs::file_size(dir / "whole" / "figures" / f), 1000u) << f;
+    EXPECT_EQ(run("figures whole"), 2);  // existing figures are not overwritten
+    EXPECT_NE(output().find("--overwrite"), std::string::npos) << output();
+  }
 
   // the same sweep, interrupted once its cases have checkpoints, then continued twice over
   const pid_t pid = spawn("sweep s.toml -o parts -j 2");

@@ -1,0 +1,391 @@
+// `quicksand figures DIR`; see figures_cmd.h.
+#include "app/figures_cmd.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "app/model_cmd.h"
+#include "app/plot_cmd.h"
+#include "render/gl_build.h"
+#include "sim/core.h"
+#include "sim/model/fit.h"
+
+namespace qs {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string g(double v, int digits = 4) { return format_number(v, digits); }
+
+// regime colours (plot_color indices): arrested blue, terminal velocity green, accelerating red
+int regime_color(const std::string& r) {
+  if (r == "arrested") return 0;
+  if (r == "terminal-velocity") return 2;
+  if (r == "accelerating") return 3;
+  return 7;  // grey: undetermined
+}
+
+// The distinct values of a field, in increasing order.
+template <class F>
+std::vector<double> distinct(const std::vector<FigureCase>& cases, F f) {
+  std::set<double> s;
+  for (const auto& c : cases) s.insert(f(c));
+  return {s.begin(), s.end()};
+}
+
+// The most frequent regime among the cases at (zeta, psi) (ties: the first in the order seen).
+std::string majority(const std::vector<FigureCase>& cases, double zeta, double psi) {
+  std::map<std::string, int> n;
+  std::string best;
+  for (const auto& c : cases)
+    if (c.zeta == zeta && c.psi == psi && ++n[c.regime] > n[best]) best = c.regime;
+  return best;
+}
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
+        cur += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        cur += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(cur), cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+}  // namespace
+
+SweepFits fit_sweep(const std::vector<FigureCase>& cases) {
+  SweepFits f;
+  std::vector<model::ZmaxPoint> all;
+  for (double zeta : distinct(cases, [](const FigureCase& c) { return c.zeta; })) {
+    std::vector<model::ZmaxPoint> pts;
+    for (const auto& c : cases)
+      if (c.zeta == zeta && c.regime == "arrested" && c.z_max > 0) pts.push_back({c.p, c.z_max, c.name});
+    if (pts.empty()) continue;
+    const model::FitResult r = model::fit_zmax(pts);
+    f.C_D_zeta[zeta] = r.C_D;
+    f.sigma_zeta[zeta] = r.sigma_C_D;
+    all.insert(all.end(), pts.begin(), pts.end());
+  }
+  if (!all.empty()) {
+    const model::FitResult r = model::fit_zmax(all);
+    f.C_D_shared = r.C_D, f.sigma_shared = r.sigma_C_D, f.rms_shared = r.rms, f.have_shared = true;
+  }
+  std::vector<model::Curve> curves;
+  for (const auto& c : cases) {
+    if (c.samples.size() < 3) continue;
+    model::Curve cv;
+    cv.p = c.p;
+    cv.p.C_D = 0;
+    cv.depth_limit = c.H;
+    cv.label = c.name;
+    std::size_t last = 0;  // up to the deepest point (the model does not bounce), at most ~300 samples
+    for (std::size_t i = 0; i < c.samples.size(); ++i)
+      if (c.samples[i].depth >= c.samples[last].depth) last = i;
+    const std::size_t stride = std::max<std::size_t>(1, (last + 1) / 300);
+    for (std::size_t i = 0; i <= last; i += stride)
+      cv.t.push_back(c.samples[i].time), cv.z.push_back(std::max(0.0, c.samples[i].depth));
+    if (cv.t.size() >= 3) curves.push_back(std::move(cv));
+  }
+  if (!curves.empty()) {
+    const model::FitResult r = model::fit_curves(curves, true);
+    f.C_D_drag = r.C_D, f.k_drag = r.k, f.have_drag = true;
+  }
+  return f;
+}
+
+std::vector<Boundary> regime_boundaries(const std::vector<FigureCase>& cases) {
+  std::vector<Boundary> out;
+  for (double zeta : distinct(cases, [](const FigureCase& c) { return c.zeta; })) {
+    std::vector<FigureCase> at;
+    for (const auto& c : cases)
+      if (c.zeta == zeta) at.push_back(c);
+    const auto psis = distinct(at, [](const FigureCase& c) { return c.psi; });
+    for (std::size_t i = 0; i + 1 < psis.size(); ++i) {
+      const std::string a = majority(at, zeta, psis[i]), b = majority(at, zeta, psis[i + 1]);
+      if (a != b && a != "undetermined" && b != "undetermined") out.push_back({zeta, psis[i], psis[i + 1], a, b});
+    }
+  }
+  return out;
+}
+
+std::vector<Axes> fig2_panels(const std::vector<FigureCase>& cases, double zeta) {
+  Axes depth, vel;
+  depth.title = "Depth, zeta = " + g(zeta);
+  depth.xlabel = "t (s)";
+  depth.ylabel = "depth (mm)";
+  depth.y_down = true;
+  vel.title = "Velocity (downward), zeta = " + g(zeta);
+  vel.xlabel = "t (s)";
+  vel.ylabel = "downward velocity (m/s)";
+  std::set<double> seen;
+  std::vector<const FigureCase*> pick;
+  for (const auto& c : cases)
+    if (c.zeta == zeta && seen.insert(c.psi).second) pick.push_back(&c);
+  std::sort(pick.begin(), pick.end(), [](const FigureCase* a, const FigureCase* b) { return a->psi < b->psi; });
+  for (std::size_t k = 0; k < pick.size(); ++k) {
+    const FigureCase& c = *pick[k];
+    Series d{"psi = " + g(c.psi), {}, {}}, v{"psi = " + g(c.psi), {}, {}};
+    d.color = v.color = static_cast<int>(k);
+    const std::size_t stride = std::max<std::size_t>(1, c.samples.size() / 1500);
+    for (std::size_t i = 0; i < c.samples.size(); i += stride) {
+      d.x.push_back(c.samples[i].time), d.y.push_back(1e3 * c.samples[i].depth);
+      v.x.push_back(c.samples[i].time), v.y.push_back(c.samples[i].velocity);
+    }
+    if (d.x.empty()) continue;
+    depth.series.push_back(std::move(d));
+    vel.series.push_back(std::move(v));
+  }
+  return {depth, vel};
+}
+
+Axes zmax_panel(const std::vector<FigureCase>& cases, const SweepFits& fits) {
+  Axes a;
+  a.title = "Z_max / d_i vs psi (markers: mean over the seeds of arrested cases, bars: +-1 sd)";
+  a.xlabel = "psi = rho_i / rho_p (log scale)";
+  a.ylabel = "Z_max / d_i";
+  a.x_log10 = true;
+  const auto zetas = distinct(cases, [](const FigureCase& c) { return c.zeta; });
+  double psi_lo = 1e300, psi_hi = 0, ymax = 0;
+  for (const auto& c : cases) {
+    psi_lo = std::min(psi_lo, c.psi), psi_hi = std::max(psi_hi, c.psi);
+    ymax = std::max(ymax, c.z_max / c.p.d_i);
+  }
+  for (std::size_t j = 0; j < zetas.size(); ++j) {
+    const double zeta = zetas[j];
+    Series m{"DEM, zeta = " + g(zeta), {}, {}};
+    m.markers = true;
+    m.color = static_cast<int>(2 * j);
+    std::vector<Series> bars;
+    Series deeper{"DEM, zeta = " + g(zeta) + ", not arrested (deepest point)", {}, {}};
+    deeper.markers = true;
+    deeper.color = static_cast<int>(2 * j + 1);
+    const FigureCase* any = nullptr;
+    for (double psi : distinct(cases, [](const FigureCase& c) { return c.psi; })) {
+      std::vector<double> v;
+      for (const auto& c : cases) {
+        if (c.zeta != zeta || c.psi != psi) continue;
+        any = &c;
+        if (c.regime == "arrested")
+          v.push_back(c.z_max / c.p.d_i);
+        else
+          deeper.x.push_back(std::log10(psi)), deeper.y.push_back(c.z_max / c.p.d_i);
+      }
+      if (v.empty()) continue;
+      double mean = 0, var = 0;
+      for (double x : v) mean += x / static_cast<double>(v.size());
+      for (double x : v) var += (x - mean) * (x - mean);
+      const double sd = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0;
+      m.x.push_back(std::log10(psi)), m.y.push_back(mean);
+      if (sd > 0) {
+        Series b{"", {std::log10(psi), std::log10(psi)}, {mean - sd, mean + sd}};
+        b.color = m.color;
+        bars.push_back(std::move(b));
+      }
+    }
+    if (!m.x.empty()) a.series.push_back(std::move(m));
+    if (!deeper.x.empty()) a.series.push_back(std::move(deeper));
+    for (auto& b : bars) a.series.push_back(std::move(b));
+    if (!any) continue;
+    // the model at this zeta: Eq. 8 (per-zeta and shared C_D) and the drag-extended model
+    auto curve = [&](const std::string& label, double C_D, double k, int color) {
+      Series s{label, {}, {}};
+      s.color = color;
+      model::Params p = any->p;
+      p.C_D = C_D, p.k = k;
+      const double a0 = std::log10(std::max(0.5, 0.8 * psi_lo)), a1 = std::log10(1.25 * psi_hi);
+      for (int i = 0; i <= 200; ++i) {
+        const double psi = std::pow(10.0, a0 + (a1 - a0) * i / 200);
+        p.rho_p = p.rho_i / psi;
+        const auto z = model::z_max_drag(p);
+        if (z && *z / p.d_i <= 1.5 * ymax + 1) s.x.push_back(std::log10(psi)), s.y.push_back(*z / p.d_i);
+      }
+      if (!s.x.empty()) a.series.push_back(std::move(s));
+    };
+    if (fits.C_D_zeta.count(zeta))
+      curve("Eq. 8, C_D = " + g(fits.C_D_zeta.at(zeta), 3) + " (zeta = " + g(zeta) + ")", fits.C_D_zeta.at(zeta), 0,
+            static_cast<int>(2 * j));
+    if (fits.have_shared)
+      curve("Eq. 8, shared C_D = " + g(fits.C_D_shared, 3) + " (zeta = " + g(zeta) + ")", fits.C_D_shared, 0,
+            static_cast<int>(2 * j + 1));
+    if (fits.have_drag)
+      curve(
+          "drag model, C_D = " + g(fits.C_D_drag, 3) + ", k = " + g(fits.k_drag, 2) + " kg/m (zeta = " + g(zeta) + ")",
+          fits.C_D_drag, fits.k_drag, 8);
+    if (fits.have_shared) {  // psi_c at this zeta (shared C_D): no arrest beyond it
+      model::Params p = any->p;
+      p.C_D = fits.C_D_shared;
+      const double pc = model::psi_c(p);
+      if (pc > 0.5 * psi_lo && pc < 2 * psi_hi) {
+        Series s{"psi_c = " + g(pc, 3) + " (zeta = " + g(zeta) + ")", {std::log10(pc), std::log10(pc)}, {0, ymax}};
+        s.color = static_cast<int>(2 * j + 1);
+        a.series.push_back(std::move(s));
+      }
+    }
+  }
+  a.ymin = 0;
+  return a;
+}
+
+Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fits) {
+  Axes a;
+  a.title = "Regime map (markers: cases and located boundaries; line: the model's psi_c(zeta), shared C_D)";
+  a.xlabel = "psi = rho_i / rho_p (log scale)";
+  a.ylabel = "zeta = d_i / d_p";
+  a.x_log10 = true;
+  for (const char* r : {"arrested", "terminal-velocity", "accelerating", "undetermined"}) {
+    Series s{r, {}, {}};
+    s.markers = true;
+    s.color = regime_color(r);
+    for (const auto& c : cases)
+      if (c.regime == r) s.x.push_back(std::log10(c.psi)), s.y.push_back(c.zeta);
+    if (!s.x.empty()) a.series.push_back(std::move(s));
+  }
+  const auto bounds = regime_boundaries(cases);
+  if (!bounds.empty()) {
+    Series b{"boundary (bracket midpoint)", {}, {}};
+    b.markers = true;
+    b.color = 7;
+    for (const auto& x : bounds)
+      b.x.push_back(0.5 * (std::log10(x.psi_lo) + std::log10(x.psi_hi))), b.y.push_back(x.zeta);
+    a.series.push_back(std::move(b));
+  }
+  const auto zetas = distinct(cases, [](const FigureCase& c) { return c.zeta; });
+  double psi_lo = 1e300, psi_hi = 0;
+  for (const auto& c : cases) psi_lo = std::min(psi_lo, c.psi), psi_hi = std::max(psi_hi, c.psi);
+  if (fits.have_shared && !cases.empty()) {
+    Series s{"model psi_c(zeta), C_D = " + g(fits.C_D_shared, 3), {}, {}};
+    s.color = 1;
+    model::Params p = cases.front().p;
+    p.C_D = fits.C_D_shared;
+    const double d_p = cases.front().p.d_i / cases.front().zeta;
+    const double z0 = zetas.front() * 0.9, z1 = zetas.back() * 1.1;
+    for (int i = 0; i <= 100; ++i) {
+      const double zeta = z0 + (z1 - z0) * i / 100;
+      p.d_i = zeta * d_p;
+      const double pc = model::psi_c(p);
+      if (pc >= 0.5 * psi_lo && pc <= 2 * psi_hi) s.x.push_back(std::log10(pc)), s.y.push_back(zeta);
+    }
+    if (s.x.size() > 1) a.series.push_back(std::move(s));
+  }
+  if (!zetas.empty()) {  // room above the cases for the legend
+    const double span = zetas.back() - zetas.front() + 1;
+    a.ymin = zetas.front() - 0.15 * span, a.ymax = zetas.back() + 0.6 * span;
+  }
+  return a;
+}
+
+int cmd_figures(const FiguresOptions& o) {
+  const fs::path dir = o.dir;
+  const fs::path csv = dir / "sweep.csv";
+  if (!fs::is_regular_file(csv))
+    throw ParameterError(o.dir + ": no sweep.csv (not a sweep folder? `quicksand sweep` writes it)");
+  const fs::path out = o.outdir.empty() ? dir / "figures" : fs::path(o.outdir);
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  const auto head = split_csv_line(line);
+  auto col = [&](const std::string& name) {
+    const auto it = std::find(head.begin(), head.end(), name);
+    if (it == head.end()) throw ParameterError(csv.string() + ": no column '" + name + "'");
+    return static_cast<std::size_t>(it - head.begin());
+  };
+  const std::size_t c_status = col("status"), c_file = col("run_file");
+  std::vector<FigureCase> cases;
+  std::vector<std::string> missing;
+  while (std::getline(in, line)) {
+    const auto f = split_csv_line(line);
+    if (f.size() != head.size())
+      throw ParameterError(csv.string() + ": a row with " + std::to_string(f.size()) + " fields; the header has " +
+                           std::to_string(head.size()));
+    if (f[c_status] != "finished" || f[c_file].empty()) {
+      missing.push_back(line.substr(0, line.find(",regime")) + " (" + f[c_status] + ")");
+      continue;
+    }
+    const RunForModel r = read_run_for_model((dir / f[c_file]).string());
+    FigureCase c;
+    c.name = fs::path(f[c_file]).parent_path().string();
+    c.p = r.p;
+    c.zeta = std::round(r.zeta * 1e6) / 1e6;  // d_i / d_p as the run resolved it, to 6 decimals
+    c.psi = std::round(r.p.rho_i / r.p.rho_p * 1e6) / 1e6;
+    c.H = r.H, c.z_max = r.z_max, c.regime = r.regime, c.samples = r.samples;
+    cases.push_back(std::move(c));
+  }
+  if (cases.empty()) throw ParameterError(csv.string() + ": no finished case to draw");
+  const auto zetas = distinct(cases, [](const FigureCase& c) { return c.zeta; });
+  std::vector<std::string> files;
+  for (double z : zetas) files.push_back((out / ("fig2-zeta" + g(z) + ".png")).string());
+  files.push_back((out / "zmax.png").string());
+  files.push_back((out / "regime-map.png").string());
+  for (const auto& f : files)
+    if (fs::exists(f) && !o.overwrite) throw ParameterError("output file " + f + " exists (pass --overwrite)");
+  if (!kWithGl) throw ParameterError("figures need GL; this quicksand was built without it (-DQS_WITH_GL=OFF)");
+
+  const SweepFits fits = fit_sweep(cases);
+  std::printf("quicksand figures %s: %zu finished cases%s\n", o.dir.c_str(), cases.size(),
+              missing.empty() ? "" : (", " + std::to_string(missing.size()) + " not finished").c_str());
+  for (const auto& m : missing) std::printf("  missing: %s\n", m.c_str());
+  std::printf("%8s %8s %5s  %-40s %14s\n", "zeta", "psi", "runs", "regimes", "Z_max/d_i");
+  for (double zeta : zetas)
+    for (double psi : distinct(cases, [](const FigureCase& c) { return c.psi; })) {
+      std::map<std::string, int> regimes;
+      std::vector<double> z, vt;
+      for (const auto& c : cases) {
+        if (c.zeta != zeta || c.psi != psi) continue;
+        ++regimes[c.regime];
+        z.push_back(c.z_max / c.p.d_i);
+      }
+      if (z.empty()) continue;
+      std::string rs;
+      for (const auto& [r, n] : regimes) rs += (rs.empty() ? "" : ", ") + r + " x" + std::to_string(n);
+      double mean = 0, var = 0;
+      for (double x : z) mean += x / static_cast<double>(z.size());
+      for (double x : z) var += (x - mean) * (x - mean);
+      const double sd = z.size() > 1 ? std::sqrt(var / static_cast<double>(z.size() - 1)) : 0;
+      std::printf("%8s %8s %5zu  %-40s %8s +- %-4s\n", g(zeta).c_str(), g(psi).c_str(), z.size(), rs.c_str(),
+                  g(mean, 3).c_str(), g(sd, 2).c_str());
+    }
+  for (const auto& [zeta, cd] : fits.C_D_zeta)
+    std::printf("Eq. 8 fitted at zeta = %s: C_D = %s +- %s\n", g(zeta).c_str(), g(cd).c_str(),
+                g(fits.sigma_zeta.at(zeta), 2).c_str());
+  if (fits.have_shared)
+    std::printf("Eq. 8, one C_D for every zeta: C_D = %s +- %s (rms %s %%)\n", g(fits.C_D_shared).c_str(),
+                g(fits.sigma_shared, 2).c_str(), g(100 * fits.rms_shared, 3).c_str());
+  if (fits.have_drag)
+    std::printf("drag-extended model from the curves: C_D = %s, k = %s kg/m\n", g(fits.C_D_drag).c_str(),
+                g(fits.k_drag, 3).c_str());
+  for (const auto& b : regime_boundaries(cases))
+    std::printf("boundary at zeta = %s: %s below psi = %s, %s from psi = %s\n", g(b.zeta).c_str(), b.below.c_str(),
+                g(b.psi_lo).c_str(), b.above.c_str(), g(b.psi_hi).c_str());
+
+  fs::create_directories(out);
+  std::size_t k = 0;
+  for (double z : zetas)
+    write_plot_png(fig2_panels(cases, z), files[k++], o.gl, o.width, o.height, "quicksand figures");
+  write_plot_png({zmax_panel(cases, fits)}, files[k++], o.gl, o.width, o.height, "quicksand figures");
+  write_plot_png({regime_map_panel(cases, fits)}, files[k++], o.gl, o.width, o.height, "quicksand figures");
+  for (const auto& f : files) std::printf("wrote %s\n", f.c_str());
+  return 0;
+}
+
+}  // namespace qs

@@ -1,0 +1,77 @@
+#pragma once
+// `quicksand figures DIR`: the paper's figures from a sweep folder (docs/sweeps.md): the Fig. 2
+// family (depth and velocity vs time for every psi, one figure per zeta), Z_max / d_i vs psi with
+// the seeds' spread and the fitted model, and the regime map in the (psi, zeta) plane.
+//
+// Design note: reading (the sweep's summary and run files) is apart from building the panels,
+// which are pure functions of plain case records and fits, so the figures are testable without
+// running a sweep and without GL; drawing is render/plot.h's. The model's constants come from the
+// runs themselves (app/model_cmd.h, read_run_for_model) and are fitted here:
+//  * Eq. 8 per zeta: C_D from the Z_max of that zeta's arrested cases (fit_zmax);
+//  * Eq. 8 shared: one C_D for the arrested cases of every zeta;
+//  * the drag-extended model: C_D and k from the whole depth-time curves of every case (fit_curves).
+// psi_c = C_D delta_b eta / xi_b (Eq. 8's limit) is drawn for the shared C_D.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "render/plot.h"
+#include "sim/frame.h"
+#include "sim/model/penetration.h"
+
+namespace qs {
+
+/// One finished case of a sweep, as the figures need it.
+struct FigureCase {
+  std::string name;
+  model::Params p;  // the run's model parameters (C_D, k unused)
+  double zeta = 0, psi = 0;
+  double H = 0;      // m, bed depth
+  double z_max = 0;  // m
+  std::string regime;
+  std::vector<KinematicsSample> samples;
+};
+
+/// The model fitted to the cases.
+struct SweepFits {
+  std::map<double, double> C_D_zeta, sigma_zeta;  // Eq. 8 per zeta (zetas with an arrested case)
+  double C_D_shared = 0, sigma_shared = 0, rms_shared = 0;
+  double C_D_drag = 0, k_drag = 0;  // drag-extended model, from the curves
+  bool have_shared = false, have_drag = false;
+};
+
+SweepFits fit_sweep(const std::vector<FigureCase>& cases);
+
+/// The located boundaries at each zeta: geometric midpoints between neighbouring psi whose
+/// (majority) regimes differ, with the two psi that bracket them.
+struct Boundary {
+  double zeta, psi_lo, psi_hi;
+  std::string below, above;  // regimes on either side
+};
+std::vector<Boundary> regime_boundaries(const std::vector<FigureCase>& cases);
+
+/// Depth (mm) and velocity (m/s) vs t for every case at this zeta (the first case per psi), one
+/// series per psi in increasing order.
+std::vector<Axes> fig2_panels(const std::vector<FigureCase>& cases, double zeta);
+/// Z_max / d_i vs psi (log axis): per zeta the mean over the cases (seeds) as markers, +-1 sd as
+/// bars, Eq. 8 with the per-zeta and the shared C_D, the drag-extended model, psi_c as a line.
+Axes zmax_panel(const std::vector<FigureCase>& cases, const SweepFits& fits);
+/// Regime of every case in (log psi, zeta), coloured by regime, the located boundaries, and the
+/// model's psi_c(zeta) with the shared C_D.
+Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fits);
+
+struct FiguresOptions {
+  std::string dir;     // the sweep folder
+  std::string outdir;  // default DIR/figures
+  bool overwrite = false;
+  std::string gl = "osmesa";
+  int width = 1600, height = 700;
+};
+
+/// Reads DIR/sweep.csv and the finished cases' run files, prints the table of what they show and
+/// the fits, and writes fig2-zeta<Z>.png, zmax.png and regime-map.png. ParameterError for a folder
+/// without a summary or with no finished case, or existing figures without --overwrite.
+int cmd_figures(const FiguresOptions& o);
+
+}  // namespace qs
