@@ -167,6 +167,15 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--refine-rounds", swp.refine_max_rounds, "bisection rounds at most")->capture_default_str();
   sweep_cmd->add_flag("--retry-failed", swp.retry_failed, "run failed cases again");
   sweep_cmd->add_flag("-q,--quiet", swp.quiet, "no progress lines");
+  sweep_cmd->add_option("--case", swp.case_index, "run one case of the sweep in DIR (0-based; a SLURM array task)");
+  sweep_cmd->add_flag("--collect", swp.collect, "rebuild DIR/sweep.csv from what has ended; name what is missing");
+  sweep_cmd->add_flag("--slurm", swp.slurm, "write DIR/sweep.sbatch, a SLURM job array over the unfinished cases");
+  sweep_cmd->add_flag("--submit", swp.submit, "with --slurm: also submit it with sbatch");
+  sweep_cmd->add_option("--partition", swp.partition, "with --slurm: #SBATCH --partition");
+  sweep_cmd->add_option("--time", swp.time_limit, "with --slurm: #SBATCH --time per task (e.g. 2:00:00)");
+  sweep_cmd->add_option("--cpus-per-task", swp.cpus_per_task, "with --slurm: threads per case")->capture_default_str();
+  sweep_cmd->add_option("--mem", swp.mem, "with --slurm: #SBATCH --mem per task (e.g. 2G)");
+  sweep_cmd->add_option("--account", swp.account, "with --slurm: #SBATCH --account");
 
   qs::FiguresOptions figs;
   auto* figures_cmd = app.add_subcommand(

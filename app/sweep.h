@@ -75,11 +75,21 @@ struct SweepOptions {
   int refine_max_rounds = 8;  // bisection rounds at most
   bool retry_failed = false;
   bool quiet = false;
+  // one case only (a SLURM array task): the index in the case list (grid, then refinement cases)
+  int case_index = -1;
+  bool collect = false;  // rebuild DIR/sweep.csv from what has ended, name what is missing; run nothing
+  // SLURM: write DIR/sweep.sbatch (a job array over the unfinished cases) instead of running
+  bool slurm = false, submit = false;
+  std::string partition, time_limit, account, mem;
+  int cpus_per_task = 1;
   std::vector<std::string> run_args;  // extra arguments for every `quicksand run` (tests: e.g. -q)
 };
 
-/// `quicksand sweep`: 0 when every case finished, 1 when some failed, 2 refused input,
-/// 130/143 interrupted (the running cases are interrupted too and resume on the next call).
+/// `quicksand sweep`: 0 when every case finished, 1 when some failed (or, with --collect, are
+/// missing), 2 refused input, 130/143 interrupted (the running cases are interrupted too and resume
+/// on the next call). With `slurm`, writes DIR/sweep.sbatch: one array task per unfinished case,
+/// each `quicksand sweep DIR --case $SLURM_ARRAY_TASK_ID` with --requeue and SIGTERM 120 s before
+/// the time limit (the case checkpoints and resumes when requeued or resubmitted).
 int cmd_sweep(const SweepOptions& o);
 
 }  // namespace qs

@@ -42,7 +42,7 @@ std::string read_file(const fs::path& p) {
 
 // Writes `text` to `p` atomically (a temporary file in the same folder, then rename).
 void write_atomic(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
+  const fs::path tmp = p.string() + ".tmp" + std::to_string(getpid());  // concurrent writers (array tasks)
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out << text;
@@ -148,6 +148,9 @@ class Sweep {
 
   int main() {
     open();
+    if (o_.collect) return collect();
+    if (o_.slurm) return write_sbatch();
+    if (o_.case_index >= 0) return run_one();
     int rc = run_cases(pending());
     if (rc == 0 && !o_.refine.empty()) rc = refine();
     write_summary();
@@ -162,6 +165,10 @@ class Sweep {
   // ---- set-up: the sweep folder, its records and its lock ----
   void open() {
     std::string text;
+    if (o_.resume.empty() && !o_.file.empty() && fs::is_directory(o_.file)) {  // `sweep DIR` continues DIR
+      o_.resume = o_.file;
+      o_.file.clear();
+    }
     if (!o_.resume.empty()) {
       if (!o_.file.empty()) throw ParameterError("sweep --resume DIR takes no sweep file (DIR holds its own)");
       dir_ = o_.resume;
@@ -205,10 +212,19 @@ class Sweep {
         throw ParameterError(dir_.string() + " holds another sweep (its .sweep/sweep.toml differs from " + file_ +
                              "); give another -o, or `sweep --resume " + dir_.string() + "`");
     }
+    if ((o_.case_index >= 0 || o_.collect) && !fs::exists(rec / "sweep.toml"))
+      throw ParameterError(dir_.string() +
+                           ": not a sweep folder (no .sweep/sweep.toml); --case and --collect work "
+                           "on an existing sweep");
     fs::create_directories(rec / "logs");
-    lock_fd_ = ::open((rec / "lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (lock_fd_ < 0 || flock(lock_fd_, LOCK_EX | LOCK_NB) != 0)
-      throw ParameterError(dir_.string() + ": another `quicksand sweep` is running on this folder");
+    // one sweep process runs a folder; array tasks (--case) lock their case instead, and --collect
+    // only reads (its summary is written atomically, as every writer's is)
+    const fs::path lock = o_.case_index >= 0 ? rec / ("case-" + std::to_string(o_.case_index) + ".lock") : rec / "lock";
+    lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (!o_.collect && (lock_fd_ < 0 || flock(lock_fd_, LOCK_EX | LOCK_NB) != 0))
+      throw ParameterError(dir_.string() +
+                           (o_.case_index >= 0 ? ": case " + std::to_string(o_.case_index) + " is being run already"
+                                               : std::string(": another `quicksand sweep` is running on this folder")));
     if (!fs::exists(rec / "sweep.toml")) {
       write_atomic(rec / "sweep.toml", text);
       write_atomic(rec / "base_path", spec_.base_scene);
@@ -231,9 +247,14 @@ class Sweep {
         if (k == "run.threads") threads = std::max(1, std::atoi(v.c_str())), set = true;
       for (const auto& a : spec_.axes) set |= a.key == "run.threads";
       if (!set) threads = std::max(1, cores / std::max(1, o_.jobs > 0 ? o_.jobs : cores));
+      if (const char* c = std::getenv("SLURM_CPUS_PER_TASK"); !set && c && std::atoi(c) > 0) threads = std::atoi(c);
       if (!set) threads_arg_ = "run.threads=" + std::to_string(threads);
     }
-    jobs_ = o_.jobs > 0 ? o_.jobs : std::max(1, cores / threads);
+    jobs_ = o_.case_index >= 0 ? 1 : (o_.jobs > 0 ? o_.jobs : std::max(1, cores / threads));
+    if (o_.case_index >= static_cast<int>(cases_.size()))
+      throw ParameterError("--case " + std::to_string(o_.case_index) + ": the sweep in " + dir_.string() + " has " +
+                           std::to_string(cases_.size()) + " cases (0 .. " + std::to_string(cases_.size() - 1) + ")");
+    if (o_.case_index >= 0 || o_.collect || o_.slurm) return;
     say("sweep " + file_ + ": " + std::to_string(cases_.size()) + " cases in " + dir_.string() + ", " +
         std::to_string(jobs_) + " at a time" +
         (has_threads_key ? ", " + std::to_string(threads) + " threads each" : ""));
@@ -425,6 +446,117 @@ class Sweep {
     }
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
+    return 0;
+  }
+
+  // ---- one case (a SLURM array task) ----
+  int run_one() {
+    const SweepCase& c = cases_[static_cast<std::size_t>(o_.case_index)];
+    const Status s = read_status(status_path(c));
+    if (s.present && s.exit == 0) {
+      say("case " + std::to_string(o_.case_index) + " (" + c.name + ") is finished; nothing to do");
+      return 0;
+    }
+    if (s.present && !o_.retry_failed) {
+      say("case " + std::to_string(o_.case_index) + " (" + c.name + ") failed before: " + s.reason +
+          " (--retry-failed runs it again)");
+      return 1;
+    }
+    if (s.present) fs::remove(status_path(c));
+    const int rc = run_cases({static_cast<std::size_t>(o_.case_index)});
+    if (rc != 0) return rc;
+    const Status e = read_status(status_path(c));
+    return e.present && e.exit == 0 ? 0 : 1;
+  }
+
+  // ---- --collect: the summary from whatever has ended ----
+  int collect() {
+    write_summary();
+    int missing = 0, failed = 0;
+    for (std::size_t i = 0; i < cases_.size(); ++i) {
+      const Status s = read_status(status_path(cases_[i]));
+      if (s.present && s.exit == 0) continue;
+      if (s.present) {
+        ++failed;
+        say("failed:  case " + std::to_string(i) + " " + cases_[i].name + ": " + s.reason);
+      } else {
+        ++missing;
+        say(std::string(fs::exists(dir_ / cases_[i].name) ? "interrupted" : "missing") + ": case " + std::to_string(i) +
+            " " + cases_[i].name);
+      }
+    }
+    say("collected " + dir_.string() + ": " + std::to_string(cases_.size() - missing - failed) + " of " +
+        std::to_string(cases_.size()) + " finished, " + std::to_string(failed) + " failed, " + std::to_string(missing) +
+        " not finished; " + (dir_ / "sweep.csv").string());
+    return missing + failed > 0 ? 1 : 0;
+  }
+
+  // ---- --slurm: a job array over the unfinished cases ----
+  int write_sbatch() {
+    if (o_.cpus_per_task < 1) throw ParameterError("--cpus-per-task must be >= 1");
+    for (const std::string* v : {&o_.partition, &o_.time_limit, &o_.account, &o_.mem})
+      if (v->find_first_of(" \t\n'\"\\$`;") != std::string::npos)
+        throw ParameterError("SLURM option '" + *v + "': no spaces, quotes or shell characters");
+    std::vector<std::size_t> todo;
+    for (std::size_t i = 0; i < cases_.size(); ++i) {
+      const Status s = read_status(status_path(cases_[i]));
+      if (!(s.present && (s.exit == 0 || !o_.retry_failed))) todo.push_back(i);
+    }
+    write_summary();
+    if (todo.empty()) {
+      say("every case of " + dir_.string() + " has ended; nothing to submit (`quicksand sweep " + dir_.string() +
+          " --collect`)");
+      return 0;
+    }
+    std::string array;  // "0-3,5,7-9"
+    for (std::size_t k = 0; k < todo.size();) {
+      std::size_t e = k;
+      while (e + 1 < todo.size() && todo[e + 1] == todo[e] + 1) ++e;
+      array += (array.empty() ? "" : ",") + std::to_string(todo[k]) +
+               (e > k ? "-" + std::to_string(todo[e]) : std::string());
+      k = e + 1;
+    }
+    const fs::path abs_dir = fs::absolute(dir_).lexically_normal();
+    const std::string exe = fs::read_symlink("/proc/self/exe").string();
+    fs::create_directories(dir_ / ".sweep" / "slurm");
+    std::string t = "#!/bin/bash\n";
+    t += "# quicksand sweep " + abs_dir.string() + ": one array task per unfinished case (" +
+         std::to_string(todo.size()) + " of " + std::to_string(cases_.size()) +
+         "); written by `quicksand sweep --slurm`\n";
+    t += "#SBATCH --job-name=quicksand-" + fs::path(abs_dir).filename().string() + "\n";
+    t += "#SBATCH --array=" + array + "\n";
+    t += "#SBATCH --cpus-per-task=" + std::to_string(o_.cpus_per_task) + "\n";
+    t += "#SBATCH --ntasks=1\n";
+    t += "#SBATCH --output=" + (abs_dir / ".sweep" / "slurm" / "%A_%a.out").string() + "\n";
+    t += "#SBATCH --requeue\n";
+    t += "#SBATCH --signal=B:TERM@120\n";  // the case checkpoints and ends before the time limit
+    if (!o_.partition.empty()) t += "#SBATCH --partition=" + o_.partition + "\n";
+    if (!o_.time_limit.empty()) t += "#SBATCH --time=" + o_.time_limit + "\n";
+    if (!o_.account.empty()) t += "#SBATCH --account=" + o_.account + "\n";
+    if (!o_.mem.empty()) t += "#SBATCH --mem=" + o_.mem + "\n";
+    t += "cd '" + fs::current_path().string() +
+         "' || exit 1  # relative paths of the scene (bed cache) as at submission\n";
+    t += "exec '" + exe + "' sweep '" + abs_dir.string() + "' --case \"$SLURM_ARRAY_TASK_ID\"" +
+         (o_.retry_failed ? " --retry-failed" : "") + "\n";
+    const fs::path script = dir_ / "sweep.sbatch";
+    write_atomic(script, t);
+    fs::permissions(script, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+    const std::string cmd = "sbatch --parsable '" + fs::absolute(script).string() + "'";
+    if (!o_.submit) {
+      say("wrote " + script.string() + ": " + std::to_string(todo.size()) + " array tasks; submit with\n  " + cmd);
+      return 0;
+    }
+    std::FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+    if (!p) throw std::runtime_error("cannot run sbatch");
+    std::string outp;
+    char buf[256];
+    while (std::fgets(buf, sizeof buf, p)) outp += buf;
+    const int st = pclose(p);
+    while (!outp.empty() && (outp.back() == '\n' || outp.back() == ' ')) outp.pop_back();
+    if (st != 0) throw std::runtime_error("sbatch failed: " + outp);
+    say("submitted job array " + outp + " (" + std::to_string(todo.size()) + " tasks) from " + script.string() +
+        "; collect with `quicksand sweep " + dir_.string() + " --collect`");
+    write_atomic(dir_ / ".sweep" / "slurm" / "last_job", outp + "\n");
     return 0;
   }
 

@@ -21,3 +21,7 @@ if(CLANG_FORMAT)
        ${CMAKE_SOURCE_DIR}/tests/*.cpp)
   add_test(NAME format COMMAND ${CLANG_FORMAT} --dry-run --Werror ${QS_SOURCES})
 endif()
+
+# A sweep through a real SLURM on localhost (tests/slurm; skipped when slurm-wlm is not installed)
+add_test(NAME SlurmSweep.FourCasesEqualTheLocalSweep COMMAND ${CMAKE_SOURCE_DIR}/tests/slurm/test_slurm_sweep.sh $<TARGET_FILE:quicksand>)
+set_tests_properties(SlurmSweep.FourCasesEqualTheLocalSweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
