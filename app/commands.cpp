@@ -89,6 +89,8 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void on_sigint(int) { g_stop.store(true); }
 
+}  // namespace
+
 Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text) {
   Scene s;
   if (o.scene.empty()) {
@@ -121,6 +123,8 @@ std::string scene_toml(const Scene& s) {
   if (!s.explicitly_set.count("name")) out += "name = \"" + s.name + "\"\n";
   return out;
 }
+
+namespace {
 
 class H5Sink final : public RunSink {
  public:

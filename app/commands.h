@@ -49,6 +49,13 @@ struct RenderCmdOptions {
   std::int64_t first = 0, last = -1, every = 1;  // frames to render
 };
 
+/// The scene of `run`/`bed`: the file (or the built-in quick scene), the --set keys and --gl
+/// applied, validated; `source` names it in messages, `text` is the file verbatim ("" if none).
+struct Scene;
+Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text);
+/// The scene as TOML: every key set explicitly (so re-reading it gives the same scene).
+std::string scene_toml(const Scene& s);
+
 int cmd_run(const RunOptions& o);
 int cmd_render(const RenderCmdOptions& o);
 int cmd_bed(const RunOptions& o);

@@ -5,6 +5,7 @@
 
 #include "app/commands.h"
 #include "app/figures_cmd.h"
+#include "app/lammps_engine.h"
 #include "app/model_cmd.h"
 #include "app/plot_cmd.h"
 #include "app/sweep.h"
@@ -189,6 +190,24 @@ int main(int argc, char** argv) {
   figures_cmd->add_option("--width", figs.width, "pixels")->capture_default_str();
   figures_cmd->add_option("--height", figs.height, "pixels")->capture_default_str();
 
+  qs::ExportSceneOptions xs;
+  auto* xs_cmd = app.add_subcommand(
+      "export-scene", "write a LAMMPS input deck and data file of a scene (its settled bed and the released intruder)");
+  xs_cmd->add_option("scene", xs.scene, "scene file (TOML); default: the built-in quick scene");
+  xs_cmd->add_option("--set", xs.sets, "override a scene key, key=value; repeatable")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  xs_cmd->add_option("--format", xs.format, "lammps")->capture_default_str();
+  xs_cmd->add_option("-o,--output", xs.outdir, "folder to write (in.quicksand.lmp, bed.data, ...)")->required();
+  xs_cmd->add_flag("--overwrite", xs.overwrite, "write into an existing folder");
+
+  qs::ImportLammpsOptions im;
+  auto* im_cmd = app.add_subcommand("import-lammps", "read the dumps of an exported deck's LAMMPS run into run.h5");
+  im_cmd->add_option("dump", im.dump, "particles.dump (beside it: scene.toml, export.txt, intruder.txt)")->required();
+  im_cmd->add_option("contacts", im.contacts, "contacts.dump (force chains); optional");
+  im_cmd->add_option("-o,--output", im.out, "H5MD file to write")->required();
+  im_cmd->add_flag("--overwrite", im.overwrite, "replace an existing file");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -208,6 +227,8 @@ int main(int argc, char** argv) {
     if (*cmp_cmd) return qs::cmd_compare_experiments(cmp);
     if (*sweep_cmd) return qs::cmd_sweep(swp);
     if (*figures_cmd) return qs::cmd_figures(figs);
+    if (*xs_cmd) return qs::cmd_export_scene(xs);
+    if (*im_cmd) return qs::cmd_import_lammps(im);
     if (*diff_cmd) return qs::imgdiff_main(diff_a, diff_b, diff_out, diff_opts, std::cout);
   } catch (const qs::ParameterError& e) {
     std::fprintf(stderr, "quicksand: error: %s\n", e.what());

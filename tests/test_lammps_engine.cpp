@@ -1,0 +1,132 @@
+// LAMMPS as the engine: export-scene writes a deck Debian's LAMMPS (`lmp`) runs, import-lammps
+// brings its dumps back as H5MD that quicksand reads, and at first contact the intruder's force
+// and velocity agree with quicksand's own run of the same scene. Skipped when lmp is absent.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "app/h5md.h"
+#include "app/lammps_engine.h"
+#include "sim/core.h"
+#include "sim/restitution.h"
+
+namespace qs {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(LammpsEngine, TsujiInverseAndTheMatchedDamping) {
+  // Tsuji's polynomial as LAMMPS evaluates it, at e = 0.5: 1.2728 - 4.2783/2 + 11.087/4 - 22.348/8
+  // + 27.467/16 - 18.022/32 + 4.8218/64
+  const double a05 = 1.2728 - 4.2783 / 2 + 11.087 / 4 - 22.348 / 8 + 27.467 / 16 - 18.022 / 32 + 4.8218 / 64;
+  EXPECT_NEAR(tsuji_alpha(0.5), a05, 1e-14);
+  for (double e : {0.05, 0.3, 0.5, 0.9, 0.999}) EXPECT_NEAR(tsuji_restitution_for(tsuji_alpha(e)), e, 1e-12) << e;
+  EXPECT_THROW(tsuji_restitution_for(2.0), ParameterError);
+  // the e the deck gives LAMMPS makes eta_n = alpha_T sqrt(m* 4/3 E* a) equal quicksand's
+  // alpha sqrt(m* 2 E* a): alpha_T = sqrt(3/2) alpha
+  const double alpha = alpha_for_restitution(NormalLaw::hertz, 0.5);
+  EXPECT_NEAR(tsuji_alpha(tsuji_restitution_for(std::sqrt(1.5) * alpha)) * std::sqrt(4.0 / 3.0), alpha * std::sqrt(2.0),
+              1e-12);
+}
+
+struct LammpsCli : ::testing::Test {
+  fs::path dir;
+  void SetUp() override {
+    if (std::system("command -v lmp > /dev/null 2>&1") != 0)
+      GTEST_SKIP() << "LAMMPS (lmp) is not installed: setup.sh --clients installs Debian's lammps";
+    dir = fs::temp_directory_path() / ("qs-lmp-" + std::to_string(getpid()) + "-" +
+                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    std::ofstream(dir / "tiny.toml") << "name = \"tiny\"\n[bed]\ncount = 150\nwidth = 0.04\n"
+                                        "[bed.material]\nE = 3.37e8\n[wall.material]\nE = 3.37e8\n"
+                                        "[settle]\nspeed = 1e-3\nmax_time = 1.0\ncache = \""
+                                     << (dir / "beds").string()
+                                     << "\"\n[run]\nmax_time = 0.01\n"
+                                        "[output]\nframe_interval = 2e-3\nkinematics_interval = 1e-4\n"
+                                        "[render]\nenabled = false\n";
+  }
+  void TearDown() override {
+    if (!dir.empty()) fs::remove_all(dir);
+  }
+  int sh(const std::string& cmd) {
+    const int st = std::system(("cd " + dir.string() + " && " + cmd + " > out.txt 2>&1").c_str());
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  }
+  std::string output() {
+    std::ifstream in(dir / "out.txt");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+};
+
+// The mean contact force on the intruder over the first 2 ms, and its speed at 2 ms.
+std::pair<double, double> first_contact(const std::string& h5) {
+  const auto s = H5mdReader(h5).samples();
+  double f = 0, v = 0;
+  int n = 0;
+  for (const auto& k : s) {
+    if (k.time > 2e-3 + 1e-12) break;
+    f += k.force, ++n, v = k.velocity;
+  }
+  EXPECT_GT(n, 10) << h5;
+  return {f / n, v};
+}
+
+TEST_F(LammpsCli, ExportedSceneRunsInLammpsAndAgreesAtFirstContact) {
+  const std::string Q = QS_BINARY;
+  ASSERT_EQ(sh(Q + " export-scene tiny.toml -o deck"), 0) << output();
+  for (const char* f : {"in.quicksand.lmp", "bed.data", "scene.toml", "export.txt"})
+    EXPECT_TRUE(fs::exists(dir / "deck" / f)) << f;
+  EXPECT_EQ(sh(Q + " export-scene tiny.toml -o deck"), 2) << "an existing deck is not overwritten";
+  ASSERT_EQ(sh("cd deck && lmp -in in.quicksand.lmp -log log.lammps -screen none"), 0) << output();
+  ASSERT_EQ(sh(Q + " import-lammps deck/particles.dump deck/contacts.dump -o lammps.h5"), 0) << output();
+  ASSERT_EQ(sh(Q + " run tiny.toml -o qs -q"), 0) << output();
+
+  const H5mdReader rd((dir / "lammps.h5").string());
+  EXPECT_EQ(rd.meta().n_particles, 151u);
+  EXPECT_GE(rd.counts().frames, 5);  // t = 0, 2, ... ms up to the last kinematics sample
+  // the box holds every particle of every frame, and the contacts came back with their forces
+  bool some_contact = false;
+  for (std::int64_t k = 0; k < rd.counts().frames; ++k) {
+    const Frame f = rd.frame(k);
+    for (std::size_t i = 0; i < f.y.size(); ++i) EXPECT_LE(f.y[i] + f.radius[i], rd.meta().box_height + 1e-12);
+    for (const auto& c : f.contacts) some_contact |= c.fn > 0;
+  }
+  EXPECT_TRUE(some_contact);
+  ASSERT_EQ(sh(Q + " info lammps.h5"), 0) << output();
+
+  // First contact: one Hertz contact under the released intruder, with E*, G*, the damping (through
+  // Tsuji's e), mu and dt matched. What differs: LAMMPS starts without the cached bed's tangential
+  // history, resets the spring on slip by its own rule, and does not clamp wall forces. Over the
+  // first 2 ms these move the supporting grains by far less than their overlap: 2 % on the mean
+  // force and 1 % on the speed hold that (measured: 0.4 % and 0.05 %).
+  const auto [f_l, v_l] = first_contact((dir / "lammps.h5").string());
+  const auto [f_q, v_q] = first_contact((dir / "qs" / "run.h5").string());
+  std::printf("first 2 ms: mean force LAMMPS %.6g N, quicksand %.6g N (%.3f %%); v(2 ms) %.6g vs %.6g m/s (%.3f %%)\n",
+              f_l, f_q, 100 * (f_l / f_q - 1), v_l, v_q, 100 * (v_l / v_q - 1));
+  EXPECT_NEAR(f_l, f_q, 0.02 * f_q);
+  EXPECT_NEAR(v_l, v_q, 0.01 * v_q);
+
+  // the same deck on 2 MPI processes (when Open MPI is installed): it runs, and agrees as well
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0) {
+    std::printf("mpirun not installed: the 2-process run is skipped\n");
+    return;
+  }
+  ASSERT_EQ(sh("cp -r deck deck2 && cd deck2 && rm -f *.dump intruder.txt && OMPI_ALLOW_RUN_AS_ROOT=1 "
+               "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun -np 2 lmp -in in.quicksand.lmp -log log.lammps -screen none"),
+            0)
+      << output();
+  ASSERT_EQ(sh(Q + " import-lammps deck2/particles.dump deck2/contacts.dump -o lammps2.h5"), 0) << output();
+  const auto [f_2, v_2] = first_contact((dir / "lammps2.h5").string());
+  std::printf("2 MPI processes: mean force %.6g N (%.3f %%), v(2 ms) %.6g m/s (%.3f %%)\n", f_2, 100 * (f_2 / f_q - 1),
+              v_2, 100 * (v_2 / v_q - 1));
+  EXPECT_NEAR(f_2, f_q, 0.02 * f_q);
+  EXPECT_NEAR(v_2, v_q, 0.01 * v_q);
+}
+
+}  // namespace
+}  // namespace qs
