@@ -9,6 +9,7 @@
 
 #include "sim/restitution.h"
 #include "sim/timestep.h"
+#include "tests/closed_forms.h"
 #include "tests/helpers.h"
 
 namespace qs {
@@ -132,10 +133,12 @@ TEST(Restitution, ScaledIntegrationIsConverged) {
 
 // ---- contact duration ----------------------------------------------------------------------
 
+// The expected durations come from tests/closed_forms.h (Johnson eq. 11.24, E* by Johnson eq.
+// 4.22), written independently of the simulator's effective_modulus() and timestep.h.
 double expected_duration(double ma, double mb, double ra, double rb, double Eeff, double v) {
   const double meff = mb > 0 ? ma * mb / (ma + mb) : ma;
   const double Reff = rb > 0 ? ra * rb / (ra + rb) : ra;
-  return hertz_contact_duration(meff, Reff, Eeff, v);
+  return test::cf::hertz_duration(meff, Reff, Eeff, v);
 }
 
 class Duration : public ::testing::TestWithParam<double> {};
@@ -146,7 +149,9 @@ TEST_P(Duration, BedBed) {
   World<2, double> w(test::binary_collision(m, m, 2.5e-3, 2.5e-3, v, NormalLaw::hertz));
   const CollisionResult r = collide(w, false, v);
   const double mb = test::sphere_mass(2.5e-3, 49.0);
-  const double tc = expected_duration(mb, mb, 2.5e-3, 2.5e-3, effective_modulus(m, m), v);
+  const double tc = expected_duration(mb, mb, 2.5e-3, 2.5e-3, test::cf::E_star(m.E, m.nu, m.E, m.nu), v);
+  std::printf("[measured] Duration.BedBed v = %g m/s: t_c %.4e s vs %.4e s (%+.2f %%)\n", v, r.duration, tc,
+              100 * (r.duration / tc - 1));
   EXPECT_NEAR(r.duration, tc, 0.02 * tc);
   EXPECT_NEAR(r.ratio, 1.0, 1e-3) << "e = 1 must be elastic";
 }
@@ -157,7 +162,9 @@ TEST_P(Duration, IntruderBed) {
   World<2, double> w(test::binary_collision(intr, bed, 5e-3, 2.5e-3, v, NormalLaw::hertz));
   const CollisionResult r = collide(w, false, v);
   const double tc = expected_duration(test::sphere_mass(5e-3, 4900.0), test::sphere_mass(2.5e-3, 14.0), 5e-3, 2.5e-3,
-                                      effective_modulus(bed, intr), v);
+                                      test::cf::E_star(bed.E, bed.nu, intr.E, intr.nu), v);
+  std::printf("[measured] Duration.IntruderBed v = %g m/s: t_c %.4e s vs %.4e s (%+.2f %%)\n", v, r.duration, tc,
+              100 * (r.duration / tc - 1));
   EXPECT_NEAR(r.duration, tc, 0.02 * tc);
 }
 
@@ -179,7 +186,10 @@ TEST_P(Duration, ParticleWall) {
   s.walls = {WallSpec<2>{"floor", {0.0, 0.0}, {0.0, 1.0}, 1}};
   World<2, double> w(s);
   const CollisionResult r = collide(w, true, v);
-  const double tc = expected_duration(test::sphere_mass(2.5e-3, 49.0), 0, 2.5e-3, 0, effective_modulus(bed, wall), v);
+  const double tc = expected_duration(test::sphere_mass(2.5e-3, 49.0), 0, 2.5e-3, 0,
+                                      test::cf::E_star(bed.E, bed.nu, wall.E, wall.nu), v);
+  std::printf("[measured] Duration.ParticleWall v = %g m/s: t_c %.4e s vs %.4e s (%+.2f %%)\n", v, r.duration, tc,
+              100 * (r.duration / tc - 1));
   EXPECT_NEAR(r.duration, tc, 0.02 * tc);
   EXPECT_NEAR(r.ratio, 1.0, 1e-3);
 }
@@ -203,7 +213,9 @@ TEST(Duration, MaxOverlapMatchesHertz) {
   World<2, double> w(test::binary_collision(m, m, 2.5e-3, 2.5e-3, 1.0, NormalLaw::hertz));
   const CollisionResult r = collide(w, false, 1.0);
   const double mb = test::sphere_mass(2.5e-3, 49.0);
-  const double dmax = hertz_max_overlap(0.5 * mb, 1.25e-3, effective_modulus(m, m), 1.0);
+  const double dmax = test::cf::hertz_max_overlap(0.5 * mb, 1.25e-3, test::cf::E_star(m.E, m.nu, m.E, m.nu), 1.0);
+  std::printf("[measured] Duration.MaxOverlapMatchesHertz: %.5e m vs %.5e m (%+.3f %%)\n", r.max_overlap, dmax,
+              100 * (r.max_overlap / dmax - 1));
   EXPECT_NEAR(r.max_overlap, dmax, 0.01 * dmax);
 }
 

@@ -4,6 +4,7 @@
 
 #include "sim/bed.h"
 #include "sim/timestep.h"
+#include "tests/closed_forms.h"
 #include "tests/helpers.h"
 
 namespace qs {
@@ -87,6 +88,8 @@ TEST(Friction, SlidingSphereEndsRollingAtFiveSevenths) {
     const double t_slide = 2 * v0 / (7 * mu * 9.81);
     w.run(static_cast<std::int64_t>(2 * t_slide / w.dt()));
     const auto& q = w.particles();
+    std::printf("[measured] Friction mu = %g: v_end / v0 = %.5f vs 5/7 = %.5f (%+.3f %%)\n", mu, q.v[0][0] / v0,
+                5.0 / 7.0, 100 * (q.v[0][0] / (5.0 / 7.0 * v0) - 1));
     EXPECT_NEAR(q.v[0][0], 5.0 / 7.0 * v0, 0.01 * 5.0 / 7.0 * v0) << "mu = " << mu;
     EXPECT_NEAR(-q.w[0][0] * r, q.v[0][0], 1e-3 * v0) << "rolling without slip";
   }
@@ -108,8 +111,12 @@ TEST(Static, RestingParticleSettlesToHertzOverlap) {
     World<2, double> w(s);
     w.run(200000);
     const double m = test::sphere_mass(r, which == 0 ? 490.0 : 4900.0);
-    const double expect = hertz_static_overlap(m * 9.81, r, effective_modulus(s.materials[which], bed));
+    // Johnson eq. 4.23 inverted, E* by eq. 4.22 (tests/closed_forms.h), not the simulator's rule
+    const Material& M = s.materials[which];
+    const double expect = test::cf::hertz_static_overlap(m * 9.81, r, test::cf::E_star(M.E, M.nu, bed.E, bed.nu));
     const double delta = r - w.particles().x[1][0];
+    std::printf("[measured] Static %s: overlap %.5e m vs %.5e m (%+.3f %%)\n", which == 0 ? "bed particle" : "intruder",
+                delta, expect, 100 * (delta / expect - 1));
     EXPECT_NEAR(delta, expect, 0.01 * expect) << (which == 0 ? "bed particle" : "intruder");
     EXPECT_LT(std::abs(w.particles().v[1][0]), 1e-6) << "at rest";
   }
@@ -137,6 +144,7 @@ TEST(Rolling, ResistanceDeceleratesARollingSphereAtFiveSeventhsMuRG) {
   w.run(50000);
   const double a = (w.particles().v[0][0] - v1) / (w.time() - t1);
   const double expect = -5.0 / 7.0 * mu_r * 9.81;
+  std::printf("[measured] Rolling (wall): a = %.5f m/s^2 vs %.5f (%+.3f %%)\n", a, expect, 100 * (a / expect - 1));
   EXPECT_NEAR(a, expect, 0.01 * std::abs(expect));
 }
 

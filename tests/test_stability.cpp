@@ -47,8 +47,14 @@ TEST(Stability, LightestBedParticleHitAt2MetresPerSecondRebounds) {
   const double mb = test::sphere_mass(2.5e-3, 14.0), mi = test::sphere_mass(5e-3, 4900.0);
   const double e = 0.5, vb = -(1 + e) * mi * 2.0 / (mi + mb), vi = -2.0 + (1 + e) * mb * 2.0 / (mi + mb);
   const auto& p = w.particles();
-  EXPECT_NEAR(p.v[1][w.slot_of(0)], vb, 0.01 * std::abs(vb));
-  EXPECT_NEAR(p.v[1][w.slot_of(1)], vi, 1e-4 * std::abs(vi));
+  // 1 % of each body's velocity change (the intruder's is 0.5 % of its speed)
+  const double dvi = vi + 2.0, got_b = p.v[1][w.slot_of(0)], got_dvi = p.v[1][w.slot_of(1)] + 2.0;
+  std::printf(
+      "[measured] Stability rebound: bed particle v' %.5f m/s vs %.5f (%+.3f %%), intruder dv %.4e vs %.4e "
+      "(%+.3f %%)\n",
+      got_b, vb, 100 * (got_b / vb - 1), got_dvi, dvi, 100 * (got_dvi / dvi - 1));
+  EXPECT_NEAR(got_b, vb, 0.01 * std::abs(vb));
+  EXPECT_NEAR(got_dvi, dvi, 0.01 * std::abs(dvi));
 }
 
 TEST(Stability, LightBedImpactRunsStablyAtTheAutomaticStep) {
