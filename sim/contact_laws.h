@@ -73,7 +73,12 @@ struct LinearNormal {
 /// Tangential spring-dashpot with history and Coulomb cap (Mindlin 1949 no-slip stiffness
 /// k_t = 8 G* a for Hertz; k_t = const for linear; Cundall & Strack 1979, eq. 6-7):
 ///   xi += v_t dt;  F_t = -k_t xi - eta_t v_t;  if |F_t| > mu F_n: F_t = +-mu F_n and
-///   xi = -(F_t + eta_t v_t) / k_t  (the spring is reset to the slip condition, as LAMMPS does).
+///   xi = -F_t / k_t  (the spring alone is truncated to the slip condition, as LIGGGHTS'
+///   tangential_history does; Thornton 1997). LAMMPS instead sets xi = -(F_t + eta_t v_t) / k_t;
+///   while the dashpot dominates (a damped contact's first steps) that leaves the spring pointing
+///   against the friction, and as k_t grows with the overlap the capped force then flips to the
+///   wrong side: in an oblique impact at e = 0.5 the Coulomb impulse came out 19 % short
+///   (ObliqueImpact.LargeAnglesSlideThroughoutWithTheCoulombImpulse).
 template <class T>
 inline T tangential_force(T& xi, T vt, T dt, T kt, T eta_t, T mu, T fn) {
   xi += vt * dt;
@@ -81,7 +86,7 @@ inline T tangential_force(T& xi, T vt, T dt, T kt, T eta_t, T mu, T fn) {
   const T cap = mu * fn;
   if (std::abs(ft) > cap) {
     ft = std::copysign(cap, ft);
-    xi = kt > 0 ? -(ft + eta_t * vt) / kt : T(0);
+    xi = kt > 0 ? -ft / kt : T(0);
   }
   return ft;
 }

@@ -94,7 +94,7 @@ struct ContactRecord {
 };
 
 /// Energies in J. `tangential` is the energy in the tangential springs: with the LAMMPS slip
-/// rule (the spring is reset so that spring + dashpot equal the Coulomb cap) it is not a true
+/// rule (the spring alone is truncated to the Coulomb cap when the contact slides) it is not a true
 /// potential energy, so the energy-growth check leaves it out (conserved()).
 struct EnergyReport {
   double kinetic = 0, rotational = 0, gravitational = 0, elastic = 0, tangential = 0;
