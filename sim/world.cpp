@@ -212,6 +212,8 @@ void World<D, T>::choose_time_step() {
   std::vector<double> rmin(nmat_, std::numeric_limits<double>::max());
   for (std::size_t i = 0; i < p_.size(); ++i)
     rmin[p_.type[i]] = std::min(rmin[p_.type[i]], static_cast<double>(p_.radius[i]));
+  std::vector<std::size_t> count(nmat_, 0);
+  for (std::size_t i = 0; i < p_.size(); ++i) ++count[p_.type[i]];
   auto present = [&](int m) { return rmin[m] < std::numeric_limits<double>::max(); };
   auto mass = [&](int m) { return 4.0 / 3.0 * std::numbers::pi * rmin[m] * rmin[m] * rmin[m] * materials_[m].rho; };
 
@@ -251,7 +253,7 @@ void World<D, T>::choose_time_step() {
   for (int a = 0; a < nmat_; ++a) {
     if (!present(a)) continue;
     for (int b = a; b < nmat_; ++b)
-      if (present(b)) {
+      if (present(b) && (b != a || count[a] > 1)) {  // a pair of one material needs two particles of it
         const double ma = mass(a), mb = mass(b);
         consider(a, b, ma * mb / (ma + mb), rmin[a] * rmin[b] / (rmin[a] + rmin[b]),
                  "pair '" + materials_[a].name + "'-'" + materials_[b].name + "'");
