@@ -2,7 +2,18 @@
 # quicksand set-up: installs the Debian 12 packages the build and the tests need.
 # Idempotent: only what is missing is installed. As root it runs apt-get itself;
 # otherwise it prints the exact command to run.
+#   ./setup.sh            what the build and the tests need
+#   ./setup.sh --clients  also the optional real clients the interoperability tests drive (without
+#                         them those tests skip with a message; .ci/run installs them, so in CI they run)
 set -euo pipefail
+
+clients=0
+for arg in "$@"; do
+  case "$arg" in
+    --clients) clients=1 ;;
+    *) echo "setup: unknown option '$arg'; allowed: --clients" >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   build-essential cmake ninja-build pkg-config git clang-format
@@ -19,6 +30,10 @@ packages=(
   libfmt-dev           # formatting
   python3 python3-h5py python3-numpy  # optional format round-trip tests
 )
+client_packages=(
+  ffmpeg               # run.mp4 at the end of a run; its test checks the video with ffprobe
+)
+if [ "$clients" -eq 1 ]; then packages+=("${client_packages[@]}"); fi
 
 missing=()
 for p in "${packages[@]}"; do

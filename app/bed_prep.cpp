@@ -135,6 +135,7 @@ WorldSpec<2> scene_world_spec(const Scene& s, std::vector<ParticleSpec<2>> parti
     c.dt.value = s.dt_fraction;
     c.dt.impact_speed = s.impact_speed;
   }
+  c.dt.allow_unstable = s.allow_unstable;
   return w;
 }
 

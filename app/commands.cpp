@@ -144,6 +144,13 @@ std::string g4(double v) {
   return b;
 }
 
+// the final state's hash (ExperimentResult::state_hash) as 16 hex digits
+std::string hash_hex(std::uint64_t h) {
+  char b[24];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
 }  // namespace
 
 // every particle's height in frame 0 (the release), by id: the origin layer of the "layer" colouring
@@ -332,7 +339,8 @@ int cmd_run(const RunOptions& o) {
         {"bed_depth", g4(r.bed_depth)},
         {"dt", g4(r.dt)},
         {"wall_seconds", g4(r.wall_seconds)},
-        {"particle_steps_per_s", g4(n * (r.steps - step0) / r.wall_seconds)}};
+        {"particle_steps_per_s", g4(n * (r.steps - step0) / r.wall_seconds)},
+        {"state_hash", hash_hex(r.state_hash)}};
     for (int st = 0; st < kNumStages; ++st)
       res.emplace_back(std::string("stage_seconds.") + kStageNames[st], g4(r.stages.seconds[st]));
     H5mdWriter::write_result(h5, res);
@@ -355,9 +363,9 @@ int cmd_run(const RunOptions& o) {
       }
     }
   }
-  std::printf("%s after %.4f s simulated, %lld steps, %.1f s wall (%.3g particle-steps/s)\n",
+  std::printf("%s after %.4f s simulated, %lld steps, %.1f s wall (%.3g particle-steps/s); state hash %s\n",
               r.interrupted ? "interrupted" : "done", r.time, static_cast<long long>(r.steps), r.wall_seconds,
-              n * (r.steps - step0) / std::max(r.wall_seconds, 1e-9));
+              n * (r.steps - step0) / std::max(r.wall_seconds, 1e-9), hash_hex(r.state_hash).c_str());
   std::printf(
       "regime: %s; Z_max = %.2f mm (%.2f d_i), peak speed %.3f m/s%s\n  %s\n", regime_name(r.regime.regime),
       1e3 * r.regime.z_max, r.regime.z_max / s.intruder_d(), r.regime.v_peak,

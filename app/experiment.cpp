@@ -54,6 +54,8 @@ void hash_vec(std::uint64_t& h, const V& v) {
   }
 }
 
+}  // namespace
+
 std::uint64_t state_hash(const World<2, double>& w) {
   const auto st = w.save_state();
   std::uint64_t h = 1469598103934665603ull;
@@ -64,11 +66,11 @@ std::uint64_t state_hash(const World<2, double>& w) {
   }
   hash_vec(h, st.w[0]);
   hash_vec(h, st.hist_xi);
+  hash_vec(h, st.hist_psi);  // rolling histories (empty without contact.rolling)
   hash_vec(h, st.wall_xi);
+  hash_vec(h, st.wall_psi);
   return h;
 }
-
-}  // namespace
 
 Experiment::Experiment(const Scene& s, const PreparedBed& bed) : scene_(s), world_(make_world(s, bed)) {
   y0_ = intruder_release_height(bed.particles, 0.5 * s.bed_width, 0.5 * s.intruder_d());

@@ -44,6 +44,10 @@ struct ExperimentResult {
   std::uint64_t state_hash = 0;  // FNV-1a over the final World state (for bitwise comparisons)
 };
 
+/// FNV-1a over the World state that determines the trajectory: ids, positions, velocities, spins
+/// and every tangential and rolling history of pairs and walls, in slot order.
+std::uint64_t state_hash(const World<2, double>& w);
+
 struct ExperimentOptions {
   RunSink* sink = nullptr;                                                         // may be null: no output
   std::string checkpoint_path;                                                     // empty: no checkpoints

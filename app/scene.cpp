@@ -160,6 +160,9 @@ std::vector<SceneKey> build_keys() {
   real("time.dt_fraction", &Scene::dt_fraction, "fraction for the rayleigh and contact rules (0 < f <= 1)");
   real("time.dt", &Scene::dt, "time step, s, for time.rule = fixed (> 0)");
   real("time.impact_speed", &Scene::impact_speed, "impact speed of the contact rule, m/s (> 0)");
+  boolean("time.allow_unstable", &Scene::allow_unstable,
+          "accept a step above the stability limit (default false; for testing: the run then stops with exit "
+          "3 when it fails)");
   real("settle.speed", &Scene::settle_speed, "settled when every particle is slower, m/s (> 0); paper: 1e-5");
   real("settle.damping", &Scene::settle_damping, "background viscous damping while settling, 1/s (>= 0)");
   real("settle.max_time", &Scene::settle_max_time, "simulated-time limit of the sedimentation, s (> 0)");

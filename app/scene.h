@@ -46,6 +46,7 @@ struct Scene {
   double dt_fraction = 0.2;
   double dt = 0.0;  // s, rule = fixed
   double impact_speed = 1.0;
+  bool allow_unstable = false;  // skip the set-up stability check (to exercise the run-time failure detection)
   // bed preparation
   double settle_speed = 1e-5;              // m/s, the paper's criterion
   double settle_damping = 50.0;            // 1/s background damping while settling

@@ -45,8 +45,10 @@ struct CliFixture : ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir); }
 
-  int run(const std::string& args) {
-    const std::string cmd = std::string(QS_BINARY) + " " + args + " > " + (dir / "stdout.txt").string() + " 2>&1";
+  int run(const std::string& args) { return shell(std::string(QS_BINARY) + " " + args); }
+  // any command line; its stdout and stderr go where output() reads them
+  int shell(const std::string& command) {
+    const std::string cmd = command + " > " + (dir / "stdout.txt").string() + " 2>&1";
     const int st = std::system(cmd.c_str());
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   }
@@ -130,7 +132,23 @@ TEST_F(CliFixture, KilledRunLeavesAReadableFileAndResumesToTheUninterruptedResul
   EXPECT_FALSE(r.result().empty());
 }
 
-TEST_F(CliFixture, CtrlCEndsCleanlyAndResumes) {
+// the value of key `k` in /result ("" when absent)
+std::string result_value(const H5mdReader& r, const std::string& k) {
+  for (const auto& [key, v] : r.result())
+    if (key == k) return v;
+  return {};
+}
+
+// the "state hash 0123..." the run command prints at its end ("" when absent)
+std::string printed_hash(const std::string& out) {
+  const auto at = out.rfind("state hash ");
+  return at == std::string::npos ? std::string() : out.substr(at + 11, 16);
+}
+
+TEST_F(CliFixture, CtrlCEndsCleanlyAndResumesBitwiseAsTheUninterruptedRun) {
+  ASSERT_EQ(run("run " + scene + " -q -o " + (dir / "whole").string()), 0) << output();
+  const H5mdReader whole((dir / "whole" / "run.h5").string());
+  const auto wc = whole.counts();
   const fs::path out = dir / "interrupted";
   const pid_t pid = spawn({"run", scene, "-q", "-o", out.string()});
   ASSERT_TRUE(wait_frames(out / "run.h5", 5));
@@ -142,12 +160,120 @@ TEST_F(CliFixture, CtrlCEndsCleanlyAndResumes) {
   {
     const H5mdReader r((out / "run.h5").string());
     EXPECT_GE(r.counts().frames, 5);
-    bool interrupted = false;
-    for (const auto& [k, v] : r.result()) interrupted |= k == "interrupted" && v == "true";
-    EXPECT_TRUE(interrupted) << "the result says the run was interrupted";
+    EXPECT_LT(r.counts().frames, wc.frames) << "interrupted before the end";
+    EXPECT_EQ(result_value(r, "interrupted"), "true") << "the result says the run was interrupted";
   }
   EXPECT_TRUE(fs::exists(out / "checkpoint.bin"));
   ASSERT_EQ(run("run -q --resume " + out.string()), 0) << output();
+  // the resumed file equals the uninterrupted one: counts, every sample, the last frame, the
+  // final state (hash over positions, velocities, spins and every contact history)
+  const H5mdReader r((out / "run.h5").string());
+  EXPECT_EQ(r.counts(), wc);
+  const auto sa = r.samples(), sb = whole.samples();
+  ASSERT_EQ(sa.size(), sb.size());
+  for (std::size_t i = 0; i < sa.size(); ++i) {
+    ASSERT_EQ(sa[i].depth, sb[i].depth) << i;
+    ASSERT_EQ(sa[i].velocity, sb[i].velocity) << i;
+    ASSERT_EQ(sa[i].force, sb[i].force) << i;
+  }
+  for (std::int64_t k : {std::int64_t{0}, wc.frames / 2, wc.frames - 1}) {
+    const Frame a = r.frame(k), b = whole.frame(k);
+    EXPECT_EQ(a.x, b.x) << k;
+    EXPECT_EQ(a.vy, b.vy) << k;
+    EXPECT_EQ(a.w, b.w) << k;
+    ASSERT_EQ(a.contacts.size(), b.contacts.size()) << k;
+  }
+  const std::string h = result_value(whole, "state_hash");
+  EXPECT_EQ(h.size(), 16u);
+  EXPECT_EQ(result_value(r, "state_hash"), h) << "resumed after Ctrl-C, the final state differs";
+  EXPECT_EQ(result_value(r, "interrupted"), "false");
+}
+
+// Writing output never changes the physics, with the real writers: every output on (HDF5 frames
+// and contacts, checkpoints, PNG frames drawn on the render thread, plot, MP4 if ffmpeg) against
+// --no-output: the same final state hash.
+TEST_F(CliFixture, OutputOnAndOffEndInTheSameStateWithTheRealWriterAndRenderThread) {
+  ASSERT_EQ(run("run " + scene + " -o " + (dir / "all").string() + " --set run.max_time=0.03"), 0) << output();
+  const std::string loud = output();
+  ASSERT_EQ(run("run " + scene + " --no-output --set run.max_time=0.03"), 0) << output();
+  const std::string quiet = output();
+  ASSERT_EQ(printed_hash(loud).size(), 16u) << loud;
+  EXPECT_EQ(printed_hash(loud), printed_hash(quiet)) << "output on and off end in different states";
+  EXPECT_EQ(result_value(H5mdReader((dir / "all" / "run.h5").string()), "state_hash"), printed_hash(loud));
+  if (QS_WITH_GL) {
+    EXPECT_NE(loud.find("on the render thread"), std::string::npos) << loud;
+    std::int64_t pngs = 0;
+    for (const auto& e : fs::directory_iterator(dir / "all" / "frames")) pngs += e.path().extension() == ".png";
+    EXPECT_EQ(pngs, H5mdReader((dir / "all" / "run.h5").string()).counts().frames) << "a PNG per frame";
+  }
+}
+
+// A step over the stability limit: refused at set-up (exit 2, naming the limit); accepted on
+// purpose with time.allow_unstable, the run stops with exit 3 naming step, particle and cause.
+TEST_F(CliFixture, AStepOverTheLimitIsRefusedOrStopsWithExit3NamingTheCause) {
+  const std::string over = " --no-output --set time.rule=fixed --set time.dt=5e-5";
+  EXPECT_EQ(run("run " + scene + over), 2) << output();
+  EXPECT_NE(output().find("above the stability limit"), std::string::npos) << output();
+  EXPECT_EQ(run("run " + scene + over + " --set time.allow_unstable=true"), 3) << output();
+  const std::string o = output();
+  EXPECT_NE(o.find("numerical failure"), std::string::npos) << o;
+  EXPECT_NE(o.find("step "), std::string::npos) << o;
+  EXPECT_NE(o.find("particle "), std::string::npos) << o;
+  EXPECT_NE(o.find("likely cause: time step too large"), std::string::npos) << o;
+}
+
+// A kill -9 while a checkpoint is being written leaves the previous checkpoint usable: with a
+// checkpoint every 1e-4 s of simulated time (about every 35 steps, so the run spends a good part
+// of its time writing them), killed at five moments, each resume ends as the uninterrupted run.
+TEST_F(CliFixture, AKillDuringACheckpointWriteLeavesThePreviousOneUsable) {
+  const std::string often = " --set output.checkpoint_interval=1e-4 --set render.enabled=false --set run.max_time=0.04";
+  ASSERT_EQ(run("run " + scene + " -q -o " + (dir / "whole").string() + often), 0) << output();
+  const std::string h = result_value(H5mdReader((dir / "whole" / "run.h5").string()), "state_hash");
+  ASSERT_EQ(h.size(), 16u);
+  for (int k = 0; k < 5; ++k) {
+    const fs::path out = dir / ("killed" + std::to_string(k));
+    std::vector<std::string> args = {"run", scene, "-q", "-o", out.string()};
+    for (const char* a :
+         {"--set", "output.checkpoint_interval=1e-4", "--set", "render.enabled=false", "--set", "run.max_time=0.04"})
+      args.emplace_back(a);
+    const pid_t pid = spawn(args);
+    for (int i = 0; i < 2000 && !fs::exists(out / "checkpoint.bin"); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(7 * k + 3));
+    kill(pid, SIGKILL);
+    int st = 0;
+    waitpid(pid, &st, 0);
+    if (!WIFSIGNALED(st)) continue;  // it finished first: nothing to resume
+    ASSERT_EQ(run("run -q --resume " + out.string()), 0) << "kill " << k << ": " << output();
+    EXPECT_EQ(result_value(H5mdReader((out / "run.h5").string()), "state_hash"), h) << "kill " << k;
+  }
+}
+
+// The run.h5 of a real run, whole and killed, read by h5py as a SWMR reader (tests/check_run_h5.py):
+// units, /parameters, /result, and the contact table against the frame's own forces.
+TEST_F(CliFixture, RealRunFilesWholeAndKilledCheckWithH5py) {
+  std::string py;
+  for (const char* cand : {"python3", "/usr/bin/python3"})
+    if (py.empty() && std::system((std::string(cand) + " -c 'import h5py, numpy' > /dev/null 2>&1").c_str()) == 0)
+      py = cand;
+  if (py.empty()) GTEST_SKIP() << "python3-h5py is not installed";
+  const std::string check = py + " " + std::string(QS_SOURCE_DIR) + "/tests/check_run_h5.py ";
+  // samples at the frames' steps, so that every frame's contacts can be summed against a sample
+  const std::string same = " --set render.enabled=false --set output.kinematics_interval=2e-3";
+  ASSERT_EQ(run("run " + scene + " -q -o " + (dir / "whole").string() + same), 0) << output();
+  EXPECT_EQ(shell(check + (dir / "whole" / "run.h5").string() + " whole"), 0) << output();
+  std::printf("%s", output().c_str());
+  std::fflush(stdout);
+  const fs::path out = dir / "killed";
+  const pid_t pid = spawn({"run", scene, "-q", "-o", out.string(), "--set", "render.enabled=false", "--set",
+                           "output.kinematics_interval=2e-3"});
+  ASSERT_TRUE(wait_frames(out / "run.h5", 6));
+  kill(pid, SIGKILL);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFSIGNALED(st)) << "killed before the end";
+  EXPECT_EQ(shell(check + (out / "run.h5").string() + " killed"), 0) << output();
+  std::printf("%s", output().c_str());
 }
 
 TEST_F(CliFixture, ExistingOutputFolderIsRefused) {
@@ -228,12 +354,33 @@ TEST_F(CliFixture, RunEndsWithTheKinematicsPlotAndAnMp4WhenFfmpegExists) {
   ASSERT_EQ(run("run " + scene + " -o " + out.string() + " --set run.max_time=0.01"), 0) << output();
   EXPECT_TRUE(fs::exists(out / "kinematics.png"));
   const bool ffmpeg = std::system("command -v ffmpeg > /dev/null 2>&1") == 0;
+  const bool ffprobe = std::system("command -v ffprobe > /dev/null 2>&1") == 0;
   if (!ffmpeg) {
     EXPECT_NE(output().find("no MP4: ffmpeg is not installed"), std::string::npos) << output();
+    // CI installs ffmpeg (setup.sh --clients): there the MP4 must be checked, not skipped
+    const char* ci = std::getenv("CI");
+    if (ci != nullptr && *ci != '\0') FAIL() << "CI is set but ffmpeg is not installed (setup.sh --clients)";
     GTEST_SKIP() << "ffmpeg is not installed: the MP4 is optional";
   }
-  EXPECT_TRUE(fs::exists(out / "run.mp4")) << output();
-  EXPECT_GT(fs::file_size(out / "run.mp4"), 1000u);
+  ASSERT_TRUE(fs::exists(out / "run.mp4")) << output();
+  ASSERT_TRUE(ffprobe) << "ffmpeg without ffprobe";
+  std::int64_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(out / "frames")) pngs += e.path().extension() == ".png";
+  ASSERT_GT(pngs, 3);
+  // the real client reads the video back: codec, size and every frame decoded
+  ASSERT_EQ(shell("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                  "stream=codec_name,width,height,pix_fmt,nb_read_frames -of default=noprint_wrappers=1 " +
+                  (out / "run.mp4").string()),
+            0)
+      << output();
+  const std::string probe = output();
+  std::printf("[measured] ffprobe of run.mp4 (%lld PNG frames):\n%s", static_cast<long long>(pngs), probe.c_str());
+  EXPECT_NE(probe.find("codec_name=h264"), std::string::npos) << probe;
+  EXPECT_NE(probe.find("width=160"), std::string::npos) << probe;
+  EXPECT_NE(probe.find("height=120"), std::string::npos) << probe;
+  EXPECT_NE(probe.find("pix_fmt=yuv420p"), std::string::npos) << probe;
+  EXPECT_NE(probe.find("nb_read_frames=" + std::to_string(pngs) + "\n"), std::string::npos)
+      << "one video frame per PNG frame: " << probe;
 }
 
 }  // namespace

@@ -8,12 +8,14 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <thread>
 
 #include "app/bed_prep.h"
 #include "app/experiment.h"
 #include "app/h5md.h"
 #include "app/scene.h"
+#include "tests/closed_forms.h"
 
 namespace qs {
 namespace {
@@ -253,5 +255,191 @@ TEST(Experiment, ResumeFromCheckpointEqualsUninterrupted) {
   fs::remove_all(cache);
 }
 
+// ---- the experiment's rules in real runs ---------------------------------------------------------
+
+// A light intruder (psi = 5) on the tiny bed must stop by the DEM stop rule: |v| below
+// run.arrest_speed (1 mm/s) for run.arrest_time (20 ms) after it first moved. Checked on the
+// run's own samples: the run ends at the first sample that completes such a stretch (not at
+// the time limit), and Z_max is the deepest sample.
+TEST(ExperimentRules, ALightIntruderArrestsByTheStopRuleRegime1) {
+  const fs::path cache = temp_dir("arrest");
+  Scene s = tiny_scene(cache, 5);
+  s.max_time = 0.5;
+  validate_scene(s, "arrest");
+  const PreparedBed bed = prepare_bed(s, quiet);
+  Experiment e(s, bed);
+  const ExperimentResult r = e.run({});
+  ASSERT_GT(r.samples.size(), 10u);
+  EXPECT_TRUE(r.arrested);
+  EXPECT_FALSE(r.time_limit) << "stopped by the time limit, not by the stop rule";
+  EXPECT_FALSE(r.reached_bottom);
+  EXPECT_EQ(r.regime.regime, Regime::arrested);
+  // the stop rule, re-derived from the samples
+  const auto& k = r.samples;
+  std::size_t first_below = k.size();  // start of the final stretch below the threshold
+  for (std::size_t i = k.size(); i-- > 0;) {
+    if (std::abs(k[i].velocity) >= s.arrest_speed) break;
+    first_below = i;
+  }
+  ASSERT_LT(first_below, k.size());
+  ASSERT_GT(first_below, 0u) << "it moved before it stopped";
+  const double stretch = k.back().time - k[first_below].time;
+  EXPECT_GE(stretch, s.arrest_time - 1e-12);
+  EXPECT_LT(k[k.size() - 2].time - k[first_below].time, s.arrest_time - 1e-12)
+      << "the run went on after the rule was met";
+  double zmax = 0;
+  for (const auto& q : k) zmax = std::max(zmax, q.depth);
+  EXPECT_EQ(r.regime.z_max, zmax) << "Z_max is the deepest sample";
+  EXPECT_GT(zmax, 0.0);
+  EXPECT_LT(zmax, r.bed_depth);
+  std::printf("[measured] ExperimentRules arrest: stopped at t = %.4f s after %.4f s below %.g m/s, Z_max = %.3f mm\n",
+              r.time, stretch, s.arrest_speed, 1e3 * zmax);
+  fs::remove_all(cache);
+}
+
+// time.rule = contact: dt = fraction x the shortest Hertz contact duration at time.impact_speed
+// over the pairs that can meet (bed-bed at the smallest radius, bed-intruder, bed-wall,
+// intruder-wall; not intruder-intruder: there is one intruder), computed here by Johnson eq.
+// 11.24; time.rule = rayleigh: dt = fraction x the shortest t_R = pi r sqrt(rho/G) / (0.1631 nu +
+// 0.8766) (Li, Xu & Thornton 2005, eq. 22) over the particle materials at their smallest radius.
+// The simulator's t_c coefficient is the rounded 2.87 (exact 2.8683): 0.06 %.
+TEST(ExperimentRules, TimeStepRulesChooseTheStepTheyShould) {
+  for (const std::string rule : {"contact", "rayleigh"}) {
+    Scene s = tiny_scene(fs::temp_directory_path(), 10);
+    s.dt_rule = rule;
+    const double fraction = rule == "contact" ? 0.05 : 0.1;  // 0.1 of t_c would be above the stability limit
+    s.dt_fraction = fraction;
+    s.impact_speed = 1.5;
+    validate_scene(s, "dt");
+    // the run's World (scene_world_spec: materials bed, intruder, wall; box walls) on a few
+    // particles of the bed's size range and the intruder
+    std::vector<ParticleSpec<2>> ps;
+    for (int i = 0; i < 8; ++i) {
+      ParticleSpec<2> p;
+      p.radius = 0.5 * s.bed_diameter * (1 + s.bed_spread * (i / 3.5 - 1));
+      p.x = {0.005 + 0.0065 * (i % 4), 0.01 + 0.007 * (i / 4)};
+      ps.push_back(p);
+    }
+    ParticleSpec<2> q;
+    q.radius = 0.5 * s.intruder_d();
+    q.material = 1;
+    q.x = {0.02, 0.03};
+    ps.push_back(q);
+    const World<2, double> world(scene_world_spec(s, ps, s.bed_density(), 0.0));
+    double rmin = 1;
+    for (std::size_t i = 0; i + 1 < ps.size(); ++i) rmin = std::min(rmin, ps[i].radius);
+    const Material &b = s.bed_material, &in = s.intruder_material, &w = s.wall_material;
+    const double rho_b = s.bed_density(), ri = 0.5 * s.intruder_d();
+    const double mb = test::cf::sphere_mass(rmin, rho_b), mi = test::cf::sphere_mass(ri, in.rho);
+    using test::cf::E_star;
+    const double v = s.impact_speed;
+    const double tc = std::min(
+        {test::cf::hertz_duration(mb / 2, rmin / 2, E_star(b.E, b.nu, b.E, b.nu), v),
+         test::cf::hertz_duration(mb * mi / (mb + mi), rmin * ri / (rmin + ri), E_star(b.E, b.nu, in.E, in.nu), v),
+         test::cf::hertz_duration(mb, rmin, E_star(b.E, b.nu, w.E, w.nu), v),
+         test::cf::hertz_duration(mi, ri, E_star(in.E, in.nu, w.E, w.nu), v)});
+    auto rayleigh = [](double r, double rho, const Material& M) {
+      const double G = M.E / (2 * (1 + M.nu));
+      return std::numbers::pi * r * std::sqrt(rho / G) / (0.1631 * M.nu + 0.8766);
+    };
+    // the shortest over the particle materials (here the steel intruder's, 3.4x shorter than the bed's)
+    const double tR = std::min(rayleigh(rmin, rho_b, b), rayleigh(ri, in.rho, in));
+    const double expect = fraction * (rule == "contact" ? tc : tR);
+    std::printf("[measured] ExperimentRules time.rule = %s: dt = %.6e s vs %.6e s (%+.3f %%)\n", rule.c_str(),
+                world.dt(), expect, 100 * (world.dt() / expect - 1));
+    EXPECT_NEAR(world.dt(), expect, 1e-3 * expect) << rule;
+  }
+}
+
+// ---- state completeness --------------------------------------------------------------------------
+
+// The hash that the resume and output tests compare covers every part of the state that shapes
+// the rest of the trajectory, the rolling histories of pairs and walls included.
+TEST(StateHash, CoversPositionsVelocitiesSpinsAndEveryHistory) {
+  WorldSpec<2> spec;
+  Material m;
+  m.E = 3.37e8;
+  m.rho = 490;
+  m.rolling_friction = 0.1;
+  spec.materials = {m};
+  spec.config.rolling = true;
+  // three discs on the floor, pressed together and spinning: every history is loaded
+  for (int i = 0; i < 3; ++i) {
+    ParticleSpec<2> p;
+    p.x = {0.01 + 0.004999 * i, 0.002499};
+    p.w = {i % 2 ? 3.0 : -2.0};
+    p.v = {-0.02 * i, -0.01};
+    spec.particles.push_back(p);
+  }
+  spec.walls = {WallSpec<2>{"floor", {0.0, 0.0}, {0.0, 1.0}, 0}};
+  World<2, double> w(spec);
+  w.run(10);
+  const auto ph = w.pair_histories();
+  const auto wh = w.wall_histories();
+  ASSERT_FALSE(ph.empty());
+  ASSERT_FALSE(wh.empty());
+  ASSERT_NE(ph.front().psi, 0.0);
+  ASSERT_NE(wh.front().psi, 0.0);
+  const std::uint64_t h0 = state_hash(w);
+  auto changed = [&](auto&& edit) {
+    World<2, double> c = w;
+    EXPECT_EQ(state_hash(c), h0);
+    edit(c);
+    return state_hash(c) != h0;
+  };
+  EXPECT_TRUE(changed([](World<2, double>& c) { c.particles_mut().x[0][1] += 1e-12; })) << "position";
+  EXPECT_TRUE(changed([](World<2, double>& c) { c.particles_mut().v[1][2] += 1e-12; })) << "velocity";
+  EXPECT_TRUE(changed([](World<2, double>& c) { c.particles_mut().w[0][0] += 1e-9; })) << "spin";
+  EXPECT_TRUE(changed([&](World<2, double>& c) {
+    auto h = ph;
+    h.front().xi *= 1.001;
+    c.set_pair_histories(h);
+  })) << "tangential pair history";
+  EXPECT_TRUE(changed([&](World<2, double>& c) {
+    auto h = ph;
+    h.front().psi *= 1.001;
+    c.set_pair_histories(h);
+  })) << "rolling pair history";
+  EXPECT_TRUE(changed([&](World<2, double>& c) {
+    auto h = wh;
+    h.front().xi *= 1.001;
+    c.set_wall_histories(h);
+  })) << "tangential wall history";
+  EXPECT_TRUE(changed([&](World<2, double>& c) {
+    auto h = wh;
+    h.front().psi *= 1.001;
+    c.set_wall_histories(h);
+  })) << "rolling wall history";
+}
+
+// Resume with rolling resistance on: the rolling histories are checkpointed, and the resumed run
+// ends in bitwise the same state (hash over every history) as the uninterrupted one.
+TEST(Experiment, ResumeWithRollingOnEqualsUninterrupted) {
+  const fs::path cache = temp_dir("resume-rolling");
+  Scene s = tiny_scene(cache);
+  s.rolling = true;
+  s.bed_material.rolling_friction = 0.1;
+  s.intruder_material.rolling_friction = 0.1;
+  s.wall_material.rolling_friction = 0.1;
+  validate_scene(s, "rolling");
+  const PreparedBed bed = prepare_bed(s, quiet);
+  Experiment whole(s, bed);
+  const ExperimentResult ref = whole.run({});
+  std::size_t rolling_loaded = 0;
+  for (const auto& h : whole.world().pair_histories()) rolling_loaded += h.psi != 0;
+  for (const auto& h : whole.world().wall_histories()) rolling_loaded += h.psi != 0;
+  EXPECT_GT(rolling_loaded, 10u) << "the rolling springs are in use";
+  Experiment first(s, bed);
+  ExperimentOptions o;
+  o.checkpoint_path = (cache / "ck.bin").string();
+  o.stop_after_steps = 1234;
+  ASSERT_TRUE(first.run(o).interrupted);
+  Experiment second = Experiment::from_checkpoint(s, o.checkpoint_path);
+  EXPECT_EQ(second.world().pair_histories(), first.world().pair_histories()) << "histories restored";
+  const ExperimentResult rest = second.run({});
+  EXPECT_EQ(rest.steps, ref.steps);
+  EXPECT_EQ(rest.state_hash, ref.state_hash) << "resumed run with rolling ends in a different state";
+  fs::remove_all(cache);
+}
 }  // namespace
 }  // namespace qs

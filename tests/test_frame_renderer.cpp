@@ -26,6 +26,7 @@
 #include "render/imgdiff.h"
 #include "render/png.h"
 #include "sim/core.h"
+#include "tests/golden.h"
 
 namespace {
 
@@ -548,43 +549,25 @@ TEST(FrameRenderer, FixedForceScaleChainsCompareAcrossFramesAndTheLegendShowsThe
 }
 
 // The small scene with overlays, colour by speed over [0, 0.1] m/s, chains over 0.3 <Fn>: every
-// available backend must match tests/golden/frame_small.png (a pixel differs when a channel is off
-// by more than 2; at most 0.1 % of the pixels may differ).
+// available backend must match tests/golden/frame_small.png exactly, up to the margin stated in
+// tests/golden.h (at most 8 pixels off by at most 2 levels).
 TEST(FrameRenderer, SmallSceneMatchesGoldenOnEveryBackend) {
   const std::string golden = std::string(QS_SOURCE_DIR) + "/tests/golden/frame_small.png";
   const auto backends = qs::available_gl_backends();
   if (backends.empty()) GTEST_SKIP() << "no GL backend";
   const Scene s = small_scene();
-  const char* update = std::getenv("QS_UPDATE_GOLDEN");
-  if (update != nullptr && std::string(update) == "1") {
+  if (qs::test::golden_update_requested()) {
     auto ctx = qs::make_gl_context(backends.front(), kW, kH);
     qs::FrameRenderer r(*ctx, golden_options(), kBoxW, kBoxH);
     qs::write_png(golden, r.render(s.f), 9);
     std::cout << "  QS_UPDATE_GOLDEN=1: wrote " << golden << " (backend " << backends.front() << ")\n";
     return;
   }
-  const qs::Image want = qs::read_png(golden);
-  qs::DiffOptions d;
-  d.threshold = 2;
-  d.tolerance = 0.001;
   for (const std::string& b : backends) {
     SCOPED_TRACE("backend " + b);
     auto ctx = qs::make_gl_context(b, kW, kH);
     qs::FrameRenderer r(*ctx, golden_options(), kBoxW, kBoxH);
-    const qs::Image got = r.render(s.f);
-    const qs::DiffResult res = qs::compare_images(got, want, d);
-    std::cout << "  " << b << ": max channel difference " << res.max_channel_diff << ", " << res.differing_pixels
-              << " of " << res.total_pixels << " pixels beyond 2\n";
-    if (!res.within) {
-      const std::string dir = ::testing::TempDir();
-      const std::string got_path = dir + "frame_small_" + b + ".png",
-                        diff_path = dir + "frame_small_" + b + "_diff.png";
-      qs::write_png(got_path, got);
-      qs::write_png(diff_path, qs::diff_image(got, want, d));
-      ADD_FAILURE() << "differs from " << golden << ": " << res.differing_pixels << " pixels (" << res.fraction * 100
-                    << " %), max channel difference " << res.max_channel_diff << "; rendered: " << got_path
-                    << ", diff: " << diff_path << " (regenerate on purpose with QS_UPDATE_GOLDEN=1)";
-    }
+    qs::test::golden_check(r.render(s.f), golden, "frame_small_" + b);
   }
 }
 

@@ -3,7 +3,9 @@
 // reordering, and the same input gives bitwise the same trajectory.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstring>
+#include <numbers>
 #include <set>
 #include <tuple>
 
@@ -107,16 +109,29 @@ TEST(Neighbours, EveryOverlappingPairGetsAForce) {
   EXPECT_GT(intruder_contacts, 10u) << "the largest-smallest pairs were exercised";
 }
 
+// wall histories as comparable tuples (id, wall, xi, psi), sorted by (id, wall)
+std::vector<std::tuple<std::uint32_t, std::uint32_t, double, double>> walls_of(const World<2, double>& w) {
+  std::vector<std::tuple<std::uint32_t, std::uint32_t, double, double>> out;
+  for (const auto& h : w.wall_histories()) out.emplace_back(h.id, h.wall, h.xi, h.psi);
+  return out;
+}
+
 TEST(Neighbours, HistorySurvivesRebuildAndReorder) {
   for (bool rolling : {false, true}) {
     World<2, double> w(intruder_scene(0, rolling));
     w.run(20000);
     const auto before = w.pair_histories();
+    const auto walls_before = walls_of(w);
     ASSERT_GT(before.size(), 20u) << "sheared contacts exist";
+    ASSERT_GT(walls_before.size(), 5u) << "sheared wall contacts exist";
+    const auto ids_before = w.particles().id;
     w.rebuild_neighbours(true);
+    EXPECT_NE(w.particles().id, ids_before) << "the reorder moved particles to other slots";
     EXPECT_EQ(w.pair_histories(), before) << "reorder, rolling = " << rolling;
+    EXPECT_EQ(walls_of(w), walls_before) << "wall histories across a reorder, rolling = " << rolling;
     w.rebuild_neighbours(false);
     EXPECT_EQ(w.pair_histories(), before) << "rebuild, rolling = " << rolling;
+    EXPECT_EQ(walls_of(w), walls_before) << "wall histories across a rebuild, rolling = " << rolling;
   }
 }
 
@@ -133,7 +148,48 @@ TEST(Neighbours, ReorderingDoesNotChangeThePhysics) {
     const std::size_t j = b.slot_of(pa.id[i]);
     worst = std::max({worst, std::abs(pa.x[0][i] - pb.x[0][j]), std::abs(pa.x[1][i] - pb.x[1][j])});
   }
+  // not bitwise: reordering changes the order in which a particle's contact forces are summed, so
+  // the states differ by rounding that the dense packing amplifies (measured 5.7e-11 m after 5000
+  // steps); the histories themselves are compared exactly in HistorySurvivesRebuildAndReorder
+  std::printf("[measured] Neighbours.ReorderingDoesNotChangeThePhysics: worst position difference %.3e m\n", worst);
   EXPECT_LT(worst, 1e-9);  // metres, positions of order 0.1 m
+}
+
+// The largest-smallest pair, directly: an intruder (r = 8.75 mm) in a field of small particles
+// (r = 2.25 .. 2.75 mm; the cells are sized for them) touched by the smallest one from 24
+// directions, right after a rebuild with reordering: every one of those contacts gets a force.
+TEST(Neighbours, IntruderTouchedByTheSmallestParticleFromEveryDirection) {
+  for (int k = 0; k < 24; ++k) {
+    const double a = 2 * std::numbers::pi * k / 24, R = 8.75e-3, r = 2.25e-3;
+    WorldSpec<2> s;
+    s.config = test::no_gravity();
+    s.materials = {test::bed_material(49.0, 0.5, 0.5), test::intruder_material(0.5, 0.5)};
+    for (int i = 0; i < 40; ++i) {  // a sparse field of small particles far from the intruder
+      ParticleSpec<2> p;
+      p.radius = i % 2 ? 2.75e-3 : 2.5e-3;
+      p.x = {-0.06 + 0.01 * (i % 12), -0.06 + 0.01 * (i / 12)};
+      s.particles.push_back(p);
+    }
+    ParticleSpec<2> big, small;
+    big.radius = R;
+    big.material = 1;
+    big.x = {0.05, 0.05};
+    small.radius = r;
+    small.x = {big.x[0] + (R + r - 1e-6) * std::cos(a), big.x[1] + (R + r - 1e-6) * std::sin(a)};
+    s.particles.push_back(big);
+    s.particles.push_back(small);
+    World<2, double> w(s);
+    w.rebuild_neighbours(true);
+    w.step(true);
+    const std::uint32_t ib = 40, is = 41;
+    int found = 0;
+    for (const auto& c : w.recorded_contacts())
+      if (!c.wall && ((c.id_i == ib && c.id_j == is) || (c.id_i == is && c.id_j == ib))) {
+        ++found;
+        EXPECT_GT(c.fn, 0.0);
+      }
+    EXPECT_EQ(found, 1) << "direction " << 15 * k << " deg";
+  }
 }
 
 template <class V>

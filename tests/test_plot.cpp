@@ -5,6 +5,7 @@
 // Regenerate the golden on purpose: QS_UPDATE_GOLDEN=1 build/bin/qs_tests --gtest_filter='Plot*Golden*'
 // writes tests/golden/plot_small.png from the first available backend (and says so).
 
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -24,6 +25,7 @@
 #include "render/plot.h"
 #include "render/png.h"
 #include "sim/core.h"
+#include "tests/golden.h"
 
 namespace {
 
@@ -247,41 +249,25 @@ TEST(PlotInput, RefusedNamingPanelAndSeries) {
 }
 
 // Two panels (depth with y_down, velocity), two synthetic runs each, 640x280: every available
-// backend must match tests/golden/plot_small.png (threshold 2, at most 0.1 % of the pixels).
+// backend must match tests/golden/plot_small.png exactly, up to the margin of tests/golden.h.
 TEST(PlotGolden, SmallMatchesGoldenOnEveryBackend) {
   const std::string golden = std::string(QS_SOURCE_DIR) + "/tests/golden/plot_small.png";
   const auto backends = qs::available_gl_backends();
   if (backends.empty()) GTEST_SKIP() << "no GL backend";
   qs::PlotOptions o;
   o.width = 640, o.height = 280;
-  const char* update = std::getenv("QS_UPDATE_GOLDEN");
-  if (update != nullptr && std::string(update) == "1") {
+  if (qs::test::golden_update_requested()) {
     auto ctx = qs::make_gl_context(backends.front(), o.width, o.height);
     qs::write_png(golden, qs::plot_panels(*ctx, golden_panels(), o), 9);
     std::cout << "  QS_UPDATE_GOLDEN=1: wrote " << golden << " (backend " << backends.front() << ")\n";
     return;
   }
-  const qs::Image want = qs::read_png(golden);
-  qs::DiffOptions d;
-  d.threshold = 2;
-  d.tolerance = 0.001;
   for (const std::string& b : backends) {
     SCOPED_TRACE("backend " + b);
     auto ctx = qs::make_gl_context(b, o.width, o.height);
     const qs::Image got = qs::plot_panels(*ctx, golden_panels(), o);
     EXPECT_TRUE(qs::plot_panels(*ctx, golden_panels(), o).pixels == got.pixels) << "not deterministic";
-    const qs::DiffResult res = qs::compare_images(got, want, d);
-    std::cout << "  " << b << ": max channel difference " << res.max_channel_diff << ", " << res.differing_pixels
-              << " of " << res.total_pixels << " pixels beyond 2\n";
-    if (!res.within) {
-      const std::string dir = ::testing::TempDir();
-      const std::string got_path = dir + "plot_small_" + b + ".png", diff_path = dir + "plot_small_" + b + "_diff.png";
-      qs::write_png(got_path, got);
-      qs::write_png(diff_path, qs::diff_image(got, want, d));
-      ADD_FAILURE() << "differs from " << golden << ": " << res.differing_pixels << " pixels (" << res.fraction * 100
-                    << " %), max channel difference " << res.max_channel_diff << "; rendered: " << got_path
-                    << ", diff: " << diff_path << " (regenerate on purpose with QS_UPDATE_GOLDEN=1)";
-    }
+    qs::test::golden_check(got, golden, "plot_small_" + b);
   }
 }
 
@@ -333,6 +319,27 @@ TEST(PlotCommand, WritesOnePngAndRefusesToOverwrite) {
                qs::ParameterError);
   EXPECT_FALSE(fs::exists(dir / "other.png"));
   if (!HasFailure()) fs::remove_all(dir);
+}
+
+}  // namespace
+
+namespace {
+
+// QS_UPDATE_GOLDEN=1 under CI must not rewrite a golden (a run could pass by regenerating its
+// own reference): the request is refused with a failure naming CI.
+TEST(Golden, UpdateIsRefusedWhenCiIsSet) {
+  const char* old_update = std::getenv("QS_UPDATE_GOLDEN");
+  const char* old_ci = std::getenv("CI");
+  const std::string keep_update = old_update ? old_update : "", keep_ci = old_ci ? old_ci : "";
+  setenv("QS_UPDATE_GOLDEN", "1", 1);
+  setenv("CI", "true", 1);
+  EXPECT_NONFATAL_FAILURE(EXPECT_FALSE(qs::test::golden_update_requested()), "refused when CI is set");
+  unsetenv("CI");
+  EXPECT_TRUE(qs::test::golden_update_requested()) << "allowed on a developer machine";
+  unsetenv("QS_UPDATE_GOLDEN");
+  EXPECT_FALSE(qs::test::golden_update_requested());
+  if (old_update) setenv("QS_UPDATE_GOLDEN", keep_update.c_str(), 1);
+  if (old_ci) setenv("CI", keep_ci.c_str(), 1);
 }
 
 }  // namespace
