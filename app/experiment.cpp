@@ -45,32 +45,7 @@ std::string scene_fingerprint(const Scene& s) {
   return out;
 }
 
-template <class V>
-void hash_vec(std::uint64_t& h, const V& v) {
-  const auto* b = reinterpret_cast<const unsigned char*>(v.data());
-  for (std::size_t i = 0; i < v.size() * sizeof(v[0]); ++i) {
-    h ^= b[i];
-    h *= 1099511628211ull;
-  }
-}
-
 }  // namespace
-
-std::uint64_t state_hash(const World<2, double>& w) {
-  const auto st = w.save_state();
-  std::uint64_t h = 1469598103934665603ull;
-  hash_vec(h, st.id);
-  for (int d = 0; d < 2; ++d) {
-    hash_vec(h, st.x[d]);
-    hash_vec(h, st.v[d]);
-  }
-  hash_vec(h, st.w[0]);
-  hash_vec(h, st.hist_xi);
-  hash_vec(h, st.hist_psi);  // rolling histories (empty without contact.rolling)
-  hash_vec(h, st.wall_xi);
-  hash_vec(h, st.wall_psi);
-  return h;
-}
 
 Experiment::Experiment(const Scene& s, const PreparedBed& bed) : scene_(s), world_(make_world(s, bed)) {
   y0_ = intruder_release_height(bed.particles, 0.5 * s.bed_width, 0.5 * s.intruder_d());

@@ -16,6 +16,7 @@
 #include "app/scene.h"
 #include "sim/frame.h"
 #include "sim/regime.h"
+#include "sim/state_hash.h"
 #include "sim/world.h"
 
 namespace qs {
@@ -43,10 +44,6 @@ struct ExperimentResult {
   StageTimes stages;
   std::uint64_t state_hash = 0;  // FNV-1a over the final World state (for bitwise comparisons)
 };
-
-/// FNV-1a over the World state that determines the trajectory: ids, positions, velocities, spins
-/// and every tangential and rolling history of pairs and walls, in slot order.
-std::uint64_t state_hash(const World<2, double>& w);
 
 struct ExperimentOptions {
   RunSink* sink = nullptr;                                                         // may be null: no output

@@ -161,7 +161,7 @@ const std::string& python_with_h5py() {
 }
 
 const fs::path& check_script() {
-  static const fs::path p = fs::path(__FILE__).parent_path() / "check_h5md.py";
+  static const fs::path p = fs::path(QS_SOURCE_DIR) / "tests" / "check_h5md.py";  // __FILE__ is relative to the build dir
   return p;
 }
 
@@ -379,7 +379,7 @@ using H5mdPython = H5mdTest;
 
 TEST_F(H5mdPython, LayoutAndValuesCheckedWithH5py) {
   if (python_with_h5py().empty()) GTEST_SKIP() << "no python3 with h5py";
-  if (!fs::exists(check_script())) GTEST_SKIP() << check_script() << " not found";
+  ASSERT_TRUE(fs::exists(check_script())) << check_script() << " not found";
   const std::string path = file("run.h5");
   const std::size_t n = 5;
   write_run(path, n, 3, 50);

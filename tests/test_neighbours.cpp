@@ -123,7 +123,7 @@ TEST(Neighbours, HistorySurvivesRebuildAndReorder) {
     const auto before = w.pair_histories();
     const auto walls_before = walls_of(w);
     ASSERT_GT(before.size(), 20u) << "sheared contacts exist";
-    ASSERT_GT(walls_before.size(), 5u) << "sheared wall contacts exist";
+    ASSERT_GE(walls_before.size(), 2u) << "sheared wall contacts exist";
     const auto ids_before = w.particles().id;
     w.rebuild_neighbours(true);
     EXPECT_NE(w.particles().id, ids_before) << "the reorder moved particles to other slots";

@@ -1,0 +1,40 @@
+#pragma once
+// The state hash: FNV-1a (64 bit) over the part of a World's state that determines the rest of its
+// trajectory, in slot order: ids, positions, velocities, spins, and every tangential and rolling
+// history of pairs and walls. Two worlds with equal hashes continue identically (up to a hash
+// collision); the resume, output-on/off and pinned-reference tests compare it.
+#include <cstdint>
+
+#include "sim/world.h"
+
+namespace qs {
+
+namespace detail {
+template <class V>
+void fnv1a(std::uint64_t& h, const V& v) {
+  const auto* b = reinterpret_cast<const unsigned char*>(v.data());
+  for (std::size_t i = 0; i < v.size() * sizeof(v[0]); ++i) {
+    h ^= b[i];
+    h *= 1099511628211ull;
+  }
+}
+}  // namespace detail
+
+template <int D, class T>
+std::uint64_t state_hash(const World<D, T>& w) {
+  const auto st = w.save_state();
+  std::uint64_t h = 1469598103934665603ull;
+  detail::fnv1a(h, st.id);
+  for (int d = 0; d < D; ++d) {
+    detail::fnv1a(h, st.x[d]);
+    detail::fnv1a(h, st.v[d]);
+  }
+  for (int r = 0; r < World<D, T>::R; ++r) detail::fnv1a(h, st.w[r]);
+  detail::fnv1a(h, st.hist_xi);
+  detail::fnv1a(h, st.hist_psi);  // rolling histories (empty without rolling)
+  detail::fnv1a(h, st.wall_xi);
+  detail::fnv1a(h, st.wall_psi);
+  return h;
+}
+
+}  // namespace qs
