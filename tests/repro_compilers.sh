@@ -13,4 +13,10 @@ for cxx in g++ clang++; do
     printf '%-8s %-4s %s\n' "$cxx" "$opt" "$("$out/driver")"
   done
 done
+# the counter-example: fused multiply-adds allowed and generated (-march=native on an FMA machine)
+if command -v g++ > /dev/null; then
+  g++ -std=c++20 -O3 -DNDEBUG -march=native -ffp-contract=fast -I. tests/pinned_driver.cpp sim/world.cpp \
+    sim/restitution.cpp sim/material.cpp sim/core.cpp -o "$out/driver" && \
+    printf '%-8s %-4s %s\n' "g++" "-O3 -march=native -ffp-contract=fast" "$("$out/driver")"
+fi
 rm -rf "$out"
