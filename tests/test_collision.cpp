@@ -66,6 +66,8 @@ TEST_P(Restitution, ReboundRatioMatchesEWithin1Percent) {
   spec.config.dt.value = law == NormalLaw::hertz ? 0.05 : 0.01;
   World<2, double> w(spec);
   const CollisionResult r = collide(w, false, v);
+  std::printf("[measured] Restitution %s e = %g v = %g m/s: rebound ratio %.5f (%+.3f %%)\n",
+              law == NormalLaw::hertz ? "hertz" : "linear", e, v, r.ratio, 100 * (r.ratio / e - 1));
   EXPECT_NEAR(r.ratio, e, 0.01 * e) << "law " << (law == NormalLaw::hertz ? "hertz" : "linear") << " v = " << v;
 }
 
@@ -78,6 +80,8 @@ TEST_P(RestitutionDefaultStep, HertzWithin1Percent) {
   World<2, double> w(test::binary_collision(m, m, 2.5e-3, 2.5e-3, v, NormalLaw::hertz));
   ASSERT_DOUBLE_EQ(w.dt(), 0.2 * w.limits().rayleigh_min);
   const CollisionResult r = collide(w, false, v);
+  std::printf("[measured] RestitutionDefaultStep e = %g v = %g m/s: rebound ratio %.5f (%+.3f %%)\n", e, v, r.ratio,
+              100 * (r.ratio / e - 1));
   EXPECT_NEAR(r.ratio, e, 0.01 * e) << " v = " << v;
 }
 

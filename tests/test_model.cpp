@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "sim/core.h"
@@ -66,6 +67,7 @@ TEST(ModelEq8, TendsToEq10AsGammaGoesToZero) {
   ASSERT_TRUE(a.arrests);
   EXPECT_NEAR(a.gamma, 1e-4, 2e-10);
   const double rel = a.z_max / z_max_eq10(p) - 1;
+  std::printf("[measured] ModelEq8 vs Eq. 10 at gamma = 1e-4: relative difference %.4e (x/3 = %.4e)\n", rel, a.x / 3);
   EXPECT_LT(std::abs(rel), 1e-6);
   EXPECT_NEAR(rel, a.x / 3, 1e-3 * a.x);
   // and for the default xi_b = 1 the difference is exactly that leading term, down to gamma = 1e-8
@@ -174,6 +176,8 @@ TEST(ModelTrajectory, StopsAtTheEnergyBalanceDepth) {
     o.t_max = 1e3;
     const Trajectory tr = integrate(p, o);
     ASSERT_EQ(tr.stop, Stop::arrested) << s;
+    std::printf("[measured] ModelTrajectory stop depth / Eq. 8 at psi/psi_c = %g: %+.3e\n", s,
+                tr.z_stop / z_max_eq8(p).z_max - 1);
     EXPECT_NEAR(tr.z_stop / z_max_eq8(p).z_max, 1.0, 1e-8) << "psi / psi_c = " << s;
     EXPECT_EQ(tr.v_stop, 0.0);
   }
@@ -192,6 +196,7 @@ TEST(ModelTrajectory, FollowsTheClosedFormSpeedWithDrag) {
     const double v_exact = std::sqrt(std::max(0.0, speed_squared(p, q.z)));
     worst = std::max(worst, std::abs(q.v - v_exact) / vref);
   }
+  std::printf("[measured] ModelTrajectory v(z) vs the closed form with drag: worst %.3e sqrt(g d_i)\n", worst);
   EXPECT_LT(worst, 1e-7);
   const auto zd = z_max_drag(p);
   ASSERT_TRUE(zd.has_value());
@@ -237,6 +242,8 @@ TEST(ModelTrajectory, ShallowLimitIsTheHarmonicHalfPeriod) {
   const Trajectory tr = integrate(p, o);
   ASSERT_EQ(tr.stop, Stop::arrested);
   const double x = z_max_eq8(p).x;  // ~4e-8: the Janssen correction is O(x)
+  std::printf("[measured] ModelTrajectory shallow limit: t_stop / half period %+.3e, z_stop / Eq. 10 %+.3e\n",
+              tr.t_stop * w / std::numbers::pi - 1, tr.z_stop / z_max_eq10(p) - 1);
   EXPECT_NEAR(tr.t_stop * w / std::numbers::pi, 1.0, 1e-7 + x);
   EXPECT_NEAR(tr.z_stop / z_max_eq10(p), 1.0, 1e-7 + x);
 }
@@ -295,6 +302,8 @@ TEST(ModelFit, RecoversCDFromNoisyZmaxVsPsi) {
   EXPECT_GT(f.sigma_C_D, 0);
   EXPECT_LT(f.sigma_C_D / f.C_D, 0.02);
   EXPECT_NEAR(f.C_D, cd_true, 3 * f.sigma_C_D);
+  std::printf("[measured] ModelFit C_D from Z_max (2 %% noise): %.4f vs %.4f (%+.2f %%)\n", f.C_D, cd_true,
+              100 * (f.C_D / cd_true - 1));
   EXPECT_NEAR(f.C_D / cd_true, 1.0, 0.02);
   EXPECT_NEAR(f.rms, noise, 0.5 * noise);
   // exact data: exact C_D
@@ -335,6 +344,8 @@ TEST(ModelFit, RecoversCDAndKFromNoisyCurves) {
   EXPECT_TRUE(f.converged);
   EXPECT_NEAR(f.C_D, cd_true, 4 * f.sigma_C_D);
   EXPECT_NEAR(f.k, k_true, 4 * f.sigma_k);
+  std::printf("[measured] ModelFit curves: C_D %.4f vs %.4f (%+.2f %%), k %.5f vs %.5f (%+.2f %%)\n", f.C_D, cd_true,
+              100 * (f.C_D / cd_true - 1), f.k, k_true, 100 * (f.k / k_true - 1));
   EXPECT_NEAR(f.C_D / cd_true, 1.0, 0.01);
   EXPECT_NEAR(f.k / k_true, 1.0, 0.05);
   EXPECT_NEAR(f.rms, noise, 0.1 * noise);
