@@ -2,9 +2,9 @@
 // boundaries, and a golden image of the regime map. The command end to end on a tiny sweep is in
 // test_sweep.cpp.
 //
-// Regenerate the golden on purpose (never in CI): QS_UPDATE_GOLDEN=1 build/bin/qs_tests
+// Regenerate the golden on purpose (refused under CI): QS_UPDATE_GOLDEN=1 build/bin/qs_tests
 // --gtest_filter='FiguresGolden*', then look at tests/golden/regime_map_small.png and commit it
-// with a note of what changed and why.
+// with a note of what changed and why (tests/README.md). Compared by tests/golden.h.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,6 +18,7 @@
 #include "render/gl_context.h"
 #include "render/imgdiff.h"
 #include "render/png.h"
+#include "tests/golden.h"
 #endif
 
 namespace qs {
@@ -129,29 +130,16 @@ TEST(FiguresGolden, RegimeMapMatchesGoldenExactly) {
   const Axes panel = regime_map_panel(synthetic_cases(), fits);
   PlotOptions o;
   o.width = 640, o.height = 320;
-  const char* update = std::getenv("QS_UPDATE_GOLDEN");
-  if (update && std::string(update) == "1") {
-    ASSERT_EQ(std::getenv("CI"), nullptr) << "QS_UPDATE_GOLDEN is refused in CI";
+  if (test::golden_update_requested()) {
     auto ctx = make_gl_context(backends.front(), o.width, o.height);
     write_png(golden, plot_panels(*ctx, {panel}, o), 9);
     std::cout << "  QS_UPDATE_GOLDEN=1: wrote " << golden << "\n";
     return;
   }
-  const Image want = read_png(golden);
-  DiffOptions d;
-  d.threshold = 0;  // both backends are byte-identical here (llvmpipe, one thread): exact
-  d.tolerance = 0;
   for (const std::string& b : backends) {
     SCOPED_TRACE("backend " + b);
     auto ctx = make_gl_context(b, o.width, o.height);
-    const Image got = plot_panels(*ctx, {panel}, o);
-    const DiffResult r = compare_images(got, want, d);
-    if (!r.within) {
-      const std::string path = ::testing::TempDir() + "regime_map_small_" + b + ".png";
-      write_png(path, got);
-      ADD_FAILURE() << "differs from " << golden << " in " << r.differing_pixels << " pixels (max "
-                    << r.max_channel_diff << "); rendered: " << path;
-    }
+    test::golden_check(plot_panels(*ctx, {panel}, o), golden, "regime_map_small_" + b);
   }
 }
 #endif

@@ -161,7 +161,8 @@ const std::string& python_with_h5py() {
 }
 
 const fs::path& check_script() {
-  static const fs::path p = fs::path(QS_SOURCE_DIR) / "tests" / "check_h5md.py";  // __FILE__ is relative to the build dir
+  static const fs::path p =
+      fs::path(QS_SOURCE_DIR) / "tests" / "check_h5md.py";  // __FILE__ is relative to the build dir
   return p;
 }
 
