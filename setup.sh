@@ -32,6 +32,7 @@ packages=(
 )
 client_packages=(
   ffmpeg               # run.mp4 at the end of a run; its test checks the video with ffprobe
+  lammps openmpi-bin   # the LAMMPS engine (docs/lammps-engine.md) and the benchmark comparison
 )
 if [ "$clients" -eq 1 ]; then packages+=("${client_packages[@]}"); fi
 
