@@ -93,7 +93,7 @@ struct ContactRecord {
   T delta;                   // overlap, m
 };
 
-/// Energies in J. `tangential` is the energy in the tangential springs: with the LAMMPS slip
+/// Energies in J. `tangential` is the energy in the tangential springs: with the slip
 /// rule (the spring alone is truncated to the Coulomb cap when the contact slides) it is not a true
 /// potential energy, so the energy-growth check leaves it out (conserved()).
 struct EnergyReport {
