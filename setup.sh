@@ -33,6 +33,7 @@ packages=(
 client_packages=(
   ffmpeg               # run.mp4 at the end of a run; its test checks the video with ffprobe
   lammps openmpi-bin   # the LAMMPS engine (docs/lammps-engine.md) and the benchmark comparison
+  slurm-wlm munge      # sweeps as SLURM job arrays: tests/slurm starts a single-node SLURM on localhost
 )
 if [ "$clients" -eq 1 ]; then packages+=("${client_packages[@]}"); fi
 

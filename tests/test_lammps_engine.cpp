@@ -36,8 +36,11 @@ TEST(LammpsEngine, TsujiInverseAndTheMatchedDamping) {
 struct LammpsCli : ::testing::Test {
   fs::path dir;
   void SetUp() override {
-    if (std::system("command -v lmp > /dev/null 2>&1") != 0)
+    if (std::system("command -v lmp > /dev/null 2>&1") != 0) {
+      // in CI the clients are installed by .ci/run: a missing one is a failure, not a skip
+      if (std::getenv("CI")) FAIL() << "CI is set but LAMMPS (lmp) is missing";
       GTEST_SKIP() << "LAMMPS (lmp) is not installed: setup.sh --clients installs Debian's lammps";
+    }
     dir = fs::temp_directory_path() / ("qs-lmp-" + std::to_string(getpid()) + "-" +
                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir);

@@ -196,14 +196,14 @@ struct SweepCli : ::testing::Test {
     }
     return out.str();
   }
-  // how many times each case was started afresh (not resumed), from the case logs
-  int fresh_starts(const fs::path& sweep) {
+  // how many times each case's run ran to its end, from the case logs (each log holds every attempt)
+  int completed_runs(const fs::path& sweep) {
     int n = 0;
     for (const auto& e : fs::directory_iterator(sweep / ".sweep" / "logs")) {
       const std::string log = slurp(e.path());
       std::size_t pos = 0, k = 0;
-      while ((pos = log.find("== sweep: starting", pos)) != std::string::npos) ++k, ++pos;
-      EXPECT_LE(k, 1u) << e.path() << " was started afresh twice";
+      while ((pos = log.find("\ndone after ", pos)) != std::string::npos) ++k, ++pos;
+      EXPECT_EQ(k, 1u) << e.path() << " ran to its end " << k << " times";
       n += static_cast<int>(k);
     }
     return n;
@@ -248,13 +248,15 @@ TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
   ASSERT_EQ(run("sweep --resume parts"), 0) << output();  // nothing left: runs nothing
   EXPECT_EQ(output().find("starting"), std::string::npos) << output();
   EXPECT_EQ(output().find("resuming"), std::string::npos) << output();
-  EXPECT_EQ(fresh_starts(dir / "parts"), 3);
-  if (first == 130) {  // the interrupted cases were resumed from their checkpoints, not started again
-    bool resumed = false;
-    for (const auto& e : fs::directory_iterator(dir / "parts" / ".sweep" / "logs"))
-      resumed |= slurp(e.path()).find("== sweep: resuming") != std::string::npos;
-    EXPECT_TRUE(resumed);
-  }  // every case started afresh exactly once
+  EXPECT_EQ(completed_runs(dir / "parts"), 3);  // no case ran to its end twice
+  // a case interrupted in its run (which checkpoints at that step) was resumed, not started again
+  for (const auto& e : fs::directory_iterator(dir / "parts" / ".sweep" / "logs")) {
+    const std::string log = slurp(e.path());
+    const auto cut = log.find("\ninterrupted after ");
+    if (cut != std::string::npos) {
+      EXPECT_NE(log.find("== sweep: resuming", cut), std::string::npos) << e.path();
+    }
+  }
   EXPECT_EQ(without_wall(slurp(dir / "parts" / "sweep.csv")), without_wall(whole));
   // a second sweep on a folder in use is refused at once
   const pid_t busy = spawn("sweep s.toml -o busy -j 1");

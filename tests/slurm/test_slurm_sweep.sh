@@ -11,7 +11,11 @@ rc=0
 "$here/slurm_local.sh" start "$work" || rc=$?
 if [ "$rc" -ne 0 ]; then
   rm -rf "$work"
-  [ "$rc" -eq 77 ] && echo "SKIPPED: SLURM is not installed (setup.sh --clients installs slurm-wlm and munge)"
+  if [ "$rc" -eq 77 ]; then
+    echo "SKIPPED: SLURM is not installed (setup.sh --clients installs slurm-wlm and munge)"
+    # in CI the clients are installed by .ci/run: a missing one is a failure, not a skip
+    if [ -n "${CI:-}" ]; then echo "FAIL: CI is set but SLURM is missing"; exit 1; fi
+  fi
   exit "$rc"
 fi
 trap '"$here/slurm_local.sh" stop "$work"; rm -rf "$work"' EXIT
