@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(quicksand VERSION 0.1.0 LANGUAGES C CXX)
+project(quicksand VERSION 0.2.0 LANGUAGES C CXX)
 
 # Options, namespaced and documented.
 option(QS_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)

@@ -22,35 +22,34 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 
+// the bed file's fields, listed once for saving and loading
+template <class Bed, class V>
+void visit_bed(Bed& b, V& v) {
+  v("key", b.key);
+  v("density", b.density);
+  v("report.settled", b.report.settled);
+  v("report.max_speed", b.report.max_speed);
+  v("report.mean_speed", b.report.mean_speed);
+  v("report.time", b.report.time);
+  v("report.steps", b.report.steps);
+  v("particles", b.particles);
+  v("contacts.pairs", b.pairs);
+  v("contacts.walls", b.walls);
+}
+
 void save(const PreparedBed& b, const std::string& path) {
   BinWriter w(path, kMagic);
-  w.str(b.key);
-  w.pod(b.density);
-  w.pod<std::uint8_t>(b.report.settled);
-  w.pod(b.report.max_speed);
-  w.pod(b.report.mean_speed);
-  w.pod(b.report.time);
-  w.pod(b.report.steps);
-  w.vec(b.particles);
-  w.vec(b.pairs);
-  w.vec(b.walls);
+  SaveFields sf{w};
+  visit_bed(b, sf);
   w.commit();
 }
 
 PreparedBed load(const std::string& path, const std::string& key) {
   BinReader r(path, kMagic);
   PreparedBed b;
-  b.key = r.str();
+  LoadFields lf{r};
+  visit_bed(b, lf);
   if (b.key != key) throw ParameterError(path + ": holds bed " + b.key + ", expected " + key);
-  b.density = r.pod<double>();
-  b.report.settled = r.pod<std::uint8_t>() != 0;
-  b.report.max_speed = r.pod<double>();
-  b.report.mean_speed = r.pod<double>();
-  b.report.time = r.pod<double>();
-  b.report.steps = r.pod<std::int64_t>();
-  b.particles = r.vec<ParticleSpec<2>>();
-  b.pairs = r.vec<World<2, double>::PairHistory>();
-  b.walls = r.vec<World<2, double>::WallHistory>();
   b.path = path;
   b.from_cache = true;
   return b;
@@ -127,6 +126,7 @@ WorldSpec<2> scene_world_spec(const Scene& s, std::vector<ParticleSpec<2>> parti
   c.skin = s.skin;
   c.tangential_damping_ratio = s.tangential_damping_ratio;
   c.background_damping = background_damping;
+  c.threads = s.threads > 0 ? s.threads : hardware_threads();
   if (s.dt_rule == "fixed") {
     c.dt.mode = TimeStepMode::fixed;
     c.dt.value = s.dt;

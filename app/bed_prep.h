@@ -6,7 +6,7 @@
 // recipe) but not by the bed density rho_p. Every bed is sedimented once at settle.density and
 // saved under settle.cache/<key>.bed; a run at another density loads it, sets the new density
 // and re-equilibrates it under the new weight (damped, until the same speed criterion), saved
-// as <key>-rho<rho>.bed, so every run at a given density starts from bitwise the same bed and
+// as <key>-rho<rho>-t<reequilibrate_time>.bed, so every run at a given density starts from bitwise the same bed and
 // the packing is the same for every density, as in the paper.
 
 #include <functional>

@@ -1,6 +1,8 @@
 #pragma once
 // Small binary files (settled beds, checkpoints): a magic tag, then raw little-endian values and
 // length-prefixed vectors, written to a temporary name and renamed, so a file is whole or absent.
+// SaveFields / LoadFields adapt a writer / reader to the owners' visit_state(v) (v(name, field)
+// for each field of the state, sim/world.h): an owner lists its fields once, for both ways.
 
 #include <cstdint>
 #include <cstdio>
@@ -82,6 +84,40 @@ class BinReader {
  private:
   std::string path_;
   std::ifstream in_;
+};
+
+/// v(name, field) that writes each field (vectors length-prefixed, bool as one byte).
+struct SaveFields {
+  BinWriter& w;
+  template <class T>
+  void operator()(const char*, const std::vector<T>& v) {
+    w.vec(v);
+  }
+  void operator()(const char*, const bool& b) { w.pod<std::uint8_t>(b ? 1 : 0); }
+  void operator()(const char*, const std::string& s) { w.str(s); }
+  template <class T>
+  void operator()(const char*, const T& v) {
+    w.pod(v);
+  }
+};
+
+/// v(name, field) that reads each field SaveFields wrote.
+struct LoadFields {
+  BinReader& r;
+  template <class T>
+  void operator()(const char*, std::vector<T>& v) {
+    v = r.vec<T>();
+  }
+  void operator()(const char* name, bool& b) {
+    const auto u = r.pod<std::uint8_t>();
+    if (u > 1) throw ParameterError(std::string("corrupt flag '") + name + "'");
+    b = u != 0;
+  }
+  void operator()(const char*, std::string& s) { s = r.str(); }
+  template <class T>
+  void operator()(const char*, T& v) {
+    v = r.pod<T>();
+  }
 };
 
 }  // namespace qs

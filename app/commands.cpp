@@ -35,7 +35,7 @@
 
 namespace qs {
 
-inline constexpr const char* kVersion = "0.2.0";
+inline constexpr const char* kVersion = QS_VERSION;  // project(VERSION) in CMakeLists.txt
 
 namespace {
 
@@ -56,7 +56,7 @@ void print_stages(const W& w, double wall) {
   const auto& st = w.stage_times();
   std::printf("stage timings (s, share of stepping):");
   for (int s = 0; s < kNumStages; ++s)
-    std::printf(" %s %.3f (%.0f%%)", kStageNames[s], st.seconds[s], 100.0 * st.seconds[s] / std::max(wall, 1e-12));
+    std::printf(" %s %.3f (%.0f%%)", stage_name(s), st.seconds[s], 100.0 * st.seconds[s] / std::max(wall, 1e-12));
   std::printf("\n");
 }
 
@@ -107,6 +107,7 @@ Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text)
   }
   for (const std::string& a : o.sets) apply_setting(s, a);
   if (!o.gl.empty()) apply_setting(s, "render.gl=" + o.gl);
+  if (o.threads >= 0) apply_setting(s, "run.threads=" + std::to_string(o.threads));
   validate_scene(s, source);
   return s;
 }
@@ -198,6 +199,7 @@ int cmd_run(const RunOptions& o) {
       throw ParameterError("--resume " + outdir + ": no scene.toml there (not a quicksand output folder?)");
     RunOptions r;
     r.scene = sp;
+    r.threads = o.threads;
     s = resolve_scene(r, source, text);
   } else {
     s = resolve_scene(o, source, text);
@@ -342,7 +344,7 @@ int cmd_run(const RunOptions& o) {
         {"particle_steps_per_s", g4(n * (r.steps - step0) / r.wall_seconds)},
         {"state_hash", hash_hex(r.state_hash)}};
     for (int st = 0; st < kNumStages; ++st)
-      res.emplace_back(std::string("stage_seconds.") + kStageNames[st], g4(r.stages.seconds[st]));
+      res.emplace_back(std::string("stage_seconds.") + stage_name(st), g4(r.stages.seconds[st]));
     H5mdWriter::write_result(h5, res);
   }
   if (renderer) {
@@ -512,33 +514,67 @@ int cmd_bench(const BenchOptions& o) {
   spec.config.dt.value = 0.2 * std::numbers::pi * 0.0025 * std::sqrt(49.0 / G) / (0.1631 * 0.15 + 0.8766);
   spec.config.dt.allow_unstable = true;  // the bench step is LAMMPS' (0.2 t_R at R = 2.5 mm), above our 0.2 t_R(r_min)
 
+  // the thread counts to measure, each in turn within a repeat (alternating, so drift on a
+  // shared machine spreads over all of them)
+  std::vector<int> counts;
+  if (o.threads.empty()) {
+    counts = {hardware_threads()};
+  } else {
+    std::stringstream ss(o.threads);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+      char* end = nullptr;
+      const long t = std::strtol(item.c_str(), &end, 10);
+      if (item.empty() || *end != '\0' || t < 1 || t > 1024)
+        throw ParameterError("--threads '" + o.threads + "': '" + item +
+                             "' is not a thread count; allowed: a comma-separated list of integers 1 .. 1024");
+      counts.push_back(static_cast<int>(t));
+    }
+  }
   const std::size_t n = spec.particles.size();
-  std::printf("bench: %zu particles (%s x %d, W = %.3f m), dt = %.5g s, %lld steps, %s%s, %d repeats\n", n,
-              o.bed.c_str(), o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(),
-              o.rolling ? "+rolling" : "", o.repeat);
-  std::vector<double> rates;
-  for (int r = 0; r < o.repeat; ++r) {
-    World<2, double> world(spec);
+  std::printf("bench: %zu particles (%s x %d, W = %.3f m), dt = %.5g s, %lld steps, %s%s, %s, threads %s, %d repeats\n",
+              n, o.bed.c_str(), o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(),
+              o.rolling ? "+rolling" : "", o.single ? "float" : "double", o.threads.empty() ? "all" : o.threads.c_str(),
+              o.repeat);
+  std::vector<std::vector<double>> rates(counts.size());
+  auto one = [&](auto tag, int r, std::size_t c) {
+    using Real = decltype(tag);
+    spec.config.threads = counts[c];
+    World<2, Real> world(spec);
     const auto t0 = Clock::now();
     world.run(o.steps);
     const double wall = seconds_since(t0);
     const double rate = n * static_cast<double>(o.steps) / wall;
-    rates.push_back(rate);
+    rates[c].push_back(rate);
     const auto& p = world.particles();
     const std::size_t ii = world.slot_of(static_cast<std::uint32_t>(n - 1));
     std::printf(
-        "run %d: %.3f s, particle_steps_per_s=%.4g; neighbour builds %lld, pairs %zu, contacts %zu, intruder depth "
-        "%.3g mm\n",
-        r + 1, wall, rate, static_cast<long long>(world.neighbour_builds()), world.neighbour_pairs(),
-        world.contact_count(), 1e3 * (y0 - p.x[1][ii]));
+        "run %d threads=%d: %.3f s, particle_steps_per_s=%.4g; neighbour builds %lld, pairs %zu, contacts %zu, "
+        "intruder depth %.6g mm, state bytes/particle %.0f\n",
+        r + 1, counts[c], wall, rate, static_cast<long long>(world.neighbour_builds()), world.neighbour_pairs(),
+        world.contact_count(), 1e3 * (y0 - p.x[1][ii]), static_cast<double>(world.memory_bytes()) / n);
     if (r == o.repeat - 1) print_stages(world, wall);
+  };
+  for (int r = 0; r < o.repeat; ++r)
+    for (std::size_t c = 0; c < counts.size(); ++c) {
+      if (o.single)
+        one(float{}, r, c);
+      else
+        one(double{}, r, c);
+    }
+  double base = 0;
+  for (std::size_t c = 0; c < counts.size(); ++c) {
+    auto& v = rates[c];
+    std::sort(v.begin(), v.end());
+    const double med = v[v.size() / 2];
+    if (c == 0) base = med;
+    std::printf(
+        "quicksand threads=%d particles=%zu steps=%lld %s median particle_steps_per_s=%.4g (min %.4g, max %.4g) "
+        "speedup_vs_threads_%d=%.3f\n",
+        counts[c], n, static_cast<long long>(o.steps), o.single ? "float" : "double", med, v.front(), v.back(),
+        counts[0], med / base);
   }
-  std::sort(rates.begin(), rates.end());
-  std::printf(
-      "quicksand threads=1 particles=%zu steps=%lld median particle_steps_per_s=%.4g (min %.4g, max %.4g) "
-      "peak_memory_MiB=%.1f\n",
-      n, static_cast<long long>(o.steps), rates[rates.size() / 2], rates.front(), rates.back(),
-      peak_rss_bytes() / 1048576.0);
+  std::printf("peak_memory_MiB=%.1f\n", peak_rss_bytes() / 1048576.0);
   return 0;
 }
 

@@ -15,6 +15,7 @@ struct RunOptions {
   bool overwrite = false;         // replace an existing output folder
   bool no_output = false;         // no HDF5 file, no checkpoints
   std::string gl;                 // render.gl override (osmesa | egl)
+  int threads = -1;               // run.threads override (>= 0; -1 = as the scene says)
   bool quiet = false;
 };
 
@@ -33,6 +34,8 @@ struct BenchOptions {
   bool rolling = false;
   double rho_p = 49.0;     // bed density, kg/m^3
   std::string write_data;  // if set: write the (tiled) bed as a LAMMPS data file, for LAMMPS to step
+  std::string threads;     // comma-separated thread counts to measure, e.g. "1,2"; empty = all cores
+  bool single = false;     // step World<2, float> instead of World<2, double>
 };
 
 struct RenderCmdOptions {

@@ -76,6 +76,20 @@ class Experiment {
   std::int64_t checkpoint_contacts() const { return ck_contacts_; }
 
  private:
+  /// The runner's own saved state (the World saves its own), listed once for the checkpoint.
+  template <class Self, class V>
+  static void visit_runner_state(Self& e, V& v) {
+    v("runner.intruder", e.intruder_);
+    v("runner.y0", e.y0_);
+    v("runner.samples", e.samples_);
+    v("runner.frames", e.frames_);
+    v("runner.contacts_written", e.contacts_written_);
+    v("runner.moved", e.moved_);
+    v("runner.arrested", e.arrested_);
+    v("runner.bottom", e.bottom_);
+    v("runner.below_since", e.below_since_);
+    v("runner.bottom_time", e.bottom_time_);
+  }
   Experiment(const Scene& s, World<2, double>&& w);
   KinematicsSample sample_now() const;
   Frame frame_now(const KinematicsSample& k) const;

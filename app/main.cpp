@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--gl", run.gl, "off-screen GL backend for the pictures: osmesa | egl (= --set render.gl=...)")
       ->check(CLI::IsMember({"osmesa", "egl"}));
   run_cmd->add_flag("-q,--quiet", run.quiet, "only the summary");
+  run_cmd->add_option("--threads", run.threads, "stepping threads (= --set run.threads=N; 0 = all cores)")
+      ->check(CLI::Range(0, 1024));
 
   qs::RunOptions bed;
   auto* bed_cmd = app.add_subcommand("bed", "prepare (or reuse) the settled bed of a scene");
@@ -39,6 +41,8 @@ int main(int argc, char** argv) {
   bed_cmd->add_option("--set", bed.sets, "override a scene key, key=value; repeatable")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  bed_cmd->add_option("--threads", bed.threads, "stepping threads (= --set run.threads=N; 0 = all cores)")
+      ->check(CLI::Range(0, 1024));
 
   qs::FileOptions info;
   auto* info_cmd = app.add_subcommand("info", "summarise a result file");
@@ -66,6 +70,9 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--rolling", bench.rolling, "add rolling resistance");
   bench_cmd->add_option("--rho-p", bench.rho_p, "bed density, kg/m^3")->capture_default_str();
   bench_cmd->add_option("--write-data", bench.write_data, "also write the (tiled) bed as a LAMMPS data file");
+  bench_cmd->add_option("--threads", bench.threads, "thread counts to measure, e.g. 1,2 (default: all cores)");
+  bench_cmd->add_flag("--float", bench.single,
+                      "step in single precision (World<2, float>), to measure the speed lever");
 
   qs::RenderCmdOptions rnd;
   auto* render_cmd =

@@ -201,6 +201,8 @@ std::vector<SceneKey> build_keys() {
   boolean("render.enabled", &Scene::render, "draw every output frame to OUTDIR/frames/frame_NNNNNN.png while running");
   integer("render.width", &Scene::render_width, 16, 16384, "image width, pixels");
   integer("render.height", &Scene::render_height, 16, 16384, "image height, pixels");
+  integer("run.threads", &Scene::threads, 0, 1024,
+          "stepping threads (0 = all cores); the results are bitwise the same for any number");
   choice("render.gl", &Scene::render_gl, {"osmesa", "egl"}, "off-screen GL backend: osmesa | egl");
   choice("render.color_by", &Scene::render_color_by, {"speed", "vy", "contacts", "layer", "flat"},
          "bed particle colour: speed | vy | contacts | layer (depth of origin, striped) | flat");

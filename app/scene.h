@@ -62,6 +62,7 @@ struct Scene {
   double arrest_time = 0.02;   // s below arrest_speed to count as arrested
   bool stop_at_bottom = true;
   double bounce_time = 0.0;  // s to keep going after reaching the bottom
+  int threads = 0;           // stepping threads; 0 = all cores (results do not depend on it)
   // output
   double kinematics_interval = 1e-4;  // s
   double frame_interval = 5e-3;       // s

@@ -38,7 +38,7 @@ if(QS_WITH_GL)
 endif()
 
 find_package(PNG REQUIRED)
-add_library(qs_render STATIC render_target.cpp png.cpp imgdiff.cpp render_options.cpp)
+add_library(qs_render STATIC png.cpp imgdiff.cpp render_options.cpp)
 target_link_libraries(qs_render PUBLIC qs_sim qs_flags PNG::PNG)
 # QS_WITH_GL=1/0 for every target that links qs_render (app/, tests/): see render/gl_build.h
 target_compile_definitions(qs_render PUBLIC QS_WITH_GL=$<BOOL:${QS_WITH_GL}>

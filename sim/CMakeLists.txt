@@ -4,9 +4,17 @@ add_library(qs_sim STATIC
   material.cpp
   restitution.cpp
   world.cpp
+  world_setup.cpp
+  neighbours.cpp
+  contacts.cpp
+  forces.cpp
+  diagnostics.cpp
   bed.cpp
   regime.cpp
   model/penetration.cpp
   model/fit.cpp
 )
-target_link_libraries(qs_sim PUBLIC qs_flags)
+# OpenMP (GCC's libgomp, part of the compiler): the stepping threads. The loops are split so that
+# every sum keeps the one-thread order (sim/forces.h): results do not depend on the thread count.
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+target_link_libraries(qs_sim PUBLIC qs_flags OpenMP::OpenMP_CXX)

@@ -6,9 +6,10 @@
 //            -> tangential spring with history + Coulomb cap -> rolling resistance (optional).
 // Every piece is a pure function of its inputs; the only state is the per-contact history
 // (tangential displacement xi, rolling displacement psi) passed in and returned by reference,
-// owned by ContactHistory (neighbours.h) for pairs and by the wall store for walls. The same
-// functions serve particle-particle and particle-wall contacts (wall: R* = R_i, m* = m_i), and
-// are called again, on a copy of the history, for output, so output never changes the physics.
+// owned by the ContactList (contacts.h: ContactHistory arrays for pairs and for walls). The same
+// functions serve particle-particle and particle-wall contacts (wall: R* = R_i, m* = m_i). For
+// output the kernels keep the normal and tangential force of each contact of a recorded step
+// (forces.h); output never evaluates a contact again, so it cannot change the physics.
 //
 // Quasi-2D: the tangent at a contact is t = perp(n) = (-n_y, n_x), so the tangential history is
 // a scalar along t and rotates with the contact frame by construction.

@@ -8,6 +8,7 @@
 // that is refused before anything runs, NumericalFailure for a run that went wrong, naming the
 // particle, the step and the likely cause.
 
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -16,6 +17,10 @@ namespace qs {
 
 inline constexpr int kDefaultDim = 2;
 using DefaultReal = double;
+
+/// A point or vector in D dimensions, SI units (set-up and output; the state is of type T).
+template <int D>
+using VecD = std::array<double, D>;
 
 /// Number of rotational degrees of freedom of a particle in D dimensions.
 template <int D>

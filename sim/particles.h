@@ -60,6 +60,18 @@ struct Particles {
       for (Field* p : {&w[r]}) p->resize(n);
   }
 
+  /// The saved state, field by field: v(name, field). The other fields (type, radius, mass,
+  /// inverse mass and inertia) follow from the spec by id, so a World rebuilt from the same spec
+  /// re-derives them after a load (World::load).
+  template <class V>
+  void visit_state(V& v) {
+    visit_impl(*this, v);
+  }
+  template <class V>
+  void visit_state(V& v) const {
+    visit_impl(*this, v);
+  }
+
   /// Applies new_slot -> old_slot permutation `perm` to every field.
   void permute(const std::vector<std::uint32_t>& perm) {
     auto apply = [&](auto& vec) {
@@ -73,6 +85,22 @@ struct Particles {
       for (Field* p : {&x[d], &v[d], &x_build[d]}) apply(*p);
     for (int r = 0; r < R; ++r)
       for (Field* p : {&w[r]}) apply(*p);
+  }
+
+ private:
+  template <class Self, class V>
+  static void visit_impl(Self& s, V& v) {
+    static constexpr const char* kx[] = {"x[0]", "x[1]", "x[2]"};
+    static constexpr const char* kv[] = {"v[0]", "v[1]", "v[2]"};
+    static constexpr const char* kb[] = {"x_build[0]", "x_build[1]", "x_build[2]"};
+    static constexpr const char* kw[] = {"w[0]", "w[1]", "w[2]"};
+    v("id", s.id);
+    for (int d = 0; d < D; ++d) {
+      v(kx[d], s.x[d]);
+      v(kv[d], s.v[d]);
+      v(kb[d], s.x_build[d]);
+    }
+    for (int r = 0; r < R; ++r) v(kw[r], s.w[r]);
   }
 };
 

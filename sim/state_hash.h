@@ -22,18 +22,19 @@ void fnv1a(std::uint64_t& h, const V& v) {
 
 template <int D, class T>
 std::uint64_t state_hash(const World<D, T>& w) {
-  const auto st = w.save_state();
+  const auto& p = w.particles();
+  const auto& c = w.contacts();
   std::uint64_t h = 1469598103934665603ull;
-  detail::fnv1a(h, st.id);
+  detail::fnv1a(h, p.id);
   for (int d = 0; d < D; ++d) {
-    detail::fnv1a(h, st.x[d]);
-    detail::fnv1a(h, st.v[d]);
+    detail::fnv1a(h, p.x[d]);
+    detail::fnv1a(h, p.v[d]);
   }
-  for (int r = 0; r < World<D, T>::R; ++r) detail::fnv1a(h, st.w[r]);
-  detail::fnv1a(h, st.hist_xi);
-  detail::fnv1a(h, st.hist_psi);  // rolling histories (empty without rolling)
-  detail::fnv1a(h, st.wall_xi);
-  detail::fnv1a(h, st.wall_psi);
+  for (int r = 0; r < World<D, T>::R; ++r) detail::fnv1a(h, p.w[r]);
+  detail::fnv1a(h, c.pair_history().tangential);
+  detail::fnv1a(h, c.pair_history().rolling);  // rolling histories (empty without rolling)
+  detail::fnv1a(h, c.wall_history().tangential);
+  detail::fnv1a(h, c.wall_history().rolling);
   return h;
 }
 

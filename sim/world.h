@@ -2,21 +2,30 @@
 // The DEM world: particles, walls, contacts and the time step.
 //
 // Design note. A World is built once from a WorldSpec (materials, particles, walls, options);
-// everything is validated there and refused with a ParameterError naming the parameter and its
-// allowed range. A step is a fixed list of named, timed stages:
+// everything is validated there (world_setup.cpp) and refused with a ParameterError naming the
+// parameter and its allowed range. A step is the fixed list of stages in stage.h, each a
+// member function run from one table indexed by Stage and timed into StageTimes:
 //
-//   integrate   half kick v += dt/2 a, drift x += dt v (velocity Verlet, second order)
-//   neighbours  rebuild the Verlet list when a particle moved more than skin/2 since the last
-//               build; from time to time reorder particle slots by cell; carry contact history
-//   forces      body forces: gravity and optional background viscous damping
-//   contacts    particle-particle contact forces over the half neighbour list
-//   walls       particle-wall contact forces over the near-wall list
-//   integrate   half kick v += dt/2 a
-//   record      failure checks (non-finite, energy growth); frame recording on request
+//   integrate   half kick and drift (integrator.h); the kernels' view with the predicted velocity
+//   neighbours  rebuild the contact list when a particle moved more than skin/2 since the last
+//               build (neighbours.h finds the pairs, contacts.h carries their history); every
+//               reorder_every builds, reorder the slots by cell first
+//   forces      body forces: gravity and optional background viscous damping (forces.h)
+//   contacts    particle-particle contact forces over the half list (forces.h)
+//   walls       particle-wall contact forces over the near-wall list; overlap check
+//   integrate2  second half kick; non-finite check (diagnostics.cpp)
+//   record      energy-growth check every energy_check_every steps (diagnostics.cpp)
 //
-// Contact forces use the half-step velocity (as LAMMPS' and LIGGGHTS' velocity Verlet do).
-// One thread, a fixed iteration order: the same spec gives bitwise the same trajectory.
-// Kernels are written for D = 2; the layout and the types are generic in D and T.
+// The contact laws see the predicted velocity v(t + dt/2) + dt/2 a(t) at the new positions
+// x(t + dt), i.e. the velocity at the end of the step extrapolated with the old acceleration
+// (not the half-step velocity). Owners of state: the particles (particles.h), the force
+// accumulator, the contact list (contacts.h), the clock and the energy reference; walls have
+// none. save/load visit each owner's fields once (visit_state), so the checkpoint and any other
+// file that stores a World list no field themselves.
+// Threads (SimConfig::threads): the loops over particles and the pair kernel are split among
+// OpenMP threads in a way that leaves every sum in the one-thread order (forces.h), so the same
+// spec gives bitwise the same trajectory for any thread count. Kernels are written for D = 2;
+// the layout and the types are generic in D and T.
 
 #include <array>
 #include <chrono>
@@ -25,15 +34,18 @@
 #include <vector>
 
 #include "sim/contact_laws.h"
+#include "sim/contacts.h"
 #include "sim/core.h"
+#include "sim/diagnostics.h"
+#include "sim/forces.h"
 #include "sim/material.h"
+#include "sim/neighbours.h"
 #include "sim/particles.h"
+#include "sim/stage.h"
 #include "sim/timestep.h"
+#include "sim/walls.h"
 
 namespace qs {
-
-template <int D>
-using VecD = std::array<double, D>;
 
 template <int D>
 struct ParticleSpec {
@@ -74,7 +86,11 @@ struct SimConfig {
   int energy_check_every = 1000;          // steps between energy-growth checks; 0 = off
   double energy_growth_tolerance = 0.02;  // relative growth of total energy that stops the run
   double large_radius_factor = 2.0;       // r > factor * median radius: searched outside the cells
+  int threads = 1;                        // stepping threads, >= 1 (the result does not depend on it)
 };
+
+/// The number of threads "all cores" means here (std::thread::hardware_concurrency, >= 1).
+int hardware_threads();
 
 template <int D>
 struct WorldSpec {
@@ -91,28 +107,6 @@ struct ContactRecord {
   bool wall;                 // true for particle-wall contacts
   T fn, ft;                  // normal and tangential force, N
   T delta;                   // overlap, m
-};
-
-/// Energies in J. `tangential` is the energy in the tangential springs: with the slip
-/// rule (the spring alone is truncated to the Coulomb cap when the contact slides) it is not a true
-/// potential energy, so the energy-growth check leaves it out (conserved()).
-struct EnergyReport {
-  double kinetic = 0, rotational = 0, gravitational = 0, elastic = 0, tangential = 0;
-  double conserved() const { return kinetic + rotational + gravitational + elastic; }
-  double total() const { return conserved() + tangential; }
-};
-
-inline constexpr int kNumStages = 7;
-inline constexpr std::array<const char*, kNumStages> kStageNames = {"integrate", "neighbours", "forces", "contacts",
-                                                                    "walls",     "integrate2", "record"};
-
-struct StageTimes {
-  std::array<double, kNumStages> seconds{};  // accumulated wall time per stage
-  double total() const {
-    double s = 0;
-    for (double x : seconds) s += x;
-    return s;
-  }
 };
 
 struct StepLimits {
@@ -139,18 +133,22 @@ class World {
   // state
   const Particles<D, T>& particles() const { return p_; }
   Particles<D, T>& particles_mut() { return p_; }
+  const ContactList<D, T>& contacts() const { return contacts_; }
   double time() const { return time_; }
   std::int64_t step_count() const { return step_; }
   double dt() const { return dt_; }
   const StepLimits& limits() const { return limits_; }
   std::size_t slot_of(std::uint32_t id) const;  // current slot of a persistent id
+  int threads() const { return cfg_.threads; }
+  /// Sets the number of stepping threads (>= 1); the trajectory does not depend on it.
+  void set_threads(int n);
 
   // diagnostics
   EnergyReport energy() const;
   void reset_energy_reference();
   const StageTimes& stage_times() const { return times_; }
-  std::int64_t neighbour_builds() const { return builds_; }
-  std::size_t neighbour_pairs() const { return nb_j_.size(); }
+  std::int64_t neighbour_builds() const { return contacts_.builds(); }
+  std::size_t neighbour_pairs() const { return contacts_.num_pairs(); }
   std::size_t contact_count() const;  // overlapping pairs + wall contacts, now
   const std::vector<ContactRecord<T>>& recorded_contacts() const { return records_; }
   /// Force and torque on each slot in the last force evaluation, [N].
@@ -159,49 +157,40 @@ class World {
   const PairCoeffs<T>& coeffs(int mi, int mj) const { return coeffs_[mi * nmat_ + mj]; }
   const std::vector<Material>& materials() const { return materials_; }
   std::size_t num_walls() const { return walls_.size(); }
+  /// Bytes held by the World's arrays (capacities), for the memory-per-particle figure.
+  std::size_t memory_bytes() const;
 
-  struct PairHistory {
-    std::uint32_t id_a, id_b;  // id_a < id_b
-    T xi, psi;                 // tangential and rolling history (psi oriented from id_a to id_b)
-    bool operator==(const PairHistory&) const = default;
-  };
+  using PairHistory = qs::PairHistory<T>;
+  using WallHistory = qs::WallHistory<T>;
   /// Every non-zero pair history, sorted by (id_a, id_b).
-  std::vector<PairHistory> pair_histories() const;
-  /// Tangential history of the pair (id_a, id_b), 0 when not in the list. For tests.
-  T pair_history(std::uint32_t id_a, std::uint32_t id_b) const;
+  std::vector<PairHistory> pair_histories() const { return contacts_.pair_histories(p_.id); }
+  /// Sets the contact history of pairs (by persistent ids) that are in the contact list now;
+  /// pairs not in the list are ignored. Used to restore a saved bed.
+  void set_pair_histories(const std::vector<PairHistory>& h) { contacts_.set_pair_histories(h, p_.id); }
+  std::vector<WallHistory> wall_histories() const { return contacts_.wall_histories(p_.id); }
+  void set_wall_histories(const std::vector<WallHistory>& h) { contacts_.set_wall_histories(h, p_.id); }
   /// Forces an immediate neighbour rebuild (optionally with reordering). For tests.
-  void rebuild_neighbours(bool reorder);
+  void rebuild_neighbours(bool reorder) { neighbour_build(reorder); }
   /// Sets a particle's velocity and angular velocity (by persistent id); the energy-growth
   /// check takes the new state as its reference.
   void set_velocity(std::uint32_t id, const VecD<D>& v, const std::array<double, R>& w);
-  /// Everything that determines the rest of the trajectory, in the simulator's own slot order:
-  /// restoring it into a World built from the same spec continues bitwise as if uninterrupted.
-  struct State {
-    std::int64_t step = 0;
-    double time = 0;
-    std::vector<std::uint32_t> id;
-    std::array<std::vector<T>, D> x, v, x_build;
-    std::array<std::vector<T>, R> w;
-    std::vector<ForceAcc<T>> acc;
-    std::vector<std::uint32_t> nb_start, nb_j, near_wall;
-    std::vector<T> hist_xi, hist_psi, wall_xi, wall_psi;
-    std::int64_t builds = 0;
-    double energy_ref = 0, pe_ref_height = 0;
-    bool energy_ref_set = false;
-  };
-  State save_state() const;
-  /// Throws ParameterError if the state does not fit this world (particle count, walls).
-  void load_state(const State& s);
 
-  /// Sets the contact history of pairs (by persistent ids) that are in the neighbour list now;
-  /// pairs not in the list are ignored. Used to restore a saved bed.
-  void set_pair_histories(const std::vector<PairHistory>& h);
-  struct WallHistory {
-    std::uint32_t id, wall;
-    T xi, psi;
-  };
-  std::vector<WallHistory> wall_histories() const;
-  void set_wall_histories(const std::vector<WallHistory>& h);
+  /// Everything that determines the rest of the trajectory, owner by owner, in the simulator's
+  /// own slot order: v(name, field) for each field, a std::vector or a trivially copyable value
+  /// (bool included). Loading it with load() into a World built from the same spec continues
+  /// bitwise as if uninterrupted (with any thread count).
+  template <class V>
+  void save(V& v) const {
+    visit_state(*this, v);
+  }
+  /// Reads the fields save() wrote (v fills each one), then checks that they fit this world
+  /// (particle count, ids, walls, list) and throws ParameterError naming what does not.
+  template <class V>
+  void load(V& v) {
+    const auto by_id = constants_by_id();
+    visit_state(*this, v);
+    after_load(by_id);
+  }
 
   /// Contacts of one particle now (particle and wall contacts) and the sum of their forces
   /// (the particle's total force minus gravity and background damping), N.
@@ -221,24 +210,52 @@ class World {
   void set_density(int material, double rho);
 
  private:
-  struct Wall {
-    VecD<D> point, normal;
-    int material;
-    std::string name;
+  template <class Self, class V>
+  static void visit_state(Self& s, V& v) {
+    v("clock.step", s.step_);
+    v("clock.time", s.time_);
+    s.p_.visit_state(v);
+    v("forces", s.acc_);
+    s.contacts_.visit_state(v);
+    v("energy.reference", s.energy_ref_);
+    v("energy.potential_zero", s.pe_ref_height_);
+    v("energy.reference_set", s.energy_ref_set_);
+  }
+  struct Constants {
+    std::vector<std::uint8_t> type;
+    std::vector<T> radius, mass, inv_mass, inv_inertia;
   };
+  Constants constants_by_id() const;
+  void after_load(const Constants& by_id);
 
+  // set-up (world_setup.cpp)
   void validate_and_build(const WorldSpec<D>& spec);
   void build_coeffs();
   void choose_time_step();
-  void compute_forces(T dt_hist, bool record);
-  void body_forces();
-  template <class Normal, bool kRolling, bool kRecord>
-  void pair_kernel(T dt_hist);
-  template <class Normal, bool kRolling, bool kRecord>
-  void wall_kernel(T dt_hist);
-  void contacts_and_walls(T dt_hist, bool record);
+
+  // the stages, in the order of kStageOrder (stage.h)
+  void stage_integrate();
+  void stage_neighbours();
+  void stage_forces();
+  void stage_contacts();
+  void stage_walls();
+  void stage_integrate2();
+  void stage_record();
+  using StageFn = void (World::*)();
+  static constexpr std::array<StageFn, kNumStages> kStageFns = {
+      &World::stage_integrate, &World::stage_neighbours, &World::stage_forces, &World::stage_contacts,
+      &World::stage_walls,     &World::stage_integrate2, &World::stage_record};
+
+  void compute_forces(T dt_hist, bool record);  // forces, contacts and walls outside a step
+  ForceInput<T> force_input() const;
+  void collect_records();
   void neighbour_build(bool reorder);
+  void permute_slots(const std::vector<std::uint32_t>& old_of_new);
+  void refresh_kernel_view();  // hot_ from the state, with v as the velocity
+
+  // diagnostics (diagnostics.cpp)
   void check_overlap_failure();
+  void check_finite();
   void check_energy();
   [[noreturn]] void fail(const std::string& kind, std::size_t slot, const std::string& msg) const;
 
@@ -246,34 +263,25 @@ class World {
   std::vector<Material> materials_;
   int nmat_ = 0;
   std::vector<PairCoeffs<T>> coeffs_;  // [nmat * nmat]
-  std::vector<Wall> walls_;
+  std::vector<Wall<D>> walls_;
   Particles<D, T> p_;
   std::vector<KernelParticle<T>> hot_;  // kernel view of the particles, [N]
   std::vector<ForceAcc<T>> acc_;        // forces of the last evaluation, [N]
-  std::vector<T> gravity_;              // [D]
-  void refresh_kernel_view();           // hot_ from the state, with v as the predicted velocity
+  T gravity_[2] = {};                   // m/s^2
 
   double dt_ = 0, time_ = 0;
   std::int64_t step_ = 0;
   StepLimits limits_;
 
-  // neighbour list: half list in CSR form; row i holds partners j of slot i
-  std::vector<std::uint32_t> nb_start_;   // [N+1]
-  std::vector<std::uint32_t> nb_j_;       // [pairs]
-  std::vector<T> hist_xi_;                // tangential history per list entry, m [pairs]
-  std::vector<T> hist_psi_;               // rolling history per list entry, m [pairs] (rolling only)
-  std::vector<std::uint32_t> near_wall_;  // (slot, wall) pairs packed as slot * nwalls + wall
-  std::vector<T> wall_xi_, wall_psi_;     // wall history [N * nwalls], indexed slot * nwalls + wall
-  std::vector<std::uint8_t> large_;       // [N] 1 if searched outside the cell grid
-  T r_small_max_ = 0;
-  T max_disp2_ = 0;  // largest squared displacement since the last build
-  std::int64_t builds_ = 0;
-  std::vector<std::uint32_t> cell_of_, cell_start_, cell_list_;  // scratch
+  NeighbourSearch<T> search_;
+  ContactList<D, T> contacts_;
+  ForceScratch<T> scratch_;
+  T max_disp2_ = 0;  // largest squared displacement since the last build, m^2
 
-  // failure bookkeeping filled by the kernels
-  T worst_overlap_ = 0;
-  std::int64_t worst_i_ = -1, worst_j_ = -1;
-  bool worst_is_wall_ = false;
+  // the step being computed
+  T dt_hist_ = 0;
+  bool record_ = false;
+  bool over_ = false;  // an overlap beyond the limit was seen by a kernel
 
   double energy_ref_ = 0;
   double pe_ref_height_ = 0;

@@ -73,7 +73,7 @@ double resistance(const Params& p, double z);
 /// psi_c = C_D delta_b eta / xi_b: the density ratio beyond which Eq. 8 has no root (no arrest).
 double psi_c(const Params& p);
 
-/// x + expm1(-x) for x >= 0 without cancellation (a series below x = 0.05), ~x^2/2 at small x.
+/// x + expm1(-x) for x >= 0 without cancellation (a series below x = 0.2), ~x^2/2 at small x.
 double x_plus_expm1(double x);
 
 struct Arrest {
