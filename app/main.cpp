@@ -1,6 +1,9 @@
 // quicksand: a heavy sphere sinking into a granular bed, by DEM. Command-line entry point.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include "app/commands.h"
@@ -14,6 +17,15 @@
 #include "sim/core.h"
 
 int main(int argc, char** argv) {
+  // Stepping threads (OpenMP, libgomp): by default a thread waiting at the end of a loop spins
+  // for about 300,000 rounds; on a machine whose cores are shared with other work that spinning
+  // takes the CPU the other stepping thread needs, and 2 threads ran 17x slower than 1 (measured,
+  // docs/speed.md). libgomp reads its wait policy when it loads, before main, so it is set here
+  // once and the program started again; a policy the user set is kept.
+  if (!std::getenv("OMP_WAIT_POLICY") && !std::getenv("GOMP_SPINCOUNT")) {
+    setenv("OMP_WAIT_POLICY", "passive", 1);
+    execv("/proc/self/exe", argv);  // if that fails, go on with libgomp's defaults
+  }
   CLI::App app{"quicksand: a heavy sphere (the intruder) released onto a granular bed, simulated by DEM"};
   app.require_subcommand(1);
   app.set_version_flag("--version", qs::version_text());

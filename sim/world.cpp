@@ -48,6 +48,12 @@ void World<D, T>::set_threads(int n) {
 }
 
 template <int D, class T>
+int World<D, T>::active_threads() const {
+  const std::size_t by_size = p_.size() / static_cast<std::size_t>(cfg_.parallel_grain);
+  return static_cast<int>(std::clamp<std::size_t>(by_size, 1, static_cast<std::size_t>(cfg_.threads)));
+}
+
+template <int D, class T>
 void World<D, T>::refresh_kernel_view() {
   fill_kernel_view(p_, hot_);
 }
@@ -124,7 +130,7 @@ void World<D, T>::step(bool record) {
 
 template <int D, class T>
 void World<D, T>::stage_integrate() {
-  max_disp2_ = kick_drift(p_, acc_.data(), hot_.data(), static_cast<T>(dt_), cfg_.threads);
+  max_disp2_ = kick_drift(p_, acc_.data(), hot_.data(), static_cast<T>(dt_), active_threads());
 }
 
 template <int D, class T>
@@ -147,7 +153,7 @@ ForceInput<T> World<D, T>::force_input() const {
           cfg_.rolling,
           dt_hist_,
           static_cast<T>(cfg_.max_overlap_fraction),
-          cfg_.threads,
+          active_threads(),
           record_};
 }
 
@@ -170,7 +176,7 @@ void World<D, T>::stage_walls() {
 
 template <int D, class T>
 void World<D, T>::stage_integrate2() {
-  if (!kick(p_, acc_.data(), static_cast<T>(dt_), cfg_.threads)) check_finite();
+  if (!kick(p_, acc_.data(), static_cast<T>(dt_), active_threads())) check_finite();
 }
 
 template <int D, class T>

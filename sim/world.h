@@ -87,6 +87,7 @@ struct SimConfig {
   double energy_growth_tolerance = 0.02;  // relative growth of total energy that stops the run
   double large_radius_factor = 2.0;       // r > factor * median radius: searched outside the cells
   int threads = 1;                        // stepping threads, >= 1 (the result does not depend on it)
+  int parallel_grain = 2000;              // particles per thread at least; fewer threads run otherwise
 };
 
 /// The number of threads "all cores" means here (std::thread::hardware_concurrency, >= 1).
@@ -140,6 +141,8 @@ class World {
   const StepLimits& limits() const { return limits_; }
   std::size_t slot_of(std::uint32_t id) const;  // current slot of a persistent id
   int threads() const { return cfg_.threads; }
+  /// The threads the loops use: threads, but at least parallel_grain particles per thread.
+  int active_threads() const;
   /// Sets the number of stepping threads (>= 1); the trajectory does not depend on it.
   void set_threads(int n);
 

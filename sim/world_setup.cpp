@@ -49,6 +49,7 @@ void World<D, T>::validate_and_build(const WorldSpec<D>& spec) {
   if (!(cfg_.energy_growth_tolerance > 0)) refuse("energy_growth_tolerance", cfg_.energy_growth_tolerance, "> 0");
   if (!(cfg_.large_radius_factor >= 1)) refuse("large_radius_factor", cfg_.large_radius_factor, ">= 1");
   if (cfg_.threads < 1) refuse("threads", cfg_.threads, ">= 1");
+  if (cfg_.parallel_grain < 1) refuse("parallel_grain", cfg_.parallel_grain, ">= 1 (particles per thread)");
   for (int d = 0; d < D; ++d)
     if (!std::isfinite(cfg_.gravity[d])) refuse("gravity", cfg_.gravity[d], "finite (m/s^2)");
 

@@ -8,7 +8,9 @@ if(NOT QS_WITH_GL)
 endif()
 target_include_directories(qs_tests PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(qs_tests PRIVATE qs_app qs_render qs_sim GTest::gtest_main)
-gtest_discover_tests(qs_tests DISCOVERY_TIMEOUT 60)
+# OpenMP threads wait passively (as the quicksand binary sets for itself, app/main.cpp): spinning
+# threads take the CPU from the other tests and helpers sharing the cores
+gtest_discover_tests(qs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT OMP_WAIT_POLICY=passive)
 target_compile_definitions(qs_tests PRIVATE QS_BINARY="$<TARGET_FILE:quicksand>" QS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(qs_tests quicksand)
 

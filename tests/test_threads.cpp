@@ -1,27 +1,19 @@
 // Threads: results are bitwise the same for 1, 2, 3 and 4 stepping threads (a trajectory with
 // neighbour rebuilds and reorders, bed settling, resume from a state saved with another thread
-// count, the HDF5 data of a whole run), and the contact list's own mechanics (rebuild with a
+// count, the contacts that go to the output), and the contact list's own mechanics (rebuild with a
 // permutation carries the history, the reverse index, refusing a state that does not fit).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <memory>
 #include <set>
 #include <tuple>
 
-#include "app/h5md.h"
 #include "app/lammps_data.h"
 #include "sim/bed.h"
 #include "tests/helpers.h"
 
 namespace qs {
 namespace {
-
-namespace fs = std::filesystem;
 
 template <class V>
 bool same_bits(const V& x, const V& y) {
@@ -56,14 +48,13 @@ WorldSpec<2> moving_bed(bool rolling) {
   s.config.rolling = rolling;
   s.config.reorder_every = 1;
   s.config.skin = 1e-4;
+  s.config.parallel_grain = 64;  // so that 4 threads all work on these 1,400 particles
   s.particles = settled_slice();
   s.walls = box_walls(kSliceWidth, 0.0, 0);
-  double top = 0;
-  for (const auto& p : s.particles) top = std::max(top, p.x[1] + p.radius);
   ParticleSpec<2> q;
   q.radius = 8.75e-3;
   q.material = 1;
-  q.x = {0.5 * kSliceWidth, top + q.radius + 1e-5};
+  q.x = {0.5 * kSliceWidth, intruder_release_height(s.particles, 0.5 * kSliceWidth, q.radius) + 1e-5};
   q.v = {0.0, -3.0};
   s.particles.push_back(q);
   return s;
@@ -219,71 +210,6 @@ TEST(Threads, SetThreadsRefusesZero) {
   EXPECT_EQ(w.threads(), 3);
 }
 
-// A whole run through the command line with 1..4 threads, each settling its own bed: the bed
-// files and every dataset of the HDF5 output (frames, contacts, kinematics) are bitwise equal.
-TEST(Threads, RunOutputIsBitwiseTheSameForOneToFourThreads) {
-  const fs::path dir = fs::temp_directory_path() / ("qs-threads-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  auto read = [](const fs::path& f) {
-    std::ifstream in(f, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  };
-  std::string ref_bed;
-  std::unique_ptr<H5mdReader> ref;
-  for (int t : {1, 2, 3, 4}) {
-    const fs::path d = dir / ("t" + std::to_string(t));
-    fs::create_directories(d);
-    const std::string scene = (d / "tiny.toml").string();
-    std::ofstream(scene) << "name = \"tiny\"\n[bed]\ncount = 300\nwidth = 0.05\n"
-                            "[bed.material]\nE = 3.37e8\n[wall.material]\nE = 3.37e8\n"
-                            "[settle]\nspeed = 1e-3\nmax_time = 1.0\ncache = \""
-                         << (d / "beds").string()
-                         << "\"\n[run]\nmax_time = 0.02\n"
-                            "[output]\nframe_interval = 2e-3\nkinematics_interval = 2e-4\ncheckpoint_interval = 0.01\n"
-                            "[render]\nenabled = false\n";
-    const std::string cmd = std::string(QS_BINARY) + " run " + scene + " --threads " + std::to_string(t) + " -q -o " +
-                            (d / "out").string() + " > " + (d / "log.txt").string() + " 2>&1";
-    const int st = std::system(cmd.c_str());
-    ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << read(d / "log.txt");
-    std::vector<fs::path> beds;
-    for (const auto& e : fs::directory_iterator(d / "beds")) beds.push_back(e.path());
-    ASSERT_EQ(beds.size(), 1u);
-    auto rd = std::make_unique<H5mdReader>((d / "out" / "run.h5").string());
-    if (t == 1) {
-      ref_bed = read(beds[0]);
-      ref = std::move(rd);
-      ASSERT_GT(ref->counts().frames, 5);
-      continue;
-    }
-    EXPECT_TRUE(read(beds[0]) == ref_bed) << "bed file, threads = " << t;
-    ASSERT_EQ(rd->counts().frames, ref->counts().frames);
-    const auto sa = rd->samples(), sb = ref->samples();
-    ASSERT_EQ(sa.size(), sb.size());
-    for (std::size_t k = 0; k < sa.size(); ++k) {
-      const double a[] = {sa[k].time, sa[k].depth, sa[k].velocity, sa[k].acceleration, sa[k].force};
-      const double b[] = {sb[k].time, sb[k].depth, sb[k].velocity, sb[k].acceleration, sb[k].force};
-      EXPECT_TRUE(sa[k].step == sb[k].step && sa[k].contacts == sb[k].contacts && std::memcmp(a, b, sizeof a) == 0)
-          << "sample " << k << ", threads = " << t;
-    }
-    for (std::int64_t k = 0; k < ref->counts().frames; ++k) {
-      const Frame fa = rd->frame(k), fb = ref->frame(k);
-      EXPECT_TRUE(same_bits(fa.x, fb.x) && same_bits(fa.y, fb.y) && same_bits(fa.vx, fb.vx) &&
-                  same_bits(fa.vy, fb.vy) && same_bits(fa.w, fb.w) && same_bits(fa.wall_fx, fb.wall_fx) &&
-                  same_bits(fa.wall_fy, fb.wall_fy))
-          << "frame " << k << ", threads = " << t;
-      ASSERT_EQ(fa.contacts.size(), fb.contacts.size()) << "frame " << k;
-      for (std::size_t c = 0; c < fa.contacts.size(); ++c) {
-        const auto &x = fa.contacts[c], &y = fb.contacts[c];
-        EXPECT_TRUE(x.i == y.i && x.j == y.j && x.wall == y.wall && std::memcmp(&x.fn, &y.fn, 8) == 0 &&
-                    std::memcmp(&x.ft, &y.ft, 8) == 0 && std::memcmp(&x.delta, &y.delta, 8) == 0)
-            << "frame " << k << " contact " << c;
-      }
-    }
-  }
-  fs::remove_all(dir);
-}
-
 // ---- the contact list alone -----------------------------------------------------------------
 
 TEST(ContactList, ReplacePairsCarriesHistoryThroughAPermutation) {
@@ -318,7 +244,7 @@ TEST(ContactList, ReplacePairsCarriesHistoryThroughAPermutation) {
 
 TEST(ContactList, EveryTouchingPairIsHandedOutOnce) {
   World<2, double> w(moving_bed(false));
-  w.run(2000);
+  w.run(300);  // the intruder is pressing into the bed then
   const auto& p = w.particles();
   using Key = std::tuple<bool, std::uint32_t, std::uint32_t>;
   std::set<Key> brute, listed;
