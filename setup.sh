@@ -22,6 +22,7 @@ packages=(
   libegl-dev libegl-mesa0 libgles-dev  # EGL surfaceless backend (renderer)
   libpng-dev           # PNG frames
   libhdf5-dev          # HDF5 / H5MD output
+  zlib1g-dev           # crc32 checksums of checkpoints and cached beds
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev     # micro-benchmarks
   libtomlplusplus-dev  # scene files

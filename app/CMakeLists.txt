@@ -2,14 +2,15 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
-add_library(qs_app STATIC scene.cpp lammps_data.cpp commands.cpp h5md.cpp export.cpp bed_prep.cpp experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp sweep_spec.cpp sweep_run.cpp figures_cmd.cpp lammps_engine.cpp)
+find_package(ZLIB REQUIRED)  # crc32 of the state files (app/binio.h)
+add_library(qs_app STATIC faults.cpp estimate.cpp scene.cpp lammps_data.cpp commands.cpp h5md.cpp export.cpp bed_prep.cpp experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp sweep_spec.cpp sweep_run.cpp figures_cmd.cpp lammps_engine.cpp)
 if(NOT QS_WITH_GL)
   # a build without GL: the live renderer and the plot command are replaced by stand-ins that
   # refuse with the no-GL message (app/no_gl.cpp); commands.cpp checks early, before anything runs
   set_source_files_properties(render_sink.cpp plot_cmd.cpp PROPERTIES HEADER_FILE_ONLY ON)
   target_sources(qs_app PRIVATE no_gl.cpp)
 endif()
-target_link_libraries(qs_app PUBLIC qs_sim qs_render qs_flags CLI11::CLI11 tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
+target_link_libraries(qs_app PUBLIC qs_sim qs_render qs_flags CLI11::CLI11 tomlplusplus::tomlplusplus ZLIB::ZLIB ${HDF5_C_LIBRARIES})
 target_include_directories(qs_app SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(qs_app PUBLIC ${HDF5_C_DEFINITIONS})
 add_executable(quicksand main.cpp)

@@ -6,15 +6,20 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <sstream>
 
 #include "app/binio.h"
+#include "app/faults.h"
+#include "app/world_state.h"
 
 namespace qs {
 
 namespace {
 
 constexpr const char* kMagic = "quicksand-bed-v1";
+constexpr double kSettlingSaveSeconds = 120;  // wall time between saves of a settling in progress
 
 std::string fmt(const char* f, double v) {
   char buf[64];
@@ -37,11 +42,11 @@ void save(const PreparedBed& b, const std::string& path) {
   w.commit();
 }
 
-PreparedBed load(const std::string& path, const std::string& key) {
+PreparedBed load(const std::string& path, const std::string& key, const Scene& s) {
   BinReader r(path, kMagic);
   PreparedBed b;
   b.key = r.str();
-  if (b.key != key) throw ParameterError(path + ": holds bed " + b.key + ", expected " + key);
+  if (b.key != key) throw StateFileError(path, "holds bed " + b.key + ", expected " + key);
   b.density = r.pod<double>();
   b.report.settled = r.pod<std::uint8_t>() != 0;
   b.report.max_speed = r.pod<double>();
@@ -51,6 +56,26 @@ PreparedBed load(const std::string& path, const std::string& key) {
   b.particles = r.vec<ParticleSpec<2>>();
   b.pairs = r.vec<World<2, double>::PairHistory>();
   b.walls = r.vec<World<2, double>::WallHistory>();
+  r.finish();
+  // every shape and value against the scene before the bed is trusted
+  const std::size_t n = b.particles.size();
+  if (n != static_cast<std::size_t>(s.bed_count))
+    throw StateFileError(path,
+                         "holds " + std::to_string(n) + " particles, the scene has " + std::to_string(s.bed_count));
+  if (!(b.density > 0) || !std::isfinite(b.density)) throw StateFileError(path, "invalid density");
+  const double rmax = 0.5 * s.bed_diameter * (1 + s.bed_spread) * (1 + 1e-9);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& p = b.particles[i];
+    if (!(p.radius > 0 && p.radius <= rmax) || !std::isfinite(p.x[0]) || !std::isfinite(p.x[1]) || p.x[0] < 0 ||
+        p.x[0] > s.bed_width || p.x[1] < 0 || p.material != 0)
+      throw StateFileError(path, "particle " + std::to_string(i) + " is not a particle of this bed (radius " +
+                                     fmt("%.6g", p.radius) + " m, at " + fmt("%.6g", p.x[0]) + ", " +
+                                     fmt("%.6g", p.x[1]) + " m)");
+  }
+  for (const auto& h : b.pairs)
+    if (h.id_a >= n || h.id_b >= n) throw StateFileError(path, "a contact history names a particle beyond the bed");
+  for (const auto& h : b.walls)
+    if (h.id >= n || h.wall > 2) throw StateFileError(path, "a wall history names a particle or wall beyond the bed");
   b.path = path;
   b.from_cache = true;
   return b;
@@ -74,29 +99,105 @@ void capture(const World<2, double>& w, PreparedBed& b) {
 
 std::int64_t steps_of(double t, double dt) { return std::max<std::int64_t>(1, std::llround(t / dt)); }
 
+constexpr const char* kSettlingMagic = "quicksand-settling-v1";
+
+// A settling in progress (written when it is interrupted, and every few minutes of wall time):
+// the bed key, the density, the peak speed so far and the World's full state.
+void save_settling(const std::string& path, const std::string& key, double density, double peak,
+                   const World<2, double>& w) {
+  BinWriter out(path, kSettlingMagic);
+  out.str(key);
+  out.pod(density);
+  out.pod(peak);
+  write_world(out, w);
+  out.commit();
+}
+
+std::unique_ptr<World<2, double>> load_settling(const std::string& path, const std::string& key, double density,
+                                                double& peak, const Scene& s) {
+  BinReader r(path, kSettlingMagic);
+  if (r.str() != key) throw StateFileError(path, "belongs to another bed");
+  if (r.pod<double>() != density) throw StateFileError(path, "was settling at another density");
+  peak = r.pod<double>();
+  auto w = std::make_unique<World<2, double>>(read_world(
+      r,
+      [&](std::vector<ParticleSpec<2>> specs) {
+        return scene_world_spec(s, std::move(specs), density, s.settle_damping);
+      },
+      static_cast<std::size_t>(s.bed_count)));
+  r.finish();
+  return w;
+}
+
+// Settles `particles` at `density` (a sedimentation, or with `from` a re-equilibration of that
+// bed), continuing the interrupted settling saved at `target`.settling if there is one. A
+// SIGINT/SIGTERM saves the settling there and throws Interrupted.
 PreparedBed settle_world(const Scene& s, std::vector<ParticleSpec<2>> particles, double density,
-                         const PreparedBed* from, double max_time, const Log& log) {
-  World<2, double> w(scene_world_spec(s, std::move(particles), density, s.settle_damping));
-  if (from) {
-    w.set_pair_histories(from->pairs);
-    w.set_wall_histories(from->walls);
-    w.refresh_forces();
+                         const PreparedBed* from, double max_time, const std::string& key, const std::string& target,
+                         const Log& log, std::int64_t stop_after_steps) {
+  namespace fs = std::filesystem;
+  const std::string ck = target + ".settling";
+  SettleControl ctl;
+  ctl.stop = &stop_flag();
+  ctl.start_step = 0;  // a World starts at step 0, time 0: checks fall on the same steps when continued
+  ctl.start_time = 0;
+  ctl.stop_at_step = stop_after_steps;
+  std::unique_ptr<World<2, double>> wp;
+  if (fs::exists(ck)) {
+    try {
+      wp = load_settling(ck, key, density, ctl.peak_speed, s);
+      log("continuing the interrupted settling saved in " + ck + " (t = " + fmt("%.4g", wp->time()) + " s, " +
+          std::to_string(wp->step_count()) + " steps)");
+    } catch (const ParameterError& e) {
+      log(std::string("ignoring the saved settling: ") + e.what() + "; settling from the start");
+      std::error_code ec;
+      fs::remove(ck, ec);
+    }
+  }
+  if (!wp) {
+    wp = std::make_unique<World<2, double>>(scene_world_spec(s, std::move(particles), density, s.settle_damping));
+    if (from) {
+      wp->set_pair_histories(from->pairs);
+      wp->set_wall_histories(from->walls);
+      wp->refresh_forces();
+    }
+  }
+  World<2, double>& w = *wp;
+  if (!from) {
+    // a sedimentation is not settled before the particles fell across the lattice gap from rest
+    // and moved at all: a lattice that has not started falling is at rest too
+    const double pitch = s.bed_diameter * (1 + s.bed_spread) * (1 + s.settle_lattice_gap);
+    ctl.min_time = std::sqrt(2 * pitch / 9.81);
+    ctl.require_motion = true;
   }
   const auto t0 = std::chrono::steady_clock::now();
   PreparedBed b;
   b.density = density;
-  auto last = t0;
+  auto last = t0, last_save = t0;
   const bool tty = isatty(STDOUT_FILENO);
   const auto progress = [&](const SettleReport& r) {
-    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last).count() < (tty ? 0.5 : 10.0)) return;
-    last = std::chrono::steady_clock::now();
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last_save).count() > kSettlingSaveSeconds) {
+      save_settling(ck, key, density, r.peak_speed, w);  // a kill -9 loses at most this much
+      last_save = now;
+    }
+    if (std::chrono::duration<double>(now - last).count() < (tty ? 0.5 : 10.0)) return;
+    last = now;
     const double wall = std::chrono::duration<double>(last - t0).count();
     const double eta = (max_time - r.time) / std::max(r.time, 1e-12) * wall;
     log(std::string(tty ? "\r" : "") + "  settling: t = " + fmt("%.4f", r.time) + " s, max speed " +
         fmt("%.3g", r.max_speed) + " m/s, mean " + fmt("%.3g", r.mean_speed) + " m/s, " + fmt("%.3g", r.steps / wall) +
         " steps/s, ETA <= " + fmt("%.0f", eta) + " s");
   };
-  b.report = settle(w, s.settle_speed, steps_of(s.settle_check_interval, w.dt()), steps_of(max_time, w.dt()), progress);
+  b.report =
+      settle(w, s.settle_speed, steps_of(s.settle_check_interval, w.dt()), steps_of(max_time, w.dt()), progress, ctl);
+  if (b.report.interrupted) {
+    save_settling(ck, key, density, b.report.peak_speed, w);
+    const std::string by = stop_requested() ? signal_name() : "a test stop";
+    log("interrupted by " + by + " at t = " + fmt("%.4g", b.report.time) + " s of settling; saved in " + ck +
+        ": `quicksand bed` or `quicksand run` with this scene continues it");
+    throw Interrupted("bed preparation interrupted by " + by);
+  }
   capture(w, b);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log(std::string(b.report.settled ? "settled"
@@ -106,6 +207,21 @@ PreparedBed settle_world(const Scene& s, std::vector<ParticleSpec<2>> particles,
       fmt("%.1f", wall) + " s wall): max speed " + fmt("%.3g", b.report.max_speed) + " m/s, mean " +
       fmt("%.3g", b.report.mean_speed) + " m/s, criterion " + fmt("%.3g", s.settle_speed) + " m/s");
   return b;
+}
+
+// the cached bed at `path`, or nullopt (absent, or damaged: then it is removed and said)
+std::optional<PreparedBed> load_cached(const std::string& path, const std::string& key, const Scene& s,
+                                       const Log& log) {
+  namespace fs = std::filesystem;
+  if (!fs::exists(path)) return std::nullopt;
+  try {
+    return load(path, key, s);
+  } catch (const ParameterError& e) {
+    log(std::string("the cached bed is not usable: ") + e.what() + "; preparing it again");
+    std::error_code ec;
+    fs::remove(path, ec);
+    return std::nullopt;
+  }
 }
 
 }  // namespace
@@ -164,17 +280,47 @@ std::string bed_key(const Scene& s) {
   return buf;
 }
 
-PreparedBed prepare_bed(const Scene& s, const Log& log) {
+namespace {
+std::string base_path(const Scene& s, const std::string& key) {
+  return (std::filesystem::path(s.bed_cache) / (key + ".bed")).string();
+}
+std::string density_path(const Scene& s, const std::string& key) {
+  return (std::filesystem::path(s.bed_cache) /
+          (key + "-rho" + fmt("%.6g", s.bed_density()) + "-t" + fmt("%.6g", s.settle_reequilibrate_time) + ".bed"))
+      .string();
+}
+}  // namespace
+
+BedCacheState bed_cache_state(const Scene& s) {
+  const std::string key = bed_key(s);
+  BedCacheState c;
+  std::error_code ec;
+  c.base = std::filesystem::exists(base_path(s, key), ec);
+  c.at_density = s.bed_density() == s.settle_density ? c.base : std::filesystem::exists(density_path(s, key), ec);
+  return c;
+}
+
+PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_steps) {
   namespace fs = std::filesystem;
   const std::string key = bed_key(s);
   std::error_code ec;
   fs::create_directories(s.bed_cache, ec);
-  if (ec) throw ParameterError("settle.cache = '" + s.bed_cache + "': cannot create the folder: " + ec.message());
-  const std::string base = (fs::path(s.bed_cache) / (key + ".bed")).string();
+  if (ec) throw IoError("settle.cache = '" + s.bed_cache + "': cannot create the folder: " + ec.message());
+  const std::string base = base_path(s, key);
+  // one process prepares a bed (all its densities) at a time; another one waits, then loads it
+  std::string stale;
+  const FolderLock lock = FolderLock::acquire_waiting((fs::path(s.bed_cache) / (key + ".lock")).string(),
+                                                      [&](const std::string& who) {
+                                                        log("bed " + key + " is being prepared by another quicksand (" +
+                                                            (who.empty() ? "?" : who) + "); waiting for it");
+                                                      },
+                                                      &stale);
+  if (!stale.empty())
+    log("bed " + key + ": a stale lock of " + stale + " (killed?) was found in " + s.bed_cache + " and taken over");
 
   PreparedBed settled;
-  if (fs::exists(base)) {
-    settled = load(base, key);
+  if (auto c = load_cached(base, key, s, log)) {
+    settled = std::move(*c);
     log("bed " + key + ": loaded from " + base);
   } else {
     log("bed " + key + ": sedimenting " + std::to_string(s.bed_count) +
@@ -187,30 +333,31 @@ PreparedBed prepare_bed(const Scene& s, const Log& log) {
     g.seed = s.seed;
     g.lattice_gap = s.settle_lattice_gap;
     g.material = 0;
-    settled = settle_world(s, generate_bed(g), s.settle_density, nullptr, s.settle_max_time, log);
+    settled = settle_world(s, generate_bed(g), s.settle_density, nullptr, s.settle_max_time, key, base, log,
+                           stop_after_steps);
     settled.key = key;
     settled.path = base;
     save(settled, base);
+    fs::remove(base + ".settling", ec);
   }
   const double rho = s.bed_density();
   if (rho == settled.density) return settled;
 
   // the same packing at another density: re-equilibrate under the new weight
-  const std::string at = (fs::path(s.bed_cache) /
-                          (key + "-rho" + fmt("%.6g", rho) + "-t" + fmt("%.6g", s.settle_reequilibrate_time) + ".bed"))
-                             .string();
+  const std::string at = density_path(s, key);
   const double R = 0.5 * s.intruder_d(), xc = 0.5 * s.bed_width;
   const double y_before = intruder_release_height(settled.particles, xc, R);
   PreparedBed b;
-  if (fs::exists(at)) {
-    b = load(at, key);
+  if (auto c = load_cached(at, key, s, log)) {
+    b = std::move(*c);
     log("bed " + key + " at rho_p = " + fmt("%.4g", rho) + ": loaded from " + at);
   } else {
     log("bed " + key + ": re-equilibrating at rho_p = " + fmt("%.4g", rho) + " kg/m^3 (saved to " + at + ")");
-    b = settle_world(s, settled.particles, rho, &settled, s.settle_reequilibrate_time, log);
+    b = settle_world(s, settled.particles, rho, &settled, s.settle_reequilibrate_time, key, at, log, stop_after_steps);
     b.key = key;
     b.path = at;
     save(b, at);
+    fs::remove(at + ".settling", ec);
   }
   b.surface_shift = intruder_release_height(b.particles, xc, R) - y_before;
   return b;

@@ -38,7 +38,19 @@ WorldSpec<2> scene_world_spec(const Scene& s, std::vector<ParticleSpec<2>> parti
                               double background_damping);
 
 std::string bed_key(const Scene& s);
-/// Loads the scene's bed at its density from the cache, or makes (and caches) it.
-PreparedBed prepare_bed(const Scene& s, const Log& log);
+/// Loads the scene's bed at its density from the cache, or makes (and caches) it. The cache is
+/// locked per bed (settle.cache/<key>.lock): a second process preparing the same bed waits for
+/// the first and then loads its result. Damaged cache files are named and prepared again. A
+/// SIGINT / SIGTERM saves the settling in progress (<bed file>.settling) and throws Interrupted;
+/// the next call with the same scene continues it, ending in bitwise the same bed.
+/// `stop_after_steps` (tests): each settling is interrupted, as by a signal, at that step.
+PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_steps = -1);
+
+/// Which of the scene's cache files exist (not whether they are valid): the bed sedimented at
+/// settle.density, and the bed at the scene's density (the same file when the densities agree).
+struct BedCacheState {
+  bool base = false, at_density = false;
+};
+BedCacheState bed_cache_state(const Scene& s);
 
 }  // namespace qs

@@ -16,8 +16,10 @@
 #include <sstream>
 
 #include "app/bed_prep.h"
+#include "app/estimate.h"
 #include "app/experiment.h"
 #include "app/export.h"
+#include "app/faults.h"
 #include "app/h5md.h"
 #include "app/lammps_data.h"
 #include "app/plot_cmd.h"
@@ -84,24 +86,13 @@ int cmd_keys() {
   return 0;
 }
 
-namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_sigint(int) { g_stop.store(true); }
-
-}  // namespace
-
 Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text) {
   Scene s;
   if (o.scene.empty()) {
     s = quick_scene();
     source = "built-in quick scene";
   } else {
-    std::ifstream in(o.scene);
-    if (!in) throw ParameterError(o.scene + ": cannot open the scene file");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    text = ss.str();
+    text = read_scene_file(o.scene);  // not a folder, device, empty or oversize file
     s = parse_scene(text, o.scene);
     source = o.scene;
   }
@@ -163,8 +154,14 @@ std::vector<double> origin_heights(const H5mdReader& rd) {
 }
 
 int cmd_bed(const RunOptions& o) {
+  install_signal_handlers();
   std::string source, text;
   const Scene s = resolve_scene(o, source, text);
+  // everything checked before any work: the cache can be written, the work fits
+  check_writable_folder(s.bed_cache, "settle.cache");
+  const WorkEstimate est = estimate_work(s, false, source);
+  check_work(est, o.force);
+  std::printf("%s\n", est.text().c_str());
   const auto t0 = Clock::now();
   const PreparedBed b = prepare_bed(s, [](const std::string& m) {
     std::printf("%s\n", m.c_str());
@@ -185,6 +182,7 @@ int cmd_bed(const RunOptions& o) {
 
 int cmd_run(const RunOptions& o) {
   namespace fs = std::filesystem;
+  install_signal_handlers();
   std::string source, text;
   Scene s;
   std::string outdir;
@@ -209,16 +207,28 @@ int cmd_run(const RunOptions& o) {
                  : "set render.enabled = false (--set render.enabled=false) or rebuild with GL");
   const std::string h5 = (fs::path(outdir) / "run.h5").string();
   const std::string ck = (fs::path(outdir) / "checkpoint.bin").string();
-  if (output && !resume && fs::exists(outdir) && !o.overwrite)
-    throw ParameterError("output folder " + outdir +
-                         " exists; refusing to overwrite it (give --overwrite, or --resume " + outdir +
-                         " to continue it)");
   auto say = [&](const std::string& m) {
     if (o.quiet) return;
     std::printf("%s\n", m.c_str());
     std::fflush(stdout);
   };
+  // everything checked before any work: the folders can be written, the work fits
+  if (output && !resume) check_writable_folder(outdir, "output folder");
+  check_writable_folder(s.bed_cache, "settle.cache");
+  const WorkEstimate est = estimate_work(s, true, source);
+  check_work(est, o.force);
+  // the output folder is claimed now, atomically (mkdir) and locked, before the bed is prepared:
+  // a second run on it is refused at once
+  ClaimedFolder claim;
+  if (output)
+    claim = ClaimedFolder::claim(outdir, resume || o.overwrite,
+                                 "output folder " + outdir +
+                                     " exists; refusing to overwrite it (give --overwrite, or "
+                                     "--resume " +
+                                     outdir + " to continue it)",
+                                 say);
   if (!resume) say("quicksand " + std::string(kVersion) + ": scene '" + s.name + "' (" + source + ")");
+  if (!o.quiet) say(est.text());
 
   std::unique_ptr<Experiment> exp;
   std::unique_ptr<H5Sink> sink;
@@ -238,6 +248,18 @@ int cmd_run(const RunOptions& o) {
                                             first, std::move(origin));
   };
   if (resume) {
+    if (fs::exists(h5)) {  // a finished run is not run again
+      const auto res = H5mdReader(h5).result();
+      std::string outcome, interrupted;
+      for (const auto& [k, v] : res) {
+        if (k == "outcome") outcome = v;
+        if (k == "interrupted") interrupted = v;
+      }
+      if (!res.empty() && (outcome == "finished" || (outcome.empty() && interrupted == "false"))) {
+        std::printf("the run in %s is finished (its /result is written); nothing to resume\n", outdir.c_str());
+        return 0;
+      }
+    }
     if (!fs::exists(ck))
       throw ParameterError("--resume " + outdir + ": no checkpoint.bin (the run wrote none yet; start it again)");
     exp = std::make_unique<Experiment>(Experiment::from_checkpoint(s, ck));
@@ -264,8 +286,7 @@ int cmd_run(const RunOptions& o) {
           fs::remove(fs::path(outdir) / f);
         fs::remove_all(fs::path(outdir) / "frames");
       }
-      fs::create_directories(outdir);
-      std::ofstream(fs::path(outdir) / "scene.toml") << scene_toml(s);
+      write_text_file((fs::path(outdir) / "scene.toml").string(), scene_toml(s));
       RunMeta m;
       m.parameters = scene_parameters(s);
       m.scene_text = text.empty() ? scene_toml(s) : text;
@@ -281,6 +302,7 @@ int cmd_run(const RunOptions& o) {
       m.z_surface = exp->release_y() - 0.5 * s.intruder_d();
       m.dt = exp->world().dt();
       sink = std::make_unique<H5Sink>(H5mdWriter::create(h5, m));
+      claim.keep();  // the folder holds a run now
     }
   }
   TeeSink tee(sink.get(), renderer.get());
@@ -292,14 +314,12 @@ int cmd_run(const RunOptions& o) {
       "; Rayleigh time " + g4(w.limits().rayleigh_min) + " s); kinematics every " +
       std::to_string(exp->sample_every()) + " steps, frames every " + std::to_string(exp->frame_every()) + " steps");
 
-  g_stop.store(false);
-  std::signal(SIGINT, on_sigint);
   const bool tty = isatty(STDOUT_FILENO);
   auto last = Clock::now();
   ExperimentOptions eo;
   eo.sink = sink || renderer ? static_cast<RunSink*>(&tee) : nullptr;
   eo.checkpoint_path = output ? ck : "";
-  eo.stop = &g_stop;
+  eo.stop = &stop_flag();
   eo.log = say;
   const std::int64_t n = static_cast<std::int64_t>(w.particles().size());
   const std::int64_t step0 = w.step_count();
@@ -312,8 +332,21 @@ int cmd_run(const RunOptions& o) {
                 tty ? "\r" : "", r.time, 1e3 * k.depth, k.velocity, rate, rate * n, eta, tty ? "   " : "\n");
     std::fflush(stdout);
   };
-  const ExperimentResult r = exp->run(eo);
-  std::signal(SIGINT, SIG_DFL);
+  ExperimentResult r;
+  try {
+    r = exp->run(eo);
+  } catch (const NumericalFailure& e) {
+    // the file says why it ended: /result outcome = failed, with the message
+    if (renderer) renderer->close();
+    if (sink) {
+      sink->writer().close();
+      H5mdWriter::write_result(h5, {{"outcome", "failed"},
+                                    {"reason", std::string("numerical failure: ") + e.what()},
+                                    {"steps", std::to_string(exp->world().step_count())},
+                                    {"time", g4(exp->world().time())}});
+    }
+    throw;
+  }
   if (renderer) {
     renderer->close();
     say("rendered " + std::to_string(renderer->frames_rendered()) + " frames to " +
@@ -326,8 +359,11 @@ int cmd_run(const RunOptions& o) {
   if (sink) {
     sink->writer().close();
     std::vector<std::pair<std::string, std::string>> res = {
+        {"outcome", r.interrupted ? "interrupted" : "finished"},
         {"regime", regime_name(r.regime.regime)},
-        {"reason", r.regime.reason},
+        {"reason", r.interrupted ? "interrupted by " + signal_name() + " at t = " + g4(r.time) +
+                                       " s (`quicksand run --resume " + outdir + "` continues it)"
+                                 : r.regime.reason},
         {"z_max", g4(r.regime.z_max)},
         {"v_peak", g4(r.regime.v_peak)},
         {"v_terminal", g4(r.regime.v_terminal)},
@@ -345,7 +381,7 @@ int cmd_run(const RunOptions& o) {
       res.emplace_back(std::string("stage_seconds.") + kStageNames[st], g4(r.stages.seconds[st]));
     H5mdWriter::write_result(h5, res);
   }
-  if (renderer) {
+  if (renderer && !r.interrupted) {
     // the run's kinematics plot, and an MP4 of the frames if ffmpeg is installed
     const std::string plot = (fs::path(outdir) / "kinematics.png").string();
     fs::remove(plot);
@@ -375,7 +411,7 @@ int cmd_run(const RunOptions& o) {
     std::printf("output: %s (open %s in ParaView; `quicksand info %s`)\n", h5.c_str(),
                 (fs::path(outdir) / "run.xdmf").string().c_str(), h5.c_str());
   print_stages(w, r.stages.total());
-  return r.interrupted ? 130 : 0;
+  return r.interrupted ? interrupted_exit_code() : 0;
 }
 
 int cmd_info(const FileOptions& o) {
@@ -416,6 +452,7 @@ int cmd_render(const RenderCmdOptions& o) {
   no_gl("`quicksand render` draws pictures; rebuild with GL (-DQS_WITH_GL=ON, the default)");
 #else
   namespace fs = std::filesystem;
+  install_signal_handlers();
   const H5mdReader rd(o.file);
   const RunMeta m = rd.meta();
   const auto c = rd.counts();
@@ -442,7 +479,12 @@ int cmd_render(const RenderCmdOptions& o) {
   if (ro.color_by == "layer") fr.set_origin_heights(origin_heights(rd));
   const auto t0 = Clock::now();
   std::int64_t n = 0;
+  bool interrupted = false;
   for (std::int64_t k = o.first; k <= last; k += o.every) {
+    if (stop_requested()) {  // SIGINT / SIGTERM: every PNG written so far is whole
+      interrupted = true;
+      break;
+    }
     const Image img = fr.render(rd.frame(k));
     char name[32];
     std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(n++));
@@ -452,11 +494,17 @@ int cmd_render(const RenderCmdOptions& o) {
   const double wall = seconds_since(t0);
   std::printf("rendered %lld frames of %s into %s (%s, %dx%d): %.3g frames/s\n", static_cast<long long>(n),
               o.file.c_str(), outdir.c_str(), ctx->backend().c_str(), o.width, o.height, n / std::max(wall, 1e-9));
+  if (interrupted) {
+    std::printf("interrupted by %s: frames 0 .. %lld are written\n", signal_name().c_str(),
+                static_cast<long long>(n) - 1);
+    return interrupted_exit_code();
+  }
   return 0;
 #endif
 }
 
 int cmd_export(const FileOptions& o) {
+  install_signal_handlers();
   if (o.format != "lammps-dump")
     throw ParameterError("--format '" + o.format + "' is not supported; allowed: lammps-dump");
   std::string prefix = o.out;

@@ -16,6 +16,7 @@ struct RunOptions {
   bool no_output = false;         // no HDF5 file, no checkpoints
   std::string gl;                 // render.gl override (osmesa | egl)
   bool quiet = false;
+  bool force = false;  // run beyond a week of estimated wall time
 };
 
 struct FileOptions {

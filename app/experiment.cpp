@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "app/binio.h"
+#include "app/world_state.h"
 
 namespace qs {
 
@@ -238,37 +239,7 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
 void Experiment::save_checkpoint(const std::string& path) const {
   BinWriter w(path, kCheckpointMagic);
   w.str(scene_fingerprint(scene_));
-  // the particles as the World was built (radius, material by id)
-  const auto& p = world_.particles();
-  std::vector<ParticleSpec<2>> specs(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    specs[p.id[i]].radius = p.radius[i];
-    specs[p.id[i]].material = p.type[i];
-    specs[p.id[i]].x = {p.x[0][i], p.x[1][i]};
-  }
-  w.vec(specs);
-  const auto st = world_.save_state();
-  w.pod(st.step);
-  w.pod(st.time);
-  w.vec(st.id);
-  for (int d = 0; d < 2; ++d) {
-    w.vec(st.x[d]);
-    w.vec(st.v[d]);
-    w.vec(st.x_build[d]);
-  }
-  w.vec(st.w[0]);
-  w.vec(st.acc);
-  w.vec(st.nb_start);
-  w.vec(st.nb_j);
-  w.vec(st.near_wall);
-  w.vec(st.hist_xi);
-  w.vec(st.hist_psi);
-  w.vec(st.wall_xi);
-  w.vec(st.wall_psi);
-  w.pod(st.builds);
-  w.pod(st.energy_ref);
-  w.pod(st.pe_ref_height);
-  w.pod<std::uint8_t>(st.energy_ref_set);
+  write_world(w, world_);
   // the runner
   w.pod(intruder_);
   w.pod(y0_);
@@ -287,31 +258,10 @@ Experiment Experiment::from_checkpoint(const Scene& s, const std::string& path) 
   BinReader r(path, kCheckpointMagic);
   if (r.str() != scene_fingerprint(s))
     throw ParameterError(path + ": the checkpoint was written by a different scene (a physics parameter differs)");
-  auto specs = r.vec<ParticleSpec<2>>();
-  World<2, double> world(scene_world_spec(s, specs, s.bed_density(), 0.0));
-  World<2, double>::State st;
-  st.step = r.pod<std::int64_t>();
-  st.time = r.pod<double>();
-  st.id = r.vec<std::uint32_t>();
-  for (int d = 0; d < 2; ++d) {
-    st.x[d] = r.vec<double>();
-    st.v[d] = r.vec<double>();
-    st.x_build[d] = r.vec<double>();
-  }
-  st.w[0] = r.vec<double>();
-  st.acc = r.vec<ForceAcc<double>>();
-  st.nb_start = r.vec<std::uint32_t>();
-  st.nb_j = r.vec<std::uint32_t>();
-  st.near_wall = r.vec<std::uint32_t>();
-  st.hist_xi = r.vec<double>();
-  st.hist_psi = r.vec<double>();
-  st.wall_xi = r.vec<double>();
-  st.wall_psi = r.vec<double>();
-  st.builds = r.pod<std::int64_t>();
-  st.energy_ref = r.pod<double>();
-  st.pe_ref_height = r.pod<double>();
-  st.energy_ref_set = r.pod<std::uint8_t>() != 0;
-  world.load_state(st);
+  World<2, double> world = read_world(
+      r,
+      [&](std::vector<ParticleSpec<2>> specs) { return scene_world_spec(s, std::move(specs), s.bed_density(), 0.0); },
+      static_cast<std::size_t>(s.bed_count) + 1);
   Experiment e(s, std::move(world));
   e.intruder_ = r.pod<std::uint32_t>();
   e.y0_ = r.pod<double>();
@@ -323,6 +273,9 @@ Experiment Experiment::from_checkpoint(const Scene& s, const std::string& path) 
   e.bottom_ = r.pod<std::uint8_t>() != 0;
   e.below_since_ = r.pod<double>();
   e.bottom_time_ = r.pod<double>();
+  r.finish();
+  if (e.intruder_ != static_cast<std::uint32_t>(s.bed_count) || e.frames_ < 1 || e.contacts_written_ < 0)
+    throw StateFileError(path, "the runner's state is invalid (intruder id, frame or contact count)");
   e.started_ = true;
   e.ck_frames_ = e.frames_;
   e.ck_samples_ = static_cast<std::int64_t>(e.samples_.size());

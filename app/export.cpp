@@ -8,6 +8,7 @@
 #include <string>
 #include <system_error>
 
+#include "app/faults.h"
 #include "app/h5md.h"
 #include "sim/core.h"
 
@@ -101,6 +102,12 @@ void export_lammps_dump(const std::string& h5_path, const std::string& out_prefi
   if (m.write_contacts) contacts = std::make_unique<Out>(create_exclusive(contacts_path), contacts_path);
 
   for (std::int64_t k = 0; k < counts.frames; ++k) {
+    if (stop_requested()) {  // SIGINT / SIGTERM: the dumps end with whole frames 0 .. k-1
+      atoms.close();
+      if (contacts) contacts->close();
+      throw Interrupted("export interrupted by " + signal_name() + " after " + std::to_string(k) + " of " +
+                        std::to_string(counts.frames) + " frames (" + atoms_path + " holds them whole)");
+    }
     const Frame f = r.frame(k);
     const std::size_t n = f.id.size();
     atoms << "ITEM: TIMESTEP\n";

@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "app/faults.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -25,8 +26,8 @@ namespace {
 // Errors and handles
 
 /// An HDF5 call failed; the message carries HDF5's own innermost description.
-struct H5Failure : std::runtime_error {
-  using std::runtime_error::runtime_error;
+struct H5Failure : IoError {  // exit code 4 (app/faults.h)
+  using IoError::IoError;
 };
 
 herr_t collect_error(unsigned n, const H5E_error2_t* e, void* data) {
@@ -631,6 +632,56 @@ RunMeta read_meta(hid_t file) {
     m.n_particles = dims[0];
   }
   return m;
+}
+
+std::string dims_text(const std::vector<hsize_t>& d, bool rows_free) {
+  std::string t;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    t.push_back('[');
+    if (i == 0 && rows_free) t.append("rows=");
+    t.append(std::to_string(d[i]));
+    t.push_back(']');
+  }
+  if (t.empty()) t = "scalar";
+  return t;
+}
+
+/// Every dataset's shape and type class against the metadata (N from /particles/all/id), before
+/// anything is read: a mismatch names the dataset and both shapes (ParameterError via unreadable).
+std::string shape_mismatch(hid_t file, const RunMeta& m) {
+  auto type_class = [](hid_t d) {
+    Handle t = own(H5Dget_type(d), H5Tclose, "H5Dget_type");
+    return H5Tget_class(t.get());
+  };
+  const hsize_t n = m.n_particles;
+  struct Fixed {
+    const char* path;
+    H5T_class_t cls;
+  };
+  for (const Fixed& f : {Fixed{"/particles/all/species", H5T_INTEGER}, Fixed{"/particles/all/radius", H5T_FLOAT},
+                         Fixed{"/particles/all/id", H5T_INTEGER}}) {
+    Handle d = own(H5Dopen2(file, f.path, H5P_DEFAULT), H5Dclose, std::string("open ") + f.path);
+    const auto dims = dataset_dims(d.get());
+    if (dims != std::vector<hsize_t>{n})
+      return std::string(f.path) + " has shape " + dims_text(dims, false) + ", expected [" + std::to_string(n) +
+             "] (N from /particles/all/id)";
+    if (type_class(d.get()) != f.cls) return std::string(f.path) + " has the wrong type class";
+  }
+  for (const auto& sp : series_layout(m)) {
+    if (!exists(file, sp.path)) return sp.path + " is missing";
+    Handle d = own(H5Dopen2(file, sp.path.c_str(), H5P_DEFAULT), H5Dclose, "open " + sp.path);
+    const auto dims = dataset_dims(d.get());
+    std::vector<hsize_t> want{dims.empty() ? 0 : dims[0]};
+    want.insert(want.end(), sp.row.begin(), sp.row.end());
+    if (dims != want)
+      return sp.path + " has shape " + dims_text(dims, true) + ", expected " + dims_text(want, true) +
+             " (N = " + std::to_string(n) + " from /particles/all/id)";
+    const H5T_class_t want_cls = H5Tget_class(sp.file_type);
+    if (type_class(d.get()) != want_cls)
+      return sp.path + " has the wrong type class (" + (want_cls == H5T_FLOAT ? "expected floating point" : "expected integer") +
+             ")";
+  }
+  return "";
 }
 
 /// Committed counts, limited by what the datasets hold.
@@ -1252,6 +1303,8 @@ H5mdReader::H5mdReader(const std::string& path) : impl_(std::make_unique<Impl>()
     const std::string missing = missing_object(f);
     if (!missing.empty()) m.unreadable("not a quicksand output file: missing " + missing);
     m.meta = read_meta(f);
+    const std::string bad_shape = shape_mismatch(f, m.meta);
+    if (!bad_shape.empty()) m.unreadable(bad_shape);
     return 0;
   });
 }
@@ -1338,8 +1391,14 @@ Frame H5mdReader::frame(std::int64_t k) const {
       const auto ft = read_rows<double>(m.dataset("/contacts/ft").get(), H5T_NATIVE_DOUBLE, r0, nc);
       const auto delta = read_rows<double>(m.dataset("/contacts/delta").get(), H5T_NATIVE_DOUBLE, r0, nc);
       f.contacts.resize(nc);
-      for (std::size_t i = 0; i < nc; ++i)
+      for (std::size_t i = 0; i < nc; ++i) {
+        const std::size_t j_max = wall[i] != 0 ? m.meta.wall_names.size() : n;
+        if (pair[2 * i] >= n || pair[2 * i + 1] >= j_max)
+          m.unreadable("/contacts/pair row " + std::to_string(r0 + i) + " = (" + std::to_string(pair[2 * i]) + ", " +
+                       std::to_string(pair[2 * i + 1]) + ") names a particle or wall beyond the " +
+                       std::to_string(n) + " particles and " + std::to_string(m.meta.wall_names.size()) + " walls");
         f.contacts[i] = FrameContact{pair[2 * i], pair[2 * i + 1], wall[i] != 0, fn[i], ft[i], delta[i]};
+      }
     }
     return f;
   });

@@ -1,5 +1,7 @@
 #include "app/lammps_data.h"
 
+#include <charconv>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -32,14 +34,17 @@ LammpsData read_lammps_data(const std::string& path) {
       double z = 0;
       if (!(as >> a.id >> a.type >> a.diameter >> a.density >> a.x >> a.y >> z))
         bad("expected 'id type diameter density x y z' (atom_style sphere)");
-      if (!(a.diameter > 0)) bad("diameter must be > 0");
-      if (!(a.density > 0)) bad("density must be > 0");
+      if (!(a.diameter > 0) || !std::isfinite(a.diameter)) bad("diameter must be finite and > 0");
+      if (!(a.density > 0) || !std::isfinite(a.density)) bad("density must be finite and > 0");
+      if (!std::isfinite(a.x) || !std::isfinite(a.y)) bad("position must be finite");
       d.atoms.push_back(a);
       if (static_cast<long>(d.atoms.size()) == natoms) break;
       continue;
     }
     if (line.find("atoms") != std::string::npos && line.find("types") == std::string::npos) {
-      natoms = std::stol(first);
+      const auto [p, ec] = std::from_chars(first.data(), first.data() + first.size(), natoms);
+      if (ec != std::errc() || p != first.data() + first.size() || natoms < 0 || natoms > 100000000)
+        bad("expected 'N atoms' with 0 <= N <= 100000000");
     } else if (line.find("xlo xhi") != std::string::npos) {
       std::istringstream(body) >> d.xlo >> d.xhi;
     } else if (line.find("ylo yhi") != std::string::npos) {
@@ -54,7 +59,14 @@ LammpsData read_lammps_data(const std::string& path) {
   if (static_cast<long>(d.atoms.size()) != natoms)
     throw ParameterError(path + ": header says " + std::to_string(natoms) + " atoms, found " +
                          std::to_string(d.atoms.size()));
-  if (!(d.xhi > d.xlo)) throw ParameterError(path + ": xlo xhi must satisfy xlo < xhi");
+  if (!(d.xhi > d.xlo) || !std::isfinite(d.xlo) || !std::isfinite(d.xhi))
+    throw ParameterError(path + ": xlo xhi must be finite with xlo < xhi");
+  if (!(d.yhi > d.ylo) || !std::isfinite(d.ylo) || !std::isfinite(d.yhi))
+    throw ParameterError(path + ": ylo yhi must be finite with ylo < yhi");
+  for (const LammpsAtom& a : d.atoms)
+    if (a.x < d.xlo || a.x > d.xhi || a.y < d.ylo || a.y > d.yhi)
+      throw ParameterError(path + ": atom " + std::to_string(a.id) + " at (" + std::to_string(a.x) + ", " +
+                           std::to_string(a.y) + ") is outside the box");
   return d;
 }
 

@@ -1,9 +1,11 @@
 // quicksand: a heavy sphere sinking into a granular bed, by DEM. Command-line entry point.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "app/commands.h"
+#include "app/faults.h"
 #include "app/figures_cmd.h"
 #include "app/lammps_engine.h"
 #include "app/model_cmd.h"
@@ -13,7 +15,10 @@
 #include "render/imgdiff.h"
 #include "sim/core.h"
 
+// Exit codes (docs/faults.md): 0 done, 1 imgdiff "differ", 2 bad input (nothing run or written),
+// 3 numerical failure, 4 I/O failure, 130 / 143 interrupted by SIGINT / SIGTERM.
 int main(int argc, char** argv) {
+  qs::quiet_hdf5();  // HDF5 failures become one-line errors; no error stacks, no atexit report
   CLI::App app{"quicksand: a heavy sphere (the intruder) released onto a granular bed, simulated by DEM"};
   app.require_subcommand(1);
   app.set_version_flag("--version", qs::version_text());
@@ -32,6 +37,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--gl", run.gl, "off-screen GL backend for the pictures: osmesa | egl (= --set render.gl=...)")
       ->check(CLI::IsMember({"osmesa", "egl"}));
   run_cmd->add_flag("-q,--quiet", run.quiet, "only the summary");
+  run_cmd->add_flag("--force", run.force, "run even if the estimate is beyond a week of wall time");
 
   qs::RunOptions bed;
   auto* bed_cmd = app.add_subcommand("bed", "prepare (or reuse) the settled bed of a scene");
@@ -39,6 +45,7 @@ int main(int argc, char** argv) {
   bed_cmd->add_option("--set", bed.sets, "override a scene key, key=value; repeatable")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  bed_cmd->add_flag("--force", bed.force, "prepare even if the estimate is beyond a week of wall time");
 
   qs::FileOptions info;
   auto* info_cmd = app.add_subcommand("info", "summarise a result file");
@@ -100,7 +107,8 @@ int main(int argc, char** argv) {
       app.add_subcommand("imgdiff", "compare two PNG images (exit 0 within tolerance, 1 not, 2 unreadable)");
   diff_cmd->add_option("a", diff_a, "first PNG")->required();
   diff_cmd->add_option("b", diff_b, "second PNG")->required();
-  diff_cmd->add_option("--out", diff_out, "write a diff image highlighting where they differ");
+  diff_cmd->add_option("--out", diff_out, "write a diff image highlighting where they differ (never an input)");
+  diff_cmd->add_flag("--overwrite", diff_opts.overwrite, "replace an existing --out file");
   diff_cmd->add_option("--threshold", diff_opts.threshold, "a pixel differs when a channel differs by more (0..255)")
       ->capture_default_str();
   diff_cmd->add_option("--tolerance", diff_opts.tolerance, "allowed fraction of differing pixels (0..1)")
@@ -211,7 +219,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    std::fprintf(stderr, "quicksand: error: %s (see `quicksand%s --help`)\n", e.what(),
+                 app.get_subcommands().empty() ? "" : (" " + app.get_subcommands().front()->get_name()).c_str());
+    return 2;
   }
   try {
     if (*run_cmd) return qs::cmd_run(run);
@@ -230,6 +241,15 @@ int main(int argc, char** argv) {
     if (*xs_cmd) return qs::cmd_export_scene(xs);
     if (*im_cmd) return qs::cmd_import_lammps(im);
     if (*diff_cmd) return qs::imgdiff_main(diff_a, diff_b, diff_out, diff_opts, std::cout);
+  } catch (const qs::Interrupted& e) {
+    std::fprintf(stderr, "quicksand: %s; everything written so far is kept\n", e.what());
+    return qs::interrupted_exit_code();
+  } catch (const qs::IoError& e) {
+    std::fprintf(stderr, "quicksand: I/O error: %s\n", e.what());
+    return 4;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::fprintf(stderr, "quicksand: I/O error: %s: %s\n", e.path1().string().c_str(), e.code().message().c_str());
+    return 4;
   } catch (const qs::ParameterError& e) {
     std::fprintf(stderr, "quicksand: error: %s\n", e.what());
     return 2;

@@ -5,8 +5,10 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
+#include "render/render_options.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -250,12 +252,22 @@ void walk(const toml::table& t, const std::string& prefix, Scene& s, const std::
     const auto& src = node.source();
     const std::string where = source + ":" + std::to_string(src.begin.line);
     if (const toml::table* sub = node.as_table()) {
+      bool known = false;  // a table is known if some key lives under it
+      for (const SceneKey& sk : scene_keys())
+        if (sk.key.rfind(key + ".", 0) == 0) known = true;
+      if (!known) {
+        if (find_key(key)) bad(where, "key '" + key + "' is a value, not a table");
+        bad(where, "unknown table [" + key + "] (`quicksand keys` lists every key)");
+      }
+      if (sub->empty()) bad(where, "table [" + key + "] is empty: give its keys or remove it");
       walk(*sub, key, s, source);
       continue;
     }
     const SceneKey* k = find_key(key);
     if (!k) unknown_key(where, key);
     const KeyValue v = from_toml(node, where, key);
+    if (const double* d = std::get_if<double>(&v); d && !std::isfinite(*d))
+      bad(where, "key '" + key + "' = " + num(*d) + ": expected a finite number");
     check_type(*k, v, where);
     try {
       k->set(s, v);
@@ -289,6 +301,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     bad(source + ":" + std::to_string(e.source().begin.line),
         std::string("TOML syntax: ") + std::string(e.description()));
   }
+  if (t.empty()) bad(source, "the scene file sets no key (give at least one, e.g. name = \"x\")");
   walk(t, "", s, source);
   return s;
 }
@@ -396,6 +409,28 @@ void validate_scene(const Scene& s, const std::string& source) {
   range("output.checkpoint_interval", s.checkpoint_interval, s.checkpoint_interval >= 0, ">= 0 (s)");
   range("render.chain_force", s.render_chain_force, s.render_chain_force >= 0,
         "> 0 (N, a fixed chain force scale), or 0 (the mean <Fn> of each frame)");
+  // the bed must be deeper than the floor zone the regime rule excludes (one d_p): its depth at
+  // the densest packing of discs (0.9) is a lower bound
+  const double depth_min = s.bed_count * std::numbers::pi * 0.25 * s.bed_diameter * s.bed_diameter *
+                           (1 + s.bed_spread * s.bed_spread / 3) / (0.9 * s.bed_width);
+  if (depth_min < 2 * s.bed_diameter)
+    bad(source, "keys 'bed.count' = " + std::to_string(s.bed_count) + " and 'bed.width' = " + num(s.bed_width) +
+                    " make a bed about " + num(depth_min) + " m deep; allowed: at least 2 bed.diameter (" +
+                    num(2 * s.bed_diameter) + " m; the regime rule excludes the last d_p above the floor)");
+  try {
+    RenderOptions ro;  // checked whether or not pictures are drawn: every key is valid up front
+    ro.width = s.render_width;
+    ro.height = s.render_height;
+    ro.color_by = s.render_color_by;
+    ro.camera = s.render_camera;
+    ro.zoom = s.render_zoom;
+    ro.chain_threshold = s.render_chain_threshold;
+    ro.chain_force = s.render_chain_force;
+    ro.overlays = false;  // the font is checked when pictures are made
+    check_render_options(ro);
+  } catch (const ParameterError& e) {
+    bad(source, std::string("render: ") + e.what());
+  }
   try {
     validate(s.regime);
     Material bed = s.bed_material;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -106,6 +107,15 @@ Image diff_image(const Image& a, const Image& b, const DiffOptions& opt) {
 int imgdiff_main(const std::string& a, const std::string& b, const std::string& out, const DiffOptions& opt,
                  std::ostream& report) {
   check_diff_options(opt);
+  if (!out.empty()) {  // a tool never overwrites its inputs, nor an existing file unasked
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    for (const std::string& in : {a, b})
+      if (out == in || fs::equivalent(out, in, ec))
+        throw ParameterError("--out " + out + " is one of the input images; refusing to overwrite it");
+    if (fs::exists(out, ec) && !opt.overwrite)
+      throw ParameterError("--out " + out + " exists; refusing to overwrite it (give --overwrite)");
+  }
   Image ia, ib;
   try {
     ia = read_png(a);

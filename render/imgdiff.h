@@ -20,6 +20,7 @@ namespace qs {
 struct DiffOptions {
   int threshold = 2;       // a pixel differs when any channel differs by more than this (0..255)
   double tolerance = 0.0;  // allowed fraction of differing pixels, in [0, 1]
+  bool overwrite = false;  // imgdiff --out: replace an existing file (never an input)
 };
 
 struct DiffResult {
@@ -52,7 +53,8 @@ Image diff_image(const Image& a, const Image& b, const DiffOptions& opt);
 /// whatever the result, and a second line says where. Returns 0 within tolerance, 1 not, 2 when a
 /// file cannot be read, is not a PNG, or the sizes differ, or the diff image cannot be written
 /// (an "imgdiff: error: ..." line naming the file and the problem). Bad options throw
-/// ParameterError (check_diff_options) before anything is read.
+/// ParameterError (check_diff_options) before anything is read, and so does an `out` that is one
+/// of the inputs, or exists without opt.overwrite.
 int imgdiff_main(const std::string& a, const std::string& b, const std::string& out, const DiffOptions& opt,
                  std::ostream& report);
 

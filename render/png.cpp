@@ -165,6 +165,13 @@ void decode(const std::string& path, Image* img, PngText* text) {
   if (g.s.bit_depth != 8 || (c != 3 && c != 4) || g.s.rowbytes != w * c) {
     throw ParameterError(path + ": corrupt PNG (cannot convert to 8-bit RGB or RGBA)");
   }
+  {  // deflate expands at most about 1032:1: a header claiming more pixels than the file can hold is corrupt
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(path, ec);
+    if (!ec && h != 0 && w * c / 1100.0 * h > static_cast<double>(bytes) + 1e4)
+      throw ParameterError(path + ": corrupt PNG (the header says " + std::to_string(w) + "x" + std::to_string(h) +
+                           " pixels, more than its " + std::to_string(bytes) + " bytes can hold)");
+  }
   if (img) {
     if (h != 0 && w * c > kMaxPixelBytes / h) {
       throw ParameterError(path + ": image " + std::to_string(w) + "x" + std::to_string(h) +

@@ -58,10 +58,11 @@ std::vector<WallSpec<2>> box_walls(double width, double floor, int material) {
 namespace qs {
 
 SettleReport settle(World<2, double>& w, double speed, std::int64_t check_steps, std::int64_t max_steps,
-                    const std::function<void(const SettleReport&)>& progress) {
+                    const std::function<void(const SettleReport&)>& progress, const SettleControl& control) {
   SettleReport rep;
-  const auto t0 = w.time();
-  const std::int64_t s0 = w.step_count();
+  const bool resumed = control.start_step >= 0;
+  const double t0 = resumed ? control.start_time : w.time();
+  const std::int64_t s0 = resumed ? control.start_step : w.step_count();
   auto speeds = [&] {
     const auto& p = w.particles();
     double mx = 0, sum = 0;
@@ -72,19 +73,37 @@ SettleReport settle(World<2, double>& w, double speed, std::int64_t check_steps,
     }
     rep.max_speed = mx;
     rep.mean_speed = sum / static_cast<double>(p.size());
+    rep.peak_speed = std::max(rep.peak_speed, mx);
+  };
+  auto done = [&] {
+    return rep.max_speed < speed && w.time() - t0 >= control.min_time &&
+           (!control.require_motion || rep.peak_speed >= speed);
   };
   // at least one check interval: a bed loaded at rest under a new weight is not in equilibrium
+  rep.peak_speed = control.peak_speed;
   do {
-    const std::int64_t n = std::min(check_steps, max_steps - (w.step_count() - s0));
-    w.run(n);
+    // to the next check (a continued settling first completes the interval it was stopped in)
+    const std::int64_t k = w.step_count() - s0;
+    std::int64_t n = (k / check_steps + 1) * check_steps - k;
+    n = std::min(n, max_steps - k);
+    for (std::int64_t i = 0; i < n; ++i) {
+      if ((control.stop && control.stop->load(std::memory_order_relaxed)) ||
+          w.step_count() - s0 == control.stop_at_step) {
+        rep.interrupted = true;
+        rep.time = w.time() - t0;
+        rep.steps = w.step_count() - s0;
+        return rep;
+      }
+      w.step();
+    }
     speeds();
     if (progress) {
       rep.time = w.time() - t0;
       rep.steps = w.step_count() - s0;
       progress(rep);
     }
-  } while (rep.max_speed >= speed && w.step_count() - s0 < max_steps);
-  rep.settled = rep.max_speed < speed;
+  } while (!done() && w.step_count() - s0 < max_steps);
+  rep.settled = done();
   rep.time = w.time() - t0;
   rep.steps = w.step_count() - s0;
   w.zero_velocities();

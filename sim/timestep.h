@@ -5,7 +5,9 @@
 // lightest-softest particle type (the usual DEM rule, e.g. EDEM, LIGGGHTS), or of the shortest
 // binary contact duration at a reference impact speed. The stability limit the simulator
 // enforces is t_R for the Hertz law and 2/omega_max = 2 sqrt(m*/k_n) (the exact bound of the
-// undamped Verlet oscillator) for the linear law.
+// undamped Verlet oscillator) for the linear law, both times the damping factor
+// sqrt(1 + z^2) - z of the most damped contact (damped_step_factor): a dashpot shortens the
+// stable step of an explicit scheme, to dt < 2 (sqrt(1 + z^2) - z) / omega.
 
 #include <cmath>
 #include <numbers>
@@ -34,6 +36,13 @@ inline double hertz_max_overlap(double meff, double Reff, double Eeff, double v)
 inline double hertz_static_overlap(double F, double Reff, double Eeff) {
   return std::pow(3 * F / (4 * Eeff * std::sqrt(Reff)), 2.0 / 3.0);
 }
+
+/// The explicit step of a damped oscillator x'' = -omega^2 x - 2 z omega x' (velocity Verlet
+/// with the damping force from the half-step velocity, as the simulator does) is stable for
+/// dt < 2 (sqrt(1 + z^2) - z) / omega: the undamped bound 2 / omega times this factor (1 at z = 0,
+/// about 1 / (2 z) for z >> 1). z = eta_n / (2 sqrt(m* S_n)) = alpha / 2 for both normal laws
+/// (contact_laws.h: eta_n = alpha sqrt(m* S_n)).
+inline double damped_step_factor(double z) { return std::sqrt(1 + z * z) - z; }
 
 enum class TimeStepMode {
   fixed,     // value = dt in seconds

@@ -270,6 +270,29 @@ void World<D, T>::choose_time_step() {
     limits_.dt_limit = lin_limit;
     limits_.limit_reason = lin_who;
   }
+  // the dashpots shorten the stable step (timestep.h), normal and tangential, of the most damped
+  // pair that can occur: z_n = alpha / 2; the tangential oscillator (stiffness k_t = kt_factor S_n,
+  // mass m* / 3.5 with the spheres' rotation, dashpot tdr eta_n) has z_t = tdr alpha sqrt(3.5) / (2 sqrt(kt_factor))
+  double factor = 1, zn = 0, zt = 0;
+  for (int a = 0; a < nmat_; ++a)
+    for (int b = 0; b < nmat_; ++b) {
+      if (!present(a) && !present(b)) continue;
+      const PairCoeffs<T>& c = coeffs_[a * nmat_ + b];
+      const double z_n = 0.5 * static_cast<double>(c.alpha);
+      const double kt = static_cast<double>(c.kt_factor);
+      const double z_t = kt > 0 ? static_cast<double>(c.tdr) * z_n * std::sqrt(3.5 / kt) : 0.0;
+      const double f = std::min(damped_step_factor(z_n), damped_step_factor(z_t));
+      if (f < factor) {
+        factor = f;
+        zn = z_n;
+        zt = z_t;
+      }
+    }
+  if (factor < 1) {
+    limits_.dt_limit *= factor;
+    limits_.limit_reason += ", times the damping factor " + fmt_g(factor) +
+                            " = sqrt(1 + z^2) - z of the dashpots (z_n = " + fmt_g(zn) + ", z_t = " + fmt_g(zt) + ")";
+  }
 
   switch (cfg_.dt.mode) {
     case TimeStepMode::fixed:
