@@ -678,8 +678,8 @@ std::string shape_mismatch(hid_t file, const RunMeta& m) {
              " (N = " + std::to_string(n) + " from /particles/all/id)";
     const H5T_class_t want_cls = H5Tget_class(sp.file_type);
     if (type_class(d.get()) != want_cls)
-      return sp.path + " has the wrong type class (" + (want_cls == H5T_FLOAT ? "expected floating point" : "expected integer") +
-             ")";
+      return sp.path + " has the wrong type class (" +
+             (want_cls == H5T_FLOAT ? "expected floating point" : "expected integer") + ")";
   }
   return "";
 }
@@ -1026,7 +1026,7 @@ auto with_path(const std::string& path, F&& f) -> decltype(f()) {
   try {
     return f();
   } catch (const H5Failure& e) {
-    throw std::runtime_error(path + ": HDF5: " + e.what());
+    throw IoError(path + ": HDF5: " + e.what());
   }
 }
 }  // namespace
@@ -1115,7 +1115,7 @@ H5mdWriter H5mdWriter::reopen(const std::string& path, const Counts& keep) {
       impl->ids = read_rows<std::uint32_t>(impl->id.get(), H5T_NATIVE_UINT32, 0, impl->meta.n_particles);
     impl->flush();
   } catch (const H5Failure& e) {
-    throw std::runtime_error(path + ": HDF5: " + e.what());
+    throw IoError(path + ": HDF5: " + e.what());
   }
   return H5mdWriter(std::move(impl));
 }
@@ -1137,7 +1137,7 @@ void H5mdWriter::write_result(const std::string& path, const std::vector<std::pa
     g.close("close /result");
     file.close("close the file");
   } catch (const H5Failure& e) {
-    throw std::runtime_error(path + ": HDF5: " + e.what());
+    throw IoError(path + ": HDF5: " + e.what());
   }
 }
 
@@ -1395,8 +1395,8 @@ Frame H5mdReader::frame(std::int64_t k) const {
         const std::size_t j_max = wall[i] != 0 ? m.meta.wall_names.size() : n;
         if (pair[2 * i] >= n || pair[2 * i + 1] >= j_max)
           m.unreadable("/contacts/pair row " + std::to_string(r0 + i) + " = (" + std::to_string(pair[2 * i]) + ", " +
-                       std::to_string(pair[2 * i + 1]) + ") names a particle or wall beyond the " +
-                       std::to_string(n) + " particles and " + std::to_string(m.meta.wall_names.size()) + " walls");
+                       std::to_string(pair[2 * i + 1]) + ") names a particle or wall beyond the " + std::to_string(n) +
+                       " particles and " + std::to_string(m.meta.wall_names.size()) + " walls");
         f.contacts[i] = FrameContact{pair[2 * i], pair[2 * i + 1], wall[i] != 0, fn[i], ft[i], delta[i]};
       }
     }

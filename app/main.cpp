@@ -15,6 +15,16 @@
 #include "render/imgdiff.h"
 #include "sim/core.h"
 
+namespace {
+// one line per message: HDF5's descriptions may hold newlines
+std::string one_line(const char* what) {
+  std::string s = what;
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+}  // namespace
+
 // Exit codes (docs/faults.md): 0 done, 1 imgdiff "differ", 2 bad input (nothing run or written),
 // 3 numerical failure, 4 I/O failure, 130 / 143 interrupted by SIGINT / SIGTERM.
 int main(int argc, char** argv) {
@@ -245,7 +255,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "quicksand: %s; everything written so far is kept\n", e.what());
     return qs::interrupted_exit_code();
   } catch (const qs::IoError& e) {
-    std::fprintf(stderr, "quicksand: I/O error: %s\n", e.what());
+    std::fprintf(stderr, "quicksand: I/O error: %s\n", one_line(e.what()).c_str());
     return 4;
   } catch (const std::filesystem::filesystem_error& e) {
     std::fprintf(stderr, "quicksand: I/O error: %s: %s\n", e.path1().string().c_str(), e.code().message().c_str());

@@ -277,7 +277,9 @@ Trajectory integrate(const Params& p, const TrajectoryOptions& o) {
   double err_prev = 1e-4;
   bool stopped = false;
   while (!stopped) {
-    if (tr.steps + tr.rejected > 50'000'000) throw NumericalFailure("model trajectory: no end after 5e7 steps (is a parameter extreme?)", tr.steps, -1, "no-end");
+    if (tr.steps + tr.rejected > 50'000'000)
+      throw NumericalFailure("model trajectory: no end after 5e7 steps (is a parameter extreme?)", tr.steps, -1,
+                             "no-end");
     double target = o.t_max;
     if (sampled && next < o.times.size()) target = std::min(target, o.times[next]);
     bool hits_target = false;

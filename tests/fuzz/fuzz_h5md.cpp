@@ -1,0 +1,139 @@
+// libFuzzer target: the H5MD reader (app/h5md.h), structure-aware. A valid quicksand file is
+// written once (5 particles, 3 frames with contacts); each input then replaces up to four of its
+// datasets by datasets of fuzzed shape and contents (and may rewrite /quicksand/committed), and
+// the whole file is read back: meta, counts, every frame, the samples, the result. The reader must
+// refuse (ParameterError / IoError) or return consistent data; a crash or a sanitizer report is a
+// bug. Raw-byte fuzzing of HDF5's own parser is not the target (that is libhdf5's code).
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <string>
+
+#include "app/faults.h"
+#include "app/h5md.h"
+#include "sim/core.h"
+
+namespace {
+
+const std::string& template_file() {
+  static const std::string path = [] {
+    qs::quiet_hdf5();
+    const std::string p = "/tmp/qs-fuzz-h5md-template-" + std::to_string(getpid()) + ".h5";
+    std::filesystem::remove(p);
+    std::filesystem::remove(p.substr(0, p.size() - 3) + ".xdmf");
+    qs::RunMeta m;
+    m.parameters = {{"name", "fuzz"}};
+    m.code_version = "fuzz";
+    m.box_width = 0.1;
+    m.box_height = 0.1;
+    m.material_names = {"bed", "intruder", "wall"};
+    m.wall_names = {"floor", "left", "right"};
+    m.intruder_id = 4;
+    m.n_particles = 5;
+    m.write_contacts = true;
+    auto w = qs::H5mdWriter::create(p, m);
+    for (int k = 0; k < 3; ++k) {
+      qs::Frame f;
+      f.step = k;
+      f.time = 0.001 * k;
+      for (std::uint32_t i = 0; i < 5; ++i) {
+        f.id.push_back(i);
+        f.material.push_back(i == 4 ? 1 : 0);
+        f.radius.push_back(0.0025);
+        f.x.push_back(0.01 * i);
+        f.y.push_back(0.01);
+        f.vx.push_back(0);
+        f.vy.push_back(-0.1 * k);
+        f.w.push_back(0);
+      }
+      f.contacts = {{0, 1, false, 1.0, 0.1, 1e-6}, {2, 0, true, 2.0, 0.0, 2e-6}};
+      f.wall_fx = {0, 1, -1};
+      f.wall_fy = {3, 0, 0};
+      w.write_frame(f);
+      qs::KinematicsSample s;
+      s.step = k;
+      s.time = f.time;
+      w.write_sample(s);
+    }
+    w.close();
+    return p;
+  }();
+  return path;
+}
+
+const char* const kTargets[] = {"/particles/all/position/value",
+                                "/particles/all/velocity/value",
+                                "/particles/all/angular_velocity/value",
+                                "/particles/all/id",
+                                "/particles/all/species",
+                                "/particles/all/radius",
+                                "/particles/all/position/step",
+                                "/contacts/pair",
+                                "/contacts/wall",
+                                "/contacts/offset/value",
+                                "/contacts/count/value",
+                                "/contacts/fn",
+                                "/observables/walls/floor/force/value",
+                                "/observables/intruder/depth/value",
+                                "/particles/all/box/edges",
+                                "/quicksand/committed"};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string& tpl = template_file();
+  static const std::string path = "/tmp/qs-fuzz-h5md-" + std::to_string(getpid()) + ".h5";
+  std::filesystem::copy_file(tpl, path, std::filesystem::copy_options::overwrite_existing);
+  std::size_t p = 0;
+  auto byte = [&]() -> std::uint8_t { return p < size ? data[p++] : 0; };
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    if (f < 0) return 0;
+    const int patches = byte() % 5;
+    for (int k = 0; k < patches; ++k) {
+      const char* target = kTargets[byte() % (sizeof kTargets / sizeof kTargets[0])];
+      const int rank = 1 + byte() % 3;
+      hsize_t dims[3] = {1, 1, 1}, total = 1;
+      for (int r = 0; r < rank; ++r) {
+        dims[r] = byte() % 9;
+        total *= dims[r];
+      }
+      const bool is_float = byte() % 2;
+      H5Ldelete(f, target, H5P_DEFAULT);
+      const hid_t sp = H5Screate_simple(rank, dims, nullptr);
+      const hid_t ty = is_float ? H5T_IEEE_F64LE : H5T_STD_I64LE;
+      const hid_t d = H5Dcreate2(f, target, ty, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      if (d >= 0) {
+        std::vector<std::int64_t> v(total);
+        for (auto& x : v) {
+          std::uint64_t u = 0;
+          for (int b = 0; b < 8; ++b) u = (u << 8) | byte();
+          x = static_cast<std::int64_t>(u % 16 == 0 ? u : u % 16);  // mostly small values
+        }
+        H5Dwrite(d, is_float ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+        H5Dclose(d);
+      }
+      H5Sclose(sp);
+    }
+    H5Fclose(f);
+  }
+  try {
+    const qs::H5mdReader r(path);
+    (void)r.meta();
+    const auto c = r.counts();
+    for (std::int64_t k = 0; k < c.frames && k < 4; ++k) {
+      const qs::Frame fr = r.frame(k);
+      if (fr.x.size() != r.meta().n_particles) __builtin_trap();  // a frame is whole or refused
+    }
+    (void)r.samples();
+    (void)r.result();
+    (void)r.frame_times();
+  } catch (const qs::ParameterError&) {
+  } catch (const qs::IoError&) {
+  }
+  return 0;
+}
