@@ -1391,14 +1391,8 @@ Frame H5mdReader::frame(std::int64_t k) const {
       const auto ft = read_rows<double>(m.dataset("/contacts/ft").get(), H5T_NATIVE_DOUBLE, r0, nc);
       const auto delta = read_rows<double>(m.dataset("/contacts/delta").get(), H5T_NATIVE_DOUBLE, r0, nc);
       f.contacts.resize(nc);
-      for (std::size_t i = 0; i < nc; ++i) {
-        const std::size_t j_max = wall[i] != 0 ? m.meta.wall_names.size() : n;
-        if (pair[2 * i] >= n || pair[2 * i + 1] >= j_max)
-          m.unreadable("/contacts/pair row " + std::to_string(r0 + i) + " = (" + std::to_string(pair[2 * i]) + ", " +
-                       std::to_string(pair[2 * i + 1]) + ") names a particle or wall beyond the " + std::to_string(n) +
-                       " particles and " + std::to_string(m.meta.wall_names.size()) + " walls");
+      for (std::size_t i = 0; i < nc; ++i)
         f.contacts[i] = FrameContact{pair[2 * i], pair[2 * i + 1], wall[i] != 0, fn[i], ft[i], delta[i]};
-      }
     }
     return f;
   });
