@@ -17,6 +17,7 @@ struct RunOptions {
   std::string gl;                 // render.gl override (osmesa | egl)
   int threads = -1;               // run.threads override (>= 0; -1 = as the scene says)
   bool quiet = false;
+  bool force = false;  // run beyond a week of estimated wall time
 };
 
 struct FileOptions {

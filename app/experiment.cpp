@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "app/binio.h"
+#include "app/world_state.h"
 
 namespace qs {
 
@@ -238,17 +239,8 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
 void Experiment::save_checkpoint(const std::string& path) const {
   BinWriter w(path, kCheckpointMagic);
   w.str(scene_fingerprint(scene_));
-  // the particles as the World was built (radius, material by id)
-  const auto& p = world_.particles();
-  std::vector<ParticleSpec<2>> specs(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    specs[p.id[i]].radius = p.radius[i];
-    specs[p.id[i]].material = p.type[i];
-    specs[p.id[i]].x = {p.x[0][i], p.x[1][i]};
-  }
-  w.vec(specs);
+  write_world(w, world_);  // the particles and the World, owner by owner (app/world_state.h)
   SaveFields sf{w};
-  world_.save(sf);
   visit_runner_state(*this, sf);
   w.commit();
 }
@@ -257,12 +249,16 @@ Experiment Experiment::from_checkpoint(const Scene& s, const std::string& path) 
   BinReader r(path, kCheckpointMagic);
   if (r.str() != scene_fingerprint(s))
     throw ParameterError(path + ": the checkpoint was written by a different scene (a physics parameter differs)");
-  auto specs = r.vec<ParticleSpec<2>>();
-  World<2, double> world(scene_world_spec(s, specs, s.bed_density(), 0.0));
-  LoadFields lf{r};
-  world.load(lf);
+  World<2, double> world = read_world(
+      r,
+      [&](std::vector<ParticleSpec<2>> specs) { return scene_world_spec(s, std::move(specs), s.bed_density(), 0.0); },
+      static_cast<std::size_t>(s.bed_count) + 1);
   Experiment e(s, std::move(world));
+  LoadFields lf{r};
   visit_runner_state(e, lf);
+  r.finish();
+  if (e.intruder_ != static_cast<std::uint32_t>(s.bed_count) || e.frames_ < 1 || e.contacts_written_ < 0)
+    throw StateFileError(path, "the runner's state is invalid (intruder id, frame or contact count)");
   e.started_ = true;
   e.ck_frames_ = e.frames_;
   e.ck_samples_ = static_cast<std::int64_t>(e.samples_.size());
