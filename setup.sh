@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # quicksand set-up: installs the Debian 12 packages the build and the tests need.
-# Idempotent: only what is missing is installed. As root it runs apt-get itself;
+# Usage: ./setup.sh [--clients]. Idempotent: only what is missing is installed. As root it runs apt-get itself;
 # otherwise it prints the exact command to run.
 #   ./setup.sh            what the build and the tests need
 #   ./setup.sh --clients  also the optional real clients the interoperability tests drive (without
@@ -35,6 +35,9 @@ client_packages=(
   ffmpeg               # run.mp4 at the end of a run; its test checks the video with ffprobe
   lammps openmpi-bin   # the LAMMPS engine (docs/lammps-engine.md) and the benchmark comparison
   slurm-wlm munge      # sweeps as SLURM job arrays: tests/slurm starts a single-node SLURM on localhost
+  paraview python3-paraview  # Interop.ParaView: pvbatch opens run.xdmf (docs/interop.md)
+  xvfb xauth           # Debian's pvbatch renders through X: a virtual display
+  python3-mdanalysis   # Interop.MDAnalysis reads the mdanalysis export
 )
 if [ "$clients" -eq 1 ]; then packages+=("${client_packages[@]}"); fi
 

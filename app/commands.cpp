@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -20,6 +21,7 @@
 #include "app/experiment.h"
 #include "app/export.h"
 #include "app/faults.h"
+#include "app/export_mda.h"
 #include "app/h5md.h"
 #include "app/lammps_data.h"
 #include "app/plot_cmd.h"
@@ -128,6 +130,13 @@ class H5Sink final : public RunSink {
  private:
   H5mdWriter w_;
 };
+
+// shortest round-trip text: a number stored in /result keeps every bit
+std::string full(double v) {
+  char b[32];
+  auto r = std::to_chars(b, b + sizeof b, v);
+  return std::string(b, r.ptr);
+}
 
 std::string g4(double v) {
   char b[32];
@@ -266,7 +275,10 @@ int cmd_run(const RunOptions& o) {
     {
       const H5mdReader rd(h5);
       const RunMeta m = rd.meta();
-      make_renderer(m.box_width, m.box_height, exp->checkpoint_frames(), origin_heights(rd));
+      const auto tops = rd.box_tops();
+      const std::int64_t k0 = exp->checkpoint_frames();
+      make_renderer(m.box_width, k0 > 0 && k0 <= static_cast<std::int64_t>(tops.size()) ? tops[k0 - 1] : m.box_height,
+                    k0, origin_heights(rd));
     }
     sink = std::make_unique<H5Sink>(
         H5mdWriter::reopen(h5, {exp->checkpoint_frames(), exp->checkpoint_samples(), exp->checkpoint_contacts()}));
@@ -281,14 +293,16 @@ int cmd_run(const RunOptions& o) {
     if (output) {
       // the folder is made only now, when the scene is known to run
       if (fs::exists(outdir)) {  // --overwrite: replace what a run writes there, nothing else
-        for (const char* f :
-             {"run.h5", "run.xdmf", "checkpoint.bin", "scene.toml", "checkpoint.bin.tmp", "kinematics.png", "run.mp4"})
+        for (const char* f : {"run.h5", "run.xdmf", "run.xdmf.h5", "checkpoint.bin", "scene.toml", "checkpoint.bin.tmp",
+                              "kinematics.png", "run.mp4"})
           fs::remove(fs::path(outdir) / f);
         fs::remove_all(fs::path(outdir) / "frames");
       }
       write_text_file((fs::path(outdir) / "scene.toml").string(), scene_toml(s));
       RunMeta m;
       m.parameters = scene_parameters(s);
+      for (const SceneKey& k : scene_keys())
+        if (k.type == SceneKey::text) m.text_parameters.insert(k.key);
       m.scene_text = text.empty() ? scene_toml(s) : text;
       m.code_version = kVersion;
       m.seed = s.seed;
@@ -364,22 +378,22 @@ int cmd_run(const RunOptions& o) {
         {"reason", r.interrupted ? "interrupted by " + signal_name() + " at t = " + g4(r.time) +
                                        " s (`quicksand run --resume " + outdir + "` continues it)"
                                  : r.regime.reason},
-        {"z_max", g4(r.regime.z_max)},
-        {"v_peak", g4(r.regime.v_peak)},
-        {"v_terminal", g4(r.regime.v_terminal)},
+        {"z_max", full(r.regime.z_max)},
+        {"v_peak", full(r.regime.v_peak)},
+        {"v_terminal", full(r.regime.v_terminal)},
         {"arrested", r.arrested ? "true" : "false"},
         {"reached_bottom", r.reached_bottom ? "true" : "false"},
         {"interrupted", r.interrupted ? "true" : "false"},
         {"steps", std::to_string(r.steps)},
-        {"time", g4(r.time)},
-        {"bed_depth", g4(r.bed_depth)},
-        {"dt", g4(r.dt)},
-        {"wall_seconds", g4(r.wall_seconds)},
-        {"particle_steps_per_s", g4(n * (r.steps - step0) / r.wall_seconds)},
+        {"time", full(r.time)},
+        {"bed_depth", full(r.bed_depth)},
+        {"dt", full(r.dt)},
+        {"wall_seconds", full(r.wall_seconds)},
+        {"particle_steps_per_s", full(n * (r.steps - step0) / r.wall_seconds)},
         {"state_hash", hash_hex(r.state_hash)}};
     for (int st = 0; st < kNumStages; ++st)
-      res.emplace_back(std::string("stage_seconds.") + kStageNames[st], g4(r.stages.seconds[st]));
-    H5mdWriter::write_result(h5, res);
+      res.emplace_back(std::string("stage_seconds.") + kStageNames[st], full(r.stages.seconds[st]));
+    H5mdWriter::write_result(h5, res, {"regime", "reason", "state_hash"});  // text, even if it reads as a number
   }
   if (renderer && !r.interrupted) {
     // the run's kinematics plot, and an MP4 of the frames if ffmpeg is installed
@@ -391,7 +405,8 @@ int cmd_run(const RunOptions& o) {
         const std::string mp4 = (fs::path(outdir) / "run.mp4").string();
         const std::string cmd = "ffmpeg -y -loglevel error -framerate " + std::to_string(s.render_fps) + " -i '" +
                                 (fs::path(outdir) / "frames" / "frame_%06d.png").string() +
-                                "' -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p '" + mp4 + "'";
+                                "' -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p -movflags +faststart '" + mp4 +
+                                "'";
         say(std::system(cmd.c_str()) == 0 ? "wrote " + mp4 : "ffmpeg failed; no MP4 (the PNG frames are complete)");
       } else {
         say("no MP4: ffmpeg is not installed (apt-get install ffmpeg); the PNG frames are in " +
@@ -477,6 +492,7 @@ int cmd_render(const RenderCmdOptions& o) {
   auto ctx = make_gl_context(o.gl, o.width, o.height);
   FrameRenderer fr(*ctx, ro, m.box_width, m.box_height);
   if (ro.color_by == "layer") fr.set_origin_heights(origin_heights(rd));
+  const std::vector<double> tops = rd.box_tops();
   const auto t0 = Clock::now();
   std::int64_t n = 0;
   bool interrupted = false;
@@ -485,6 +501,7 @@ int cmd_render(const RenderCmdOptions& o) {
       interrupted = true;
       break;
     }
+    fr.set_box_height(tops.at(static_cast<std::size_t>(k)));
     const Image img = fr.render(rd.frame(k));
     char name[32];
     std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(n++));
@@ -505,15 +522,25 @@ int cmd_render(const RenderCmdOptions& o) {
 
 int cmd_export(const FileOptions& o) {
   install_signal_handlers();
-  if (o.format != "lammps-dump")
-    throw ParameterError("--format '" + o.format + "' is not supported; allowed: lammps-dump");
+  if (o.format != "lammps-dump" && o.format != "lammps-data" && o.format != "mdanalysis")
+    throw ParameterError("--format '" + o.format + "' is not supported; allowed: lammps-dump, lammps-data, mdanalysis");
+  if (o.frame != -1 && o.format != "lammps-data") throw ParameterError("--frame is for --format lammps-data only");
   std::string prefix = o.out;
   if (prefix.empty()) {
     prefix = o.file;
     if (prefix.size() > 3 && prefix.substr(prefix.size() - 3) == ".h5") prefix.resize(prefix.size() - 3);
   }
-  export_lammps_dump(o.file, prefix);
-  std::printf("wrote %s.dump and %s.contacts.dump\n", prefix.c_str(), prefix.c_str());
+  if (o.format == "lammps-data") {
+    const std::int64_t k = export_lammps_data(o.file, prefix + ".data", o.frame);
+    std::printf("wrote %s.data (frame %lld; LAMMPS: units si, dimension 2, atom_style sphere)\n", prefix.c_str(),
+                static_cast<long long>(k));
+  } else if (o.format == "mdanalysis") {
+    export_mdanalysis(o.file, prefix + ".h5md");
+    std::printf("wrote %s.h5md (H5MD for MDAnalysis: 3D with z = 0, nm, ps)\n", prefix.c_str());
+  } else {
+    export_lammps_dump(o.file, prefix);
+    std::printf("wrote %s.dump and %s.contacts.dump\n", prefix.c_str(), prefix.c_str());
+  }
   return 0;
 }
 

@@ -22,7 +22,8 @@ struct RunOptions {
 struct FileOptions {
   std::string file;
   std::string format = "lammps-dump";
-  std::string out;  // output prefix (export)
+  std::string out;          // output prefix (export)
+  std::int64_t frame = -1;  // lammps-data: the frame (negative: from the end)
 };
 
 struct BenchOptions {

@@ -16,6 +16,7 @@
 #include <system_error>
 
 #include "app/faults.h"
+#include "app/xdmf.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -161,10 +162,10 @@ Handle open_dataset(hid_t loc, const std::string& name) {
   return own(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "cannot open dataset " + name);
 }
 
-Handle string_type(std::size_t len) {
+/// Variable-length UTF-8 strings (what H5MD asks for, and what h5py gives back as str).
+Handle string_type() {
   Handle t = own(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy");
-  check(H5Tset_size(t.get(), len + 1), "H5Tset_size");
-  check(H5Tset_strpad(t.get(), H5T_STR_NULLTERM), "H5Tset_strpad");
+  check(H5Tset_size(t.get(), H5T_VARIABLE), "H5Tset_size");
   check(H5Tset_cset(t.get(), H5T_CSET_UTF8), "H5Tset_cset");
   return t;
 }
@@ -177,29 +178,29 @@ Handle simple_space(const std::vector<hsize_t>& dims, const std::vector<hsize_t>
 }
 
 void attr_string(hid_t obj, const std::string& name, const std::string& value) {
-  Handle t = string_type(value.size());
+  Handle t = string_type();
   Handle s = scalar_space();
   Handle a = own(H5Acreate2(obj, name.c_str(), t.get(), s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
                  "cannot create attribute '" + name + "'");
-  check(H5Awrite(a.get(), t.get(), value.c_str()), "cannot write attribute '" + name + "'");
+  const char* p = value.c_str();
+  check(H5Awrite(a.get(), t.get(), &p), "cannot write attribute '" + name + "'");
 }
 
-/// Fixed-length strings, one buffer of n * (maxlen + 1) bytes.
-std::pair<Handle, std::vector<char>> pack_strings(const std::vector<std::string>& v) {
-  std::size_t len = 0;
-  for (const auto& s : v) len = std::max(len, s.size());
-  Handle t = string_type(len);
-  std::vector<char> buf(std::max<std::size_t>(1, v.size()) * (len + 1), '\0');
-  for (std::size_t i = 0; i < v.size(); ++i) std::memcpy(buf.data() + i * (len + 1), v[i].data(), v[i].size());
-  return {std::move(t), std::move(buf)};
+/// Pointers to the strings, for writing them as variable-length strings.
+std::vector<const char*> string_pointers(const std::vector<std::string>& v) {
+  std::vector<const char*> p;
+  for (const auto& s : v) p.push_back(s.c_str());
+  if (p.empty()) p.push_back("");
+  return p;
 }
 
 void attr_strings(hid_t obj, const std::string& name, const std::vector<std::string>& v) {
-  auto [t, buf] = pack_strings(v);
+  Handle t = string_type();
+  const auto p = string_pointers(v);
   Handle s = simple_space({v.size()});
   Handle a = own(H5Acreate2(obj, name.c_str(), t.get(), s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
                  "cannot create attribute '" + name + "'");
-  check(H5Awrite(a.get(), t.get(), buf.data()), "cannot write attribute '" + name + "'");
+  check(H5Awrite(a.get(), t.get(), p.data()), "cannot write attribute '" + name + "'");
 }
 
 template <class T>
@@ -208,6 +209,13 @@ void attr_value(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_t
   Handle a = own(H5Acreate2(obj, name.c_str(), file_type, s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
                  "cannot create attribute '" + name + "'");
   check(H5Awrite(a.get(), mem_type, &value), "cannot write attribute '" + name + "'");
+}
+
+void attr_doubles(hid_t obj, const std::string& name, const std::vector<double>& v) {
+  Handle s = simple_space({v.size()});
+  Handle a = own(H5Acreate2(obj, name.c_str(), H5T_IEEE_F64LE, s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                 "cannot create attribute '" + name + "'");
+  check(H5Awrite(a.get(), H5T_NATIVE_DOUBLE, v.data()), "cannot write attribute '" + name + "'");
 }
 
 void attr_ints(hid_t obj, const std::string& name, const std::vector<std::int32_t>& v) {
@@ -225,6 +233,7 @@ std::vector<std::string> decode_strings(hid_t ft, hssize_t n, const std::functio
   if (H5Tis_variable_str(ft) > 0) {
     Handle mt = own(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy");
     check(H5Tset_size(mt.get(), H5T_VARIABLE), "H5Tset_size");
+    check(H5Tset_cset(mt.get(), H5Tget_cset(ft)), "H5Tset_cset");
     std::vector<char*> ptrs(static_cast<std::size_t>(n), nullptr);
     check(read(mt.get(), ptrs.data()), "cannot read strings");
     for (char* p : ptrs) {
@@ -271,6 +280,52 @@ T read_attr_value(hid_t obj, const std::string& name, hid_t mem_type) {
   return v;
 }
 
+std::string shortest(double v) {
+  std::array<char, 64> buf{};
+  auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), r.ptr);
+}
+
+/// A scalar attribute written by attr_typed, as text again: booleans "true"/"false", integers in
+/// decimal, floats in their shortest round-trip form, strings as they are.
+std::string read_attr_text(hid_t obj, const std::string& name) {
+  Handle a = own(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose, "missing attribute '" + name + "'");
+  Handle ft = own(H5Aget_type(a.get()), H5Tclose, "H5Aget_type");
+  switch (H5Tget_class(ft.get())) {
+    case H5T_ENUM: {
+      std::int8_t x = 0;
+      check(H5Aread(a.get(), H5T_NATIVE_INT8, &x), "cannot read attribute '" + name + "'");
+      return x ? "true" : "false";
+    }
+    case H5T_INTEGER: {
+      std::int64_t x = 0;
+      check(H5Aread(a.get(), H5T_NATIVE_INT64, &x), "cannot read attribute '" + name + "'");
+      return std::to_string(x);
+    }
+    case H5T_FLOAT: {
+      double x = 0;
+      check(H5Aread(a.get(), H5T_NATIVE_DOUBLE, &x), "cannot read attribute '" + name + "'");
+      return shortest(x);
+    }
+    default:
+      return read_attr_string(obj, name);
+  }
+}
+
+bool attr_is_string(hid_t obj, const std::string& name) {
+  Handle a = own(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose, "missing attribute '" + name + "'");
+  Handle ft = own(H5Aget_type(a.get()), H5Tclose, "H5Aget_type");
+  return H5Tget_class(ft.get()) == H5T_STRING;
+}
+
+/// Would attr_typed store this text as a number or a boolean (unless told to keep it text)?
+bool looks_typed(const std::string& v) {
+  if (v == "true" || v == "false") return true;
+  double d = 0;
+  auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), d);
+  return !v.empty() && ec == std::errc() && p == v.data() + v.size();
+}
+
 /// Attribute names of `obj` in creation order (name order if creation order is not tracked).
 std::vector<std::string> attribute_names(hid_t obj) {
   std::vector<std::string> names;
@@ -289,21 +344,65 @@ std::vector<std::string> attribute_names(hid_t obj) {
 }
 
 void dataset_strings(hid_t loc, const std::string& name, const std::vector<std::string>& v) {
-  auto [t, buf] = pack_strings(v);
+  Handle t = string_type();
+  const auto p = string_pointers(v);
   Handle s = simple_space({v.size()});
   Handle dcpl = creation_plist(H5P_DATASET_CREATE);
   Handle d = own(H5Dcreate2(loc, name.c_str(), t.get(), s.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose,
                  "cannot create dataset " + name);
-  if (!v.empty()) check(H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "write " + name);
+  if (!v.empty()) check(H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data()), "write " + name);
 }
 
 void dataset_string(hid_t loc, const std::string& name, const std::string& v) {
-  Handle t = string_type(v.size());
+  Handle t = string_type();
   Handle s = scalar_space();
   Handle dcpl = creation_plist(H5P_DATASET_CREATE);
   Handle d = own(H5Dcreate2(loc, name.c_str(), t.get(), s.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose,
                  "cannot create dataset " + name);
-  check(H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.c_str()), "write " + name);
+  const char* p = v.c_str();
+  check(H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p), "write " + name);
+}
+
+/// The boolean type h5py reads as numpy bool: an enum of int8 {FALSE = 0, TRUE = 1}.
+Handle bool_type() {
+  Handle t = own(H5Tenum_create(H5T_NATIVE_INT8), H5Tclose, "H5Tenum_create");
+  const std::int8_t f = 0, tr = 1;
+  check(H5Tenum_insert(t.get(), "FALSE", &f), "H5Tenum_insert");
+  check(H5Tenum_insert(t.get(), "TRUE", &tr), "H5Tenum_insert");
+  return t;
+}
+
+/// Writes a value given as text by its kind: "true"/"false" as a boolean, an integer as int64, a
+/// number as float64 (the text is the shortest round-trip form, so nothing is lost), anything
+/// else, and every key in `as_text`, as a string.
+void attr_typed(hid_t obj, const std::string& name, const std::string& v, bool as_text) {
+  Handle s = scalar_space();
+  auto make = [&](hid_t type) {
+    return own(H5Acreate2(obj, name.c_str(), type, s.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+               "cannot create attribute '" + name + "'");
+  };
+  const char* b = v.data();
+  const char* e = b + v.size();
+  if (!as_text && (v == "true" || v == "false")) {
+    Handle t = bool_type();
+    Handle a = make(t.get());
+    const std::int8_t x = v == "true" ? 1 : 0;
+    check(H5Awrite(a.get(), t.get(), &x), "cannot write attribute '" + name + "'");
+    return;
+  }
+  std::int64_t i = 0;
+  if (auto [p, ec] = std::from_chars(b, e, i); !as_text && !v.empty() && ec == std::errc() && p == e) {
+    Handle a = make(H5T_STD_I64LE);
+    check(H5Awrite(a.get(), H5T_NATIVE_INT64, &i), "cannot write attribute '" + name + "'");
+    return;
+  }
+  double d = 0;
+  if (auto [p, ec] = std::from_chars(b, e, d); !as_text && !v.empty() && ec == std::errc() && p == e) {
+    Handle a = make(H5T_IEEE_F64LE);
+    check(H5Awrite(a.get(), H5T_NATIVE_DOUBLE, &d), "cannot write attribute '" + name + "'");
+    return;
+  }
+  attr_string(obj, name, v);
 }
 
 /// A fixed-size dataset, space allocated at creation (so writing it later in SWMR mode changes no metadata).
@@ -360,6 +459,7 @@ constexpr const char* kFrameTime = "/particles/all/position/time";
 constexpr const char* kSampleStep = "/observables/intruder/depth/step";
 constexpr const char* kSampleTime = "/observables/intruder/depth/time";
 constexpr const char* kCommitted = "/quicksand/committed";
+constexpr const char* kBoxEdges = "/particles/all/box/edges/value";
 constexpr std::size_t kSampleBuffer = 1024;
 
 /// Reserved attribute names of /parameters (scene keys must differ).
@@ -400,6 +500,7 @@ std::vector<SeriesSpec> series_layout(const RunMeta& m) {
                frame_chunk(n * 16),
                "m",
                Clock::frame});
+  v.push_back({kBoxEdges, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {2}, 1024, "m", Clock::frame});
   if (m.write_velocities) {
     v.push_back({"/particles/all/velocity/value",
                  H5T_IEEE_F64LE,
@@ -493,9 +594,7 @@ void create_layout(hid_t file, const RunMeta& m) {
     Handle box = make_group(all.get(), "box");
     attr_value<std::int32_t>(box.get(), "dimension", H5T_STD_I32LE, H5T_NATIVE_INT32, 2);
     attr_strings(box.get(), "boundary", {"none", "none"});
-    Handle edges = fixed_dataset(box.get(), "edges", H5T_IEEE_F64LE, {2}, "m");
-    const std::array<double, 2> e{m.box_width, m.box_height};
-    check(H5Dwrite(edges.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, e.data()), "write box/edges");
+    make_group(box.get(), "edges");  // an element: the top grows to hold the highest particle (box_top)
     fixed_dataset(all.get(), "id", H5T_STD_U32LE, {n});
     fixed_dataset(all.get(), "species", H5T_STD_I32LE, {n});
     fixed_dataset(all.get(), "radius", H5T_IEEE_F64LE, {n}, "m");
@@ -529,7 +628,7 @@ void create_layout(hid_t file, const RunMeta& m) {
   }
   {
     Handle p = make_group(file, "/parameters", true);
-    for (const auto& [k, v] : m.parameters) attr_string(p.get(), k, v);
+    for (const auto& [k, v] : m.parameters) attr_typed(p.get(), k, v, m.text_parameters.count(k) > 0);
     attr_string(p.get(), "code_version", m.code_version);
     attr_value<std::uint64_t>(p.get(), "seed", H5T_STD_U64LE, H5T_NATIVE_UINT64, m.seed);
     attr_value<std::uint32_t>(p.get(), "intruder_id", H5T_STD_U32LE, H5T_NATIVE_UINT32, m.intruder_id);
@@ -543,7 +642,8 @@ void create_layout(hid_t file, const RunMeta& m) {
   }
   {
     Handle q = make_group(file, "/quicksand");
-    attr_value<std::int32_t>(q.get(), "format_version", H5T_STD_I32LE, H5T_NATIVE_INT32, 1);
+    attr_value<std::int32_t>(q.get(), "format_version", H5T_STD_I32LE, H5T_NATIVE_INT32, 2);
+    attr_doubles(q.get(), "initial_box", {m.box_width, m.box_height});
     attr_string(q.get(), "description",
                 "committed = {frames, samples, contacts} at the last flush; rows beyond are incomplete");
     Handle c = fixed_dataset(q.get(), "committed", H5T_STD_I64LE, {3});
@@ -591,9 +691,9 @@ std::string missing_object(hid_t file) {
     const std::string name = read_attr_string(c.get(), "name");
     if (name != "quicksand") return "quicksand output (/h5md/creator name is '" + name + "')";
   }
-  for (const char* p : {kCommitted, "/particles/all/box/edges", "/particles/all/id", "/particles/all/species",
-                        "/particles/all/radius", "/parameters", "/parameters/scene_text", "/parameters/material_names",
-                        "/parameters/wall_names", kFrameStep, kFrameTime, kSampleStep, kSampleTime})
+  for (const char* p : {kCommitted, kBoxEdges, "/particles/all/id", "/particles/all/species", "/particles/all/radius",
+                        "/parameters", "/parameters/scene_text", "/parameters/material_names", "/parameters/wall_names",
+                        kFrameStep, kFrameTime, kSampleStep, kSampleTime})
     if (!exists(file, p)) return p;
   return "";
 }
@@ -604,7 +704,8 @@ RunMeta read_meta(hid_t file) {
   const auto& reserved = reserved_parameter_names();
   for (const auto& name : attribute_names(p.get())) {
     if (reserved.count(name)) continue;
-    m.parameters.emplace_back(name, read_attr_string(p.get(), name));
+    m.parameters.emplace_back(name, read_attr_text(p.get(), name));
+    if (attr_is_string(p.get(), name) && looks_typed(m.parameters.back().second)) m.text_parameters.insert(name);
   }
   m.code_version = read_attr_string(p.get(), "code_version");
   m.seed = read_attr_value<std::uint64_t>(p.get(), "seed", H5T_NATIVE_UINT64);
@@ -618,10 +719,12 @@ RunMeta read_meta(hid_t file) {
   m.material_names = read_dataset_strings(p.get(), "material_names");
   m.wall_names = read_dataset_strings(p.get(), "wall_names");
   {
-    Handle e = open_dataset(file, "/particles/all/box/edges");
+    Handle q = open_group(file, "/quicksand");
+    Handle a = own(H5Aopen(q.get(), "initial_box", H5P_DEFAULT), H5Aclose, "missing attribute /quicksand initial_box");
+    Handle sp = own(H5Aget_space(a.get()), H5Sclose, "H5Aget_space");
+    if (H5Sget_simple_extent_npoints(sp.get()) != 2) throw H5Failure("/quicksand initial_box is not [2]");
     std::array<double, 2> v{};
-    if (dataset_dims(e.get()) != std::vector<hsize_t>{2}) throw H5Failure("/particles/all/box/edges is not [2]");
-    check(H5Dread(e.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "read box/edges");
+    check(H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data()), "read /quicksand initial_box");
     m.box_width = v[0];
     m.box_height = v[1];
   }
@@ -708,116 +811,6 @@ H5mdCounts read_counts(hid_t file, const RunMeta& m, bool refresh) {
 // ---------------------------------------------------------------------------------------------
 // XDMF
 
-std::string fmt_double(double v) {
-  std::array<char, 64> buf{};
-  auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return std::string(buf.data(), r.ptr);
-}
-
-std::string xml_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        o += "&amp;";
-        break;
-      case '<':
-        o += "&lt;";
-        break;
-      case '>':
-        o += "&gt;";
-        break;
-      case '"':
-        o += "&quot;";
-        break;
-      default:
-        o += c;
-    }
-  }
-  return o;
-}
-
-/// The HDF5 file as the sidecar should name it: relative to the sidecar's folder.
-std::string h5_reference(const std::string& h5_path, const std::string& xdmf_path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::path h5 = fs::absolute(h5_path, ec).lexically_normal();
-  if (ec) return h5_path;
-  const fs::path dir = fs::absolute(xdmf_path, ec).lexically_normal().parent_path();
-  if (ec) return h5.string();
-  const fs::path rel = h5.lexically_proximate(dir);
-  return rel.empty() ? h5.string() : rel.string();
-}
-
-void write_xdmf_text(const std::string& h5_path, const std::string& xdmf_path, std::size_t n,
-                     const std::vector<double>& times, std::size_t rows_on_disk, bool velocities) {
-  const std::string h5 = xml_escape(h5_reference(h5_path, xdmf_path));
-  const std::string N = std::to_string(n), F = std::to_string(std::max(rows_on_disk, times.size()));
-  std::string x;
-  x.reserve(512 + times.size() * (velocities ? 2200 : 1200));
-  x += "<?xml version=\"1.0\" ?>\n";
-  x += "<!-- quicksand particles: open with ParaView's \"XDMF Reader\" (not Xdmf3ReaderS). -->\n";
-  x += "<Xdmf Version=\"2.0\">\n <Domain>\n";
-  x += "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  auto slab = [&](std::size_t k, const std::string& dset, bool vec) {
-    std::string s;
-    if (vec) {
-      s += "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"" + N + " 2\" Type=\"HyperSlab\">\n";
-      s += "      <DataItem Dimensions=\"3 3\" Format=\"XML\">" + std::to_string(k) + " 0 0 1 1 1 1 " + N +
-           " 2</DataItem>\n";
-      s += "      <DataItem Dimensions=\"" + F + " " + N + " 2\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" +
-           h5 + ":" + dset + "</DataItem>\n";
-    } else {
-      s += "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"" + N + "\" Type=\"HyperSlab\">\n";
-      s += "      <DataItem Dimensions=\"3 2\" Format=\"XML\">" + std::to_string(k) + " 0 1 1 1 " + N + "</DataItem>\n";
-      s += "      <DataItem Dimensions=\"" + F + " " + N + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" +
-           h5 + ":" + dset + "</DataItem>\n";
-    }
-    s += "     </DataItem>\n";
-    return s;
-  };
-  for (std::size_t k = 0; k < times.size(); ++k) {
-    x += "   <Grid Name=\"frame" + std::to_string(k) + "\" GridType=\"Uniform\">\n";
-    x += "    <Time Value=\"" + fmt_double(times[k]) + "\"/>\n";
-    x += "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + N + "\" NodesPerElement=\"1\"/>\n";
-    x += "    <Geometry GeometryType=\"XY\">\n" + slab(k, "/particles/all/position/value", true) + "    </Geometry>\n";
-    if (velocities) {
-      x += "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n" +
-           slab(k, "/particles/all/velocity/value", true) + "    </Attribute>\n";
-      x += "    <Attribute Name=\"angular_velocity\" AttributeType=\"Scalar\" Center=\"Node\">\n" +
-           slab(k, "/particles/all/angular_velocity/value", false) + "    </Attribute>\n";
-    }
-    x += "    <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n     <DataItem Dimensions=\"" + N +
-         "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5 + ":/particles/all/radius</DataItem>\n" +
-         "    </Attribute>\n";
-    x += "    <Attribute Name=\"species\" AttributeType=\"Scalar\" Center=\"Node\">\n     <DataItem Dimensions=\"" + N +
-         "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" + h5 + ":/particles/all/species</DataItem>\n" +
-         "    </Attribute>\n";
-    x += "    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n     <DataItem Dimensions=\"" + N +
-         "\" NumberType=\"UInt\" Precision=\"4\" Format=\"HDF\">" + h5 + ":/particles/all/id</DataItem>\n" +
-         "    </Attribute>\n";
-    x += "   </Grid>\n";
-  }
-  x += "  </Grid>\n </Domain>\n</Xdmf>\n";
-
-  const std::string tmp = xdmf_path + ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << x;
-    out.close();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(xdmf_path + ": cannot write the XDMF sidecar (" + tmp + ")");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, xdmf_path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(xdmf_path + ": cannot rename the XDMF sidecar into place: " + ec.message());
-  }
-}
-
 std::string xdmf_path_for(const std::string& h5_path) {
   const std::string ext = ".h5";
   if (h5_path.size() > ext.size() && h5_path.compare(h5_path.size() - ext.size(), ext.size(), ext) == 0)
@@ -865,6 +858,12 @@ struct Series {
 
 }  // namespace
 
+double box_top(double previous, const Frame& f) {
+  double top = previous;
+  for (std::size_t i = 0; i < f.y.size() && i < f.radius.size(); ++i) top = std::max(top, f.y[i] + f.radius[i]);
+  return top;
+}
+
 // =============================================================================================
 // H5mdWriter
 
@@ -873,8 +872,8 @@ struct H5mdWriter::Impl {
   RunMeta meta;
   Handle file;
   std::vector<Series> series;  // series_layout(meta) order
-  Series *f_step = nullptr, *f_time = nullptr, *pos = nullptr, *vel = nullptr, *angvel = nullptr, *coord = nullptr,
-         *c_offset = nullptr, *c_count = nullptr;
+  Series *f_step = nullptr, *f_time = nullptr, *box = nullptr, *pos = nullptr, *vel = nullptr, *angvel = nullptr,
+         *coord = nullptr, *c_offset = nullptr, *c_count = nullptr;
   std::vector<Series*> walls;
   Series *s_step = nullptr, *s_time = nullptr, *s_depth = nullptr, *s_vel = nullptr, *s_acc = nullptr,
          *s_force = nullptr, *s_contacts = nullptr;
@@ -882,6 +881,7 @@ struct H5mdWriter::Impl {
   Handle id, species, radius, committed;
   std::vector<std::uint32_t> ids;  // of the first frame
   std::vector<double> times;       // of every frame (for the XDMF sidecar)
+  double top = 0;                  // box top so far (m): box_top over the frames written
   std::int64_t frames = 0, contacts = 0, samples_written = 0;
   std::vector<KinematicsSample> pending;  // samples not written yet
   bool closed = false;
@@ -904,6 +904,7 @@ struct H5mdWriter::Impl {
     };
     f_step = find(kFrameStep);
     f_time = find(kFrameTime);
+    box = find(kBoxEdges);
     pos = find("/particles/all/position/value");
     vel = find("/particles/all/velocity/value");
     angvel = find("/particles/all/angular_velocity/value");
@@ -968,8 +969,8 @@ struct H5mdWriter::Impl {
     check(H5Dwrite(committed.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.data()), "write committed");
     check(H5Dflush(committed.get()), "flush committed");
     check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "H5Fflush");
-    write_xdmf_text(path, xdmf_path_for(path), meta.n_particles, times, static_cast<std::size_t>(frames),
-                    meta.write_velocities);
+    write_xdmf_files(path, xdmf_path_for(path), meta.n_particles, times, static_cast<std::size_t>(frames),
+                     meta.write_velocities);
   }
 
   /// Drops every handle without flushing.
@@ -1111,8 +1112,11 @@ H5mdWriter H5mdWriter::reopen(const std::string& path, const Counts& keep) {
     check(H5Fstart_swmr_write(f), "H5Fstart_swmr_write");
     impl->open_all(keep);
     impl->times = read_rows<double>(impl->f_time->d.get(), H5T_NATIVE_DOUBLE, 0, static_cast<hsize_t>(keep.frames));
-    if (keep.frames > 0)
+    if (keep.frames > 0) {
       impl->ids = read_rows<std::uint32_t>(impl->id.get(), H5T_NATIVE_UINT32, 0, impl->meta.n_particles);
+      impl->top =
+          read_rows<double>(impl->box->d.get(), H5T_NATIVE_DOUBLE, static_cast<hsize_t>(keep.frames - 1), 1).at(1);
+    }
     impl->flush();
   } catch (const H5Failure& e) {
     throw IoError(path + ": HDF5: " + e.what());
@@ -1120,7 +1124,8 @@ H5mdWriter H5mdWriter::reopen(const std::string& path, const Counts& keep) {
   return H5mdWriter(std::move(impl));
 }
 
-void H5mdWriter::write_result(const std::string& path, const std::vector<std::pair<std::string, std::string>>& attrs) {
+void H5mdWriter::write_result(const std::string& path, const std::vector<std::pair<std::string, std::string>>& attrs,
+                              const std::set<std::string>& text_keys) {
   QuietErrors q;
   Handle fapl = latest_fapl();
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get());
@@ -1132,7 +1137,7 @@ void H5mdWriter::write_result(const std::string& path, const std::vector<std::pa
     for (const auto& [k, v] : attrs) {
       if (k.empty()) throw ParameterError(path + ": empty result key");
       if (H5Aexists(g.get(), k.c_str()) > 0) check(H5Adelete(g.get(), k.c_str()), "replace result '" + k + "'");
-      attr_string(g.get(), k, v);
+      attr_typed(g.get(), k, v, text_keys.count(k) > 0);
     }
     g.close("close /result");
     file.close("close the file");
@@ -1179,6 +1184,9 @@ void H5mdWriter::write_frame(const Frame& fr) {
       buf[2 * i + 1] = fr.y[i];
     }
     m.pos->append(buf.data(), 1);
+    m.top = box_top(m.frames == 0 ? m.meta.box_height : m.top, fr);
+    const std::array<double, 2> edges{m.meta.box_width, m.top};
+    m.box->append(edges.data(), 1);
     if (m.meta.write_velocities) {
       for (std::size_t i = 0; i < n; ++i) {
         buf[2 * i] = fr.vx[i];
@@ -1336,6 +1344,17 @@ std::vector<double> H5mdReader::frame_times() const {
   });
 }
 
+std::vector<double> H5mdReader::box_tops() const {
+  const auto c = counts();
+  return impl_->guard([&] {
+    Handle d = impl_->dataset(kBoxEdges);
+    const auto e = read_rows<double>(d.get(), H5T_NATIVE_DOUBLE, 0, static_cast<hsize_t>(c.frames));
+    std::vector<double> top(static_cast<std::size_t>(c.frames));
+    for (std::size_t k = 0; k < top.size(); ++k) top[k] = e[2 * k + 1];
+    return top;
+  });
+}
+
 Frame H5mdReader::frame(std::int64_t k) const {
   const Impl& m = *impl_;
   const auto c = counts();
@@ -1424,7 +1443,7 @@ std::vector<std::pair<std::string, std::string>> H5mdReader::result() const {
     std::vector<std::pair<std::string, std::string>> out;
     if (!exists(m.file.get(), "/result")) return out;
     Handle g = open_group(m.file.get(), "/result");
-    for (const auto& name : attribute_names(g.get())) out.emplace_back(name, read_attr_string(g.get(), name));
+    for (const auto& name : attribute_names(g.get())) out.emplace_back(name, read_attr_text(g.get(), name));
     return out;
   });
 }
@@ -1442,7 +1461,7 @@ void write_xdmf(const std::string& h5_path, const std::string& xdmf_path) {
     return static_cast<std::size_t>(dataset_dims(d.get()).at(0));
   });
   QuietErrors q;
-  write_xdmf_text(h5_path, xdmf_path, m.n_particles, times, rows, m.write_velocities);
+  write_xdmf_files(h5_path, xdmf_path, m.n_particles, times, rows, m.write_velocities);
 }
 
 }  // namespace qs

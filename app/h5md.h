@@ -1,6 +1,7 @@
 #pragma once
 // HDF5 output of a run in the H5MD 1.1 layout (https://www.nongnu.org/h5md/h5md.html), its reader,
-// and the XDMF sidecar that lets ParaView ("XDMF Reader", the XDMF2 one) open the particles.
+// and the XDMF sidecar (app/xdmf.h) that lets ParaView open the particles. docs/h5md.md describes
+// the layout for users.
 //
 // Design note: the simulator (sim/) knows nothing about files; it hands Frames and
 // KinematicsSamples to the writer. The whole layout is created up front, then the file is
@@ -20,7 +21,9 @@
 //     creator                   +name = "quicksand", +version = code_version
 //     modules/units             +version int32[2] = {1,0}, +system = "SI"
 //   /particles/all
-//     box                       +dimension = 2, +boundary = ["none","none"]; edges float64[2] (m)
+//     box                       +dimension = 2, +boundary = ["none","none"] (walls, not periodic)
+//       edges                   element, value float64[F][2] = {W, top_k} (m): the container,
+//                               top_k = box_top(top_{k-1}, frame k) >= every particle top so far
 //     position                  element, value float64[F][N][2]  (m)
 //     velocity                  element, value float64[F][N][2]  (m s-1)    (if write_velocities)
 //     angular_velocity          element, value float64[F][N]     (rad s-1)  (if write_velocities)
@@ -39,21 +42,24 @@
 //     wall                      uint8[C]      1 if j is a wall index
 //     fn, ft, delta             float64[C]    normal force, tangential force along perp(n) (N), overlap (m)
 //                               frame t is rows [offset[t], offset[t] + count[t])
-//   /parameters                 +<scene key> = "value" (string, one per resolved key, in order)
+//   /parameters                 +<scene key> = value, one per resolved key, in order: float64 or
+//                               int64 for numbers, an h5py-style bool enum for true/false, a string
+//                               otherwise (and for RunMeta::text_parameters)
 //                               +code_version, +seed uint64, +intruder_id uint32, +z_surface (m),
 //                               +dt (s), +write_contacts uint8, +write_velocities uint8
 //                               scene_text (string dataset, scene file verbatim),
 //                               material_names, wall_names (string datasets [M], [W])
-//   /quicksand                  +format_version int32 = 1
+//   /quicksand                  +format_version int32 = 2, +initial_box float64[2] = RunMeta {W, H}
 //     committed                 int64[3] = {frames, samples, contacts} at the last flush()
-//   /result                     (after the run, write_result) +<key> = "value"
+//   /result                     (after the run, write_result) +<key> = value, typed as /parameters
 //
-// Strings are fixed-length, NUL-terminated, UTF-8. Chunked, extendible (H5S_UNLIMITED along the
+// Strings are variable-length UTF-8 (H5MD's rule; h5py reads them as str). Chunked, extendible (H5S_UNLIMITED along the
 // first axis), uncompressed. Errors: ParameterError (sim/core.h) for refused input and for files
 // that are not readable quicksand output, naming the file; std::runtime_error for HDF5 I/O failures.
 
 #include <cstdint>
 #include <memory>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -65,6 +71,9 @@ namespace qs {
 /// Everything about a run that does not change over time.
 struct RunMeta {
   std::vector<std::pair<std::string, std::string>> parameters;  // every resolved scene key -> value
+  /// Keys of `parameters` stored as strings even where the value reads as a number or boolean
+  /// (text keys such as `name`); every other value is stored as a number or boolean if it is one.
+  std::set<std::string> text_parameters;
   /// The value of scene key `key` in `parameters` ("" if absent).
   std::string parameter(const std::string& key) const {
     for (const auto& [k, v] : parameters)
@@ -106,9 +115,12 @@ class H5mdWriter {
   /// where frame keep.frames starts) and continues appending in SWMR mode.
   static H5mdWriter reopen(const std::string& path, const Counts& keep);
 
-  /// After close(): stores one string attribute per pair in /result (created, or reused; an
-  /// existing attribute of the same name is replaced).
-  static void write_result(const std::string& path, const std::vector<std::pair<std::string, std::string>>& attrs);
+  /// After close(): stores one attribute per pair in /result (created, or reused; an existing
+  /// attribute of the same name is replaced), a number or boolean where the text is one (give
+  /// numbers in their shortest round-trip form to keep full precision), a string otherwise and for
+  /// the keys in `text_keys`.
+  static void write_result(const std::string& path, const std::vector<std::pair<std::string, std::string>>& attrs,
+                           const std::set<std::string>& text_keys = {});
 
   H5mdWriter(H5mdWriter&&) noexcept;
   H5mdWriter& operator=(H5mdWriter&&) noexcept;
@@ -141,6 +153,11 @@ class H5mdWriter {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The box top after frame `f` (m): the larger of `previous` and the highest particle top y + r
+/// in f. The box of frame k is [0, W] x [0, top_k] with top_k = box_top(top_{k-1}, frame k),
+/// top_{-1} = RunMeta::box_height, so it holds every particle up to that frame and never shrinks.
+double box_top(double previous, const Frame& f);
+
 /// Read-only access to a file written by H5mdWriter, also while it is being written (SWMR) or
 /// after the writer was killed; sees what was flushed.
 class H5mdReader {
@@ -163,8 +180,10 @@ class H5mdReader {
   /// Step and time of every frame.
   std::vector<std::int64_t> frame_steps() const;
   std::vector<double> frame_times() const;
+  /// The box top (m) of every frame: /particles/all/box/edges/value[k][1].
+  std::vector<double> box_tops() const;
   std::vector<KinematicsSample> samples() const;
-  /// The /result attributes in the order written (empty if none).
+  /// The /result attributes in the order written (empty if none), numbers as shortest round-trip text.
   std::vector<std::pair<std::string, std::string>> result() const;
   const std::string& path() const;
 
@@ -174,10 +193,8 @@ class H5mdReader {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Writes the XDMF 2 sidecar for `h5_path` to `xdmf_path` (atomically: temp file, then rename):
-/// a temporal collection of one Polyvertex grid per flushed frame, geometry "XY" and the attributes
-/// velocity, angular_velocity (hyperslabs of the frame), radius, species and id. The HDF5 file is
-/// referenced relative to the sidecar's folder. Open it in ParaView with "XDMF Reader".
+/// Writes the XDMF sidecar of `h5_path` (app/xdmf.h) to `xdmf_path` and `xdmf_path`.h5 for the
+/// flushed frames.
 void write_xdmf(const std::string& h5_path, const std::string& xdmf_path);
 
 }  // namespace qs

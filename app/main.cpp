@@ -64,8 +64,13 @@ int main(int argc, char** argv) {
   qs::FileOptions exp;
   auto* export_cmd = app.add_subcommand("export", "export a result file for other tools");
   export_cmd->add_option("file", exp.file, "run.h5")->required();
-  export_cmd->add_option("--format", exp.format, "lammps-dump (particles + contacts as a local dump, for OVITO)")
+  export_cmd
+      ->add_option("--format", exp.format,
+                   "lammps-dump (<prefix>.dump + .contacts.dump, for OVITO and LAMMPS read_dump) | lammps-data "
+                   "(<prefix>.data, one frame, for LAMMPS read_data) | mdanalysis (<prefix>.h5md: H5MD, 3D with z = 0, "
+                   "nm, ps)")
       ->capture_default_str();
+  export_cmd->add_option("--frame", exp.frame, "lammps-data: the frame to write (-1: the last)")->capture_default_str();
   export_cmd->add_option("-o,--output", exp.out, "output prefix (default: the file name without .h5)");
 
   qs::BenchOptions bench;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "app/h5md.h"
 #include "render/frame_renderer.h"
 #include "render/gl_context.h"
 #include "render/png.h"
@@ -16,7 +17,8 @@ RenderSink::RenderSink(const RenderOptions& opt, const std::string& gl_backend, 
     : outdir_(outdir),
       capacity_(std::max<std::size_t>(1, capacity)),
       next_index_(first_index),
-      origin_y_(std::move(origin_y)) {
+      origin_y_(std::move(origin_y)),
+      box_top_(box_height) {
   check_render_options(opt);
   thread_ = std::thread(&RenderSink::loop, this, opt, gl_backend, box_width, box_height);
   // wait until the context exists (or failed), so a missing backend is reported before the run
@@ -96,6 +98,8 @@ void RenderSink::loop(RenderOptions opt, std::string backend, double w, double h
           if (f.id[k] < origin_y_.size()) origin_y_[f.id[k]] = f.y[k];
         fr->set_origin_heights(origin_y_);
       }
+      box_top_ = box_top(box_top_, f);
+      fr->set_box_height(box_top_);
       const Image img = fr->render(f);
       if (rendered_ == 0) std::filesystem::create_directories(outdir_);  // with the first picture
       char name[32];

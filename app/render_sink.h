@@ -47,6 +47,7 @@ class RenderSink final : public RunSink {
   std::int64_t next_index_, rendered_ = 0, waits_ = 0;
   std::vector<double> origin_y_;  // release heights by id (color_by = layer); empty: from the first frame
   double seconds_ = 0;
+  double box_top_;  // the box top so far (m), as the run file records it (box_top, app/h5md.h)
 };
 
 /// Forwards everything to two sinks (the HDF5 writer and the renderer).

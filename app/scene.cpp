@@ -22,6 +22,14 @@ std::string num(double v) {
   return os.str();
 }
 
+/// A key's value as text: the shortest form that reads back as the same double (full precision
+/// in /parameters and in the scene.toml of --resume).
+std::string exact(double v) {
+  char b[32];
+  auto r = std::to_chars(b, b + sizeof b, v);
+  return std::string(b, r.ptr);
+}
+
 [[noreturn]] void bad(const std::string& where, const std::string& what) {
   throw ParameterError(where.empty() ? what : where + ": " + what);
 }
@@ -84,7 +92,7 @@ std::vector<SceneKey> build_keys() {
   std::vector<SceneKey> k;
   auto real = [&](const std::string& key, double Scene::*f, const std::string& help) {
     k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.*f = as_real(key, v); },
-                 [f](const Scene& s) { return num(s.*f); }});
+                 [f](const Scene& s) { return exact(s.*f); }});
   };
   auto boolean = [&](const std::string& key, bool Scene::*f, const std::string& help) {
     k.push_back({key, SceneKey::boolean, help, [f, key](Scene& s, const KeyValue& v) { s.*f = as_bool(key, v); },
@@ -111,7 +119,7 @@ std::vector<SceneKey> build_keys() {
     auto field = [&](const char* name, double Material::*f, const std::string& help) {
       const std::string key = prefix + "." + name;
       k.push_back({key, SceneKey::real, help, [m, f, key](Scene& s, const KeyValue& v) { (s.*m).*f = as_real(key, v); },
-                   [m, f](const Scene& s) { return num((s.*m).*f); }});
+                   [m, f](const Scene& s) { return exact((s.*m).*f); }});
     };
     field("E", &Material::E, "Young's modulus, Pa (> 0)");
     field("nu", &Material::nu, "Poisson ratio (-1 < nu < 0.5)");
@@ -217,7 +225,7 @@ std::vector<SceneKey> build_keys() {
   boolean("render.mp4", &Scene::render_mp4, "make OUTDIR/run.mp4 with ffmpeg at the end, when ffmpeg is installed");
   auto rc = [&](const std::string& key, double RegimeCriteria::*f, const std::string& help) {
     k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.regime.*f = as_real(key, v); },
-                 [f](const Scene& s) { return num(s.regime.*f); }});
+                 [f](const Scene& s) { return exact(s.regime.*f); }});
   };
   rc("regime.plateau_tolerance", &RegimeCriteria::plateau_tolerance, "relative velocity band of a plateau (0, 1)");
   rc("regime.plateau_fraction", &RegimeCriteria::plateau_fraction,
@@ -446,8 +454,8 @@ void validate_scene(const Scene& s, const std::string& source) {
 std::vector<std::pair<std::string, std::string>> scene_parameters(const Scene& s) {
   std::vector<std::pair<std::string, std::string>> out;
   for (const SceneKey& k : scene_keys()) out.emplace_back(k.key, k.get(s));
-  out.emplace_back("resolved.bed_density", num(s.bed_density()));
-  out.emplace_back("resolved.intruder_diameter", num(s.intruder_d()));
+  out.emplace_back("resolved.bed_density", exact(s.bed_density()));
+  out.emplace_back("resolved.intruder_diameter", exact(s.intruder_d()));
   return out;
 }
 

@@ -211,6 +211,12 @@ FrameRenderer::~FrameRenderer() {
   for (unsigned p : {prog_disc_, prog_seg_, prog_text_}) gl.glDeleteProgram(p);
 }
 
+void FrameRenderer::set_box_height(double h) {
+  if (!(h > 0) || !std::isfinite(h))
+    throw ParameterError("frame renderer: box_height = " + format_number(h) + " is not allowed; allowed: > 0");
+  box_h_ = h;
+}
+
 void FrameRenderer::setup_view(const Frame& f) {
   if (opt_.camera == "bed") {
     const double tw = wall_px_;

@@ -103,6 +103,9 @@ class FrameRenderer {
   /// For color_by = "layer": every particle's height at release (frame 0), by id, m. Particles
   /// are striped by the horizontal layer of the bed they started in, 4 mean diameters thick.
   void set_origin_heights(std::vector<double> y_by_id) { origin_y_ = std::move(y_by_id); }
+  /// The box height (m) the bed camera frames from the next render on: the run file's box top of
+  /// the frame (app/h5md.h box_top), so every particle of the frame is in the picture. > 0.
+  void set_box_height(double h);
 
  private:
   struct Layer {

@@ -25,3 +25,34 @@ endif()
 # A sweep through a real SLURM on localhost (tests/slurm; skipped when slurm-wlm is not installed)
 add_test(NAME SlurmSweep.FourCasesEqualTheLocalSweep COMMAND ${CMAKE_SOURCE_DIR}/tests/slurm/test_slurm_sweep.sh $<TARGET_FILE:quicksand>)
 set_tests_properties(SlurmSweep.FourCasesEqualTheLocalSweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+
+# Interoperability with the real clients (docs/interop.md, "Clients"): one short run of
+# tests/interop/splash.toml (grains splash above the bed), then one test per client on its files.
+# A client test fails when the client is installed and the file is wrong, and is skipped (exit 77)
+# with a message only when the client is absent (`./setup.sh --clients` installs them all).
+if(QS_WITH_GL)
+  find_program(QS_DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)  # Debian's: h5py, MDAnalysis
+  if(NOT QS_DEBIAN_PYTHON)
+    set(QS_DEBIAN_PYTHON python3)
+  endif()
+  set(QS_INTEROP ${CMAKE_BINARY_DIR}/interop)
+  add_test(NAME Interop.Run
+           COMMAND sh -c "rm -rf '${QS_INTEROP}/run' && '$<TARGET_FILE:quicksand>' run '${CMAKE_SOURCE_DIR}/tests/interop/splash.toml' -q -o '${QS_INTEROP}/run' --set settle.cache='${QS_INTEROP}/beds'")
+  set_tests_properties(Interop.Run PROPERTIES FIXTURES_SETUP interop_run TIMEOUT 300)
+  foreach(client box paraview mdanalysis lammps ffmpeg)
+    set(name ${client})
+    if(client STREQUAL "box")
+      set(name Box)
+    elseif(client STREQUAL "paraview")
+      set(name ParaView)
+    elseif(client STREQUAL "mdanalysis")
+      set(name MDAnalysis)
+    elseif(client STREQUAL "lammps")
+      set(name LAMMPS)
+    endif()
+    add_test(NAME Interop.${name}
+             COMMAND ${QS_DEBIAN_PYTHON} ${CMAKE_SOURCE_DIR}/tests/interop/interop.py ${client} ${QS_INTEROP}/run
+                     $<TARGET_FILE:quicksand> ${QS_INTEROP}/work-${client})
+    set_tests_properties(Interop.${name} PROPERTIES FIXTURES_REQUIRED interop_run SKIP_RETURN_CODE 77 TIMEOUT 300)
+  endforeach()
+endif()

@@ -7,6 +7,7 @@ usage: check_h5md.py FILE.h5 EXPECTED.json       layout + values
 Exit code 0 if everything holds; otherwise prints what failed and exits 1.
 """
 import json
+import os
 import sys
 import xml.etree.ElementTree as ET
 
@@ -22,7 +23,18 @@ def expect(cond, what):
 
 
 def s(v):
+    """A string attribute: H5MD wants variable-length UTF-8, which h5py gives back as str."""
+    expect(isinstance(v, str), f"string {v!r} is variable-length UTF-8 (h5py str), not {type(v).__name__}")
     return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def ds_strings(d):
+    """A string dataset: variable-length UTF-8 (h5py reads those as bytes unless asked with asstr())."""
+    info = h5py.check_string_dtype(d.dtype)
+    expect(info is not None and info.encoding == "utf-8" and info.length is None,
+           f"{d.name} is variable-length UTF-8 ({info})")
+    v = d.asstr()[()]
+    return v if isinstance(v, str) else list(v)
 
 
 def check_file(path, exp):
@@ -35,7 +47,15 @@ def check_file(path, exp):
         box = f["particles/all/box"]
         expect(int(box.attrs["dimension"]) == 2, "box dimension 2")
         expect([s(b) for b in box.attrs["boundary"]] == ["none", "none"], "box boundary none none")
-        expect(list(box["edges"][()]) == exp["edges"], "box edges")
+        edges = box["edges/value"][()]
+        expect(edges.shape == (nf, 2), f"box edges element [F][2], not {edges.shape}")
+        expect(box["edges/step"].id == f["particles/all/position/step"].id, "box edges/step linked to position")
+        pos = f["particles/all/position/value"][()]
+        rad = f["particles/all/radius"][()]
+        for k in range(nf):
+            top = (pos[k, :, 1] + rad).max()
+            expect(edges[k, 0] == exp["edges"][0] and edges[k, 1] >= top, f"frame {k}: box holds every particle")
+            expect(k == 0 or edges[k, 1] >= edges[k - 1, 1], f"frame {k}: box top never shrinks")
         p = f["particles/all"]
         for el, shape in (("position", (nf, n, 2)), ("velocity", (nf, n, 2)), ("angular_velocity", (nf, n))):
             for d in ("step", "time", "value"):
@@ -76,10 +96,14 @@ def check_file(path, exp):
         expect(list(f["quicksand/committed"][()]) == [nf, ns, nc], "committed counts")
         par = f["parameters"]
         for k, v in exp["parameters"].items():
-            expect(k in par.attrs and s(par.attrs[k]) == v, f"parameter {k}")
+            got = par.attrs.get(k)
+            if isinstance(v, str):
+                expect(got is not None and s(got) == v, f"parameter {k} = {got!r}, expected {v!r}")
+            else:  # numbers are numbers, at full precision
+                expect(got is not None and not isinstance(got, (str, bytes)) and got == v, f"parameter {k} = {got!r}, expected {v!r}")
         expect(int(par.attrs["seed"]) == exp["seed"], "seed")
-        expect(s(par["scene_text"][()]) == exp["scene_text"], "scene_text")
-        expect([s(m) for m in par["material_names"][()]] == exp["materials"], "material names")
+        expect(ds_strings(par["scene_text"]) == exp["scene_text"], "scene_text")
+        expect(ds_strings(par["material_names"]) == exp["materials"], "material names")
 
 
 def check_xdmf(xdmf, h5):
@@ -96,18 +120,19 @@ def check_xdmf(xdmf, h5):
             topo = g.find("Topology")
             expect(topo.get("TopologyType") == "Polyvertex", "Polyvertex")
             expect(int(topo.get("NumberOfElements")) == pos.shape[1], "N nodes")
+            expect(not any(e.get("ItemType") == "HyperSlab" for e in g.iter("DataItem")), "no HyperSlab items")
             geo = g.find("Geometry")
             expect(geo.get("GeometryType") == "XY", "XY geometry")
-            slab, data = geo.find("DataItem").findall("DataItem")
-            start = [int(v) for v in slab.text.split()][:3]
-            expect(start == [k, 0, 0], f"grid {k} hyperslab start {start}")
-            name, path = data.text.strip().rsplit(":", 1)
-            expect(path in f, f"{path} in file")
-            expect([int(d) for d in data.get("Dimensions").split()] == list(f[path].shape), "HDF dimensions")
-            for a in g.findall("Attribute"):
-                item = a.find("DataItem")
-                ref = item.findall("DataItem")[-1] if item.get("ItemType") == "HyperSlab" else item
-                expect(ref.text.strip().rsplit(":", 1)[1] in f, f"attribute {a.get('Name')} dataset exists")
+            for item in g.iter("DataItem"):
+                fname, path = item.text.strip().rsplit(":", 1)
+                with h5py.File(os.path.join(os.path.dirname(xdmf), fname), "r") as d:
+                    expect(path in d, f"{fname}:{path} exists")
+                    if path not in d:
+                        continue
+                    dims = [int(v) for v in item.get("Dimensions").split()]
+                    expect(list(d[path].shape) == dims, f"{fname}:{path} has the declared dimensions {dims}")
+                    if path == f"/position/{k}":  # the frame's positions, through the virtual dataset
+                        expect((d[path][()] == pos[k]).all(), f"grid {k} positions are frame {k}'s")
 
 
 def main():

@@ -33,7 +33,7 @@ namespace {
 RunMeta make_meta(std::size_t n, bool contacts = true, bool velocities = true) {
   RunMeta m;
   m.parameters = {{"bed.count", std::to_string(n - 1)},
-                  {"bed.material.E", "3.37e9"},
+                  {"bed.material.E", "3.37e+09"},  // stored as float64; read back in shortest form
                   {"contact.law", "hertz"},
                   {"time.dt_fraction", "0.2"}};
   m.scene_text = "# test scene\n[bed]\ncount = 4\n";
@@ -226,11 +226,26 @@ struct RawFile {
   std::string str_attr(const std::string& obj, const std::string& name) const {
     const hid_t a = H5Aopen_by_name(id, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
     const hid_t t = H5Aget_type(a);
-    std::vector<char> buf(H5Tget_size(t) + 1, '\0');
-    H5Aread(a, t, buf.data());
+    // H5MD strings: variable-length UTF-8
+    EXPECT_EQ(H5Tis_variable_str(t), 1) << obj << " " << name;
+    EXPECT_EQ(H5Tget_cset(t), H5T_CSET_UTF8) << obj << " " << name;
+    char* p = nullptr;
+    H5Aread(a, t, &p);
+    std::string v = p ? p : "";
+    H5free_memory(p);
     H5Tclose(t);
     H5Aclose(a);
-    return std::string(buf.data());
+    return v;
+  }
+  double double_attr(const std::string& obj, const std::string& name) const {
+    const hid_t a = H5Aopen_by_name(id, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t t = H5Aget_type(a);
+    EXPECT_EQ(H5Tget_class(t), H5T_FLOAT) << obj << " " << name;
+    double v = 0;
+    H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+    H5Tclose(t);
+    H5Aclose(a);
+    return v;
   }
   std::vector<double> doubles(const std::string& p) const {
     const hid_t d = H5Dopen2(id, p.c_str(), H5P_DEFAULT);
@@ -293,8 +308,19 @@ TEST_F(H5mdRoundTrip, ThreeFramesFiftySamplesReadBackExactly) {
   EXPECT_EQ(f.dims("/contacts/fn"), (std::vector<hsize_t>{static_cast<hsize_t>(contacts_of(3))}));
   EXPECT_EQ(f.str_attr("/particles/all/position/value", "unit"), "m");
   EXPECT_EQ(f.str_attr("/observables/intruder/force/value", "unit"), "N");
-  EXPECT_EQ(f.str_attr("/parameters", "bed.material.E"), "3.37e9");
-  EXPECT_EQ(f.doubles("/particles/all/box/edges"), (std::vector<double>{0.1, 0.25}));
+  EXPECT_EQ(f.double_attr("/parameters", "bed.material.E"), 3.37e9);
+  EXPECT_EQ(f.str_attr("/parameters", "contact.law"), "hertz");
+  // The box is an element: {W, top} per frame, top = the highest particle top so far (or the initial height)
+  std::vector<double> edges;
+  double top = 0.25;
+  for (std::int64_t k = 0; k < 3; ++k) {
+    const Frame fr = make_frame(k, n);
+    for (std::size_t i = 0; i < n; ++i) top = std::max(top, fr.y[i] + fr.radius[i]);
+    edges.insert(edges.end(), {0.1, top});
+  }
+  EXPECT_EQ(f.doubles("/particles/all/box/edges/value"), edges);
+  EXPECT_TRUE(f.exists("/particles/all/box/edges/step"));
+  EXPECT_EQ(r.box_tops(), (std::vector<double>{edges[1], edges[3], edges[5]}));
   // Coordination = 2 * particle-particle contacts / N: frame k has k % 3 + 1 of them.
   EXPECT_EQ(f.doubles("/observables/coordination_number/value"), (std::vector<double>{2.0 / 5, 4.0 / 5, 6.0 / 5}));
 }
@@ -403,7 +429,8 @@ TEST_F(H5mdPython, LayoutAndValuesCheckedWithH5py) {
   j += "], \"coordination\": [0.4, 0.8, 1.2], \"parameters\": {";
   const auto params = make_meta(n).parameters;
   for (std::size_t i = 0; i < params.size(); ++i)
-    j += (i ? ", \"" : "\"") + params[i].first + "\": \"" + params[i].second + "\"";
+    j += (i ? ", \"" : "\"") + params[i].first + "\": " +
+         (params[i].first == "contact.law" ? "\"" + params[i].second + "\"" : params[i].second);  // numbers as numbers
   j += "}}";
   const std::string json = file("expected.json");
   std::ofstream(json) << j;
@@ -592,12 +619,14 @@ TEST_F(H5mdXdmf, SidecarFollowsEveryFlush) {
   EXPECT_EQ(count_of(x, "CollectionType=\"Temporal\""), 1u);
   EXPECT_EQ(count_of(x, "TopologyType=\"Polyvertex\" NumberOfElements=\"5\""), 3u);
   EXPECT_EQ(count_of(x, "GeometryType=\"XY\""), 3u);
-  EXPECT_EQ(count_of(x, "run.h5:/particles/all/position/value"), 3u);  // relative to the sidecar
-  EXPECT_EQ(count_of(x, "run.h5:/particles/all/velocity/value"), 3u);
+  // no HyperSlab items (ParaView 5.11's XDMF 3 readers crash on them): per-frame virtual datasets
+  EXPECT_EQ(count_of(x, "HyperSlab"), 0u);
+  EXPECT_EQ(count_of(x, ">run.xdmf.h5:/connectivity<"), 3u);  // explicit Polyvertex connectivity
+  EXPECT_EQ(count_of(x, ">run.xdmf.h5:/position/2<"), 1u);    // relative to the sidecar
+  EXPECT_EQ(count_of(x, ">run.xdmf.h5:/velocity/2<"), 1u);
   EXPECT_EQ(count_of(x, "run.h5:/particles/all/radius"), 3u);
   EXPECT_EQ(count_of(x, "run.h5:/particles/all/species"), 3u);
-  EXPECT_NE(x.find(">2 0 0 1 1 1 1 5 2<"), std::string::npos);  // frame 2's hyperslab
-  EXPECT_NE(x.find("Dimensions=\"3 5 2\""), std::string::npos);
+  EXPECT_TRUE(fs::exists(file("run.xdmf.h5")));
   EXPECT_NE(x.find("<Time Value=\"" + num(make_frame(2, n).time) + "\"/>"), std::string::npos);
   EXPECT_EQ(x.find("</Xdmf>"), x.size() - 8);
 
@@ -611,11 +640,14 @@ TEST_F(H5mdXdmf, SidecarFollowsEveryFlush) {
 
   // write_xdmf() from the file gives the same sidecar.
   write_xdmf(path, file("again.xdmf"));
-  EXPECT_EQ(read_text(file("again.xdmf")), x);
+  std::string again = read_text(file("again.xdmf"));
+  for (auto at = again.find("again.xdmf.h5"); at != std::string::npos; at = again.find("again.xdmf.h5"))
+    again.replace(at, 13, "run.xdmf.h5");
+  EXPECT_EQ(again, x);
   // Into another folder: the reference is relative to it.
   fs::create_directories(dir_ / "sub");
   write_xdmf(path, (dir_ / "sub" / "run.xdmf").string());
-  EXPECT_NE(read_text(dir_ / "sub" / "run.xdmf").find(">../run.h5:/particles/all/position/value<"), std::string::npos);
+  EXPECT_NE(read_text(dir_ / "sub" / "run.xdmf").find(">../run.h5:/particles/all/radius<"), std::string::npos);
 
   // Well-formed XML (python's parser, if there is a python3), and every grid resolves into the file
   // (if it has h5py).
@@ -715,20 +747,23 @@ TEST_F(ExportLammps, DumpAndContactsDumpReadBack) {
   export_lammps_dump(path, prefix);
 
   // Particles: 3 snapshots of 5 atoms; header and the first row of every frame.
+  const auto tops = H5mdReader(path).box_tops();
   const auto lines = split_lines(read_text(prefix + ".dump"));
-  ASSERT_EQ(lines.size(), 3u * (9 + n));
+  ASSERT_EQ(lines.size(), 3u * (11 + n));
   EXPECT_EQ(count_of(read_text(prefix + ".dump"), "ITEM: TIMESTEP"), 3u);
   for (std::size_t k = 0; k < 3; ++k) {
     SCOPED_TRACE("frame " + std::to_string(k));
-    const std::size_t b = k * (9 + n);
     const Frame f = make_frame(static_cast<std::int64_t>(k), n);
+    EXPECT_EQ(lines[k * (11 + n)], "ITEM: TIME");  // first, as LAMMPS' dump_modify time writes it
+    EXPECT_EQ(numbers(lines[k * (11 + n) + 1]), (std::vector<double>{f.time}));
+    const std::size_t b = k * (11 + n) + 2;
     EXPECT_EQ(lines[b], "ITEM: TIMESTEP");
     EXPECT_EQ(lines[b + 1], std::to_string(f.step));
     EXPECT_EQ(lines[b + 2], "ITEM: NUMBER OF ATOMS");
     EXPECT_EQ(lines[b + 3], "5");
     EXPECT_EQ(lines[b + 4], "ITEM: BOX BOUNDS ff ff pp");
     EXPECT_EQ(numbers(lines[b + 5]), (std::vector<double>{0.0, 0.1}));
-    EXPECT_EQ(numbers(lines[b + 6]), (std::vector<double>{0.0, 0.25}));
+    EXPECT_EQ(numbers(lines[b + 6]), (std::vector<double>{0.0, tops[k]}));  // the frame's box top
     EXPECT_EQ(numbers(lines[b + 7]), (std::vector<double>{-0.01, 0.01}));
     EXPECT_EQ(lines[b + 8], "ITEM: ATOMS id type x y z vx vy vz radius omegaz");
     for (std::size_t i : {std::size_t{0}, n - 1}) {
@@ -748,7 +783,9 @@ TEST_F(ExportLammps, DumpAndContactsDumpReadBack) {
   for (std::int64_t k = 0; k < 3; ++k) {
     SCOPED_TRACE("contacts of frame " + std::to_string(k));
     const Frame f = make_frame(k, n);
-    ASSERT_LT(b + 9, cl.size());
+    ASSERT_LT(b + 11, cl.size());
+    EXPECT_EQ(cl[b], "ITEM: TIME");
+    b += 2;
     EXPECT_EQ(cl[b], "ITEM: TIMESTEP");
     EXPECT_EQ(cl[b + 1], std::to_string(f.step));
     EXPECT_EQ(cl[b + 2], "ITEM: NUMBER OF ENTRIES");
