@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <charconv>
 #include <chrono>
@@ -12,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <sstream>
@@ -20,8 +22,8 @@
 #include "app/estimate.h"
 #include "app/experiment.h"
 #include "app/export.h"
-#include "app/faults.h"
 #include "app/export_mda.h"
+#include "app/faults.h"
 #include "app/h5md.h"
 #include "app/lammps_data.h"
 #include "app/plot_cmd.h"
@@ -79,10 +81,24 @@ std::int64_t peak_rss_bytes() {
   return 0;
 }
 
+namespace {
+Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text);
+}  // namespace
+
 std::string version_text() { return std::string("quicksand ") + kVersion + " (" + gl_build_summary() + ")"; }
 
-int cmd_keys() {
-  const Scene d;
+int cmd_keys(const RunOptions& o) {
+  Scene d;
+  if (o.scene.empty() && o.sets.empty()) {
+    d = quick_scene();
+    std::printf(
+        "# the built-in quick scene (`quicksand run` without a scene file); `quicksand keys FILE` prints a "
+        "scene's values; keys a file leaves out take the paper's defaults\n");
+  } else {
+    std::string source, text;
+    d = resolve_scene(o, source, text);
+    std::printf("# the values of %s\n", source.c_str());
+  }
   for (const SceneKey& k : scene_keys())
     std::printf("%-34s = %-14s %s\n", k.key.c_str(), k.get(d).c_str(), k.help.c_str());
   return 0;
@@ -152,6 +168,52 @@ std::string hash_hex(std::uint64_t h) {
 }
 
 }  // namespace
+
+std::vector<double> origin_heights(const H5mdReader& rd);
+
+// The colour range of a run's pictures: `lo, hi` when given (render.color_range); when auto, for
+// speed and vy one range for the whole run from its kinematics (0 .. the intruder's peak |v|, or
+// -peak .. peak), so one colour is one speed in every frame; NaN, NaN (each frame's own) otherwise.
+std::array<double, 2> run_color_range(const std::string& color_by, double lo, double hi,
+                                      const std::vector<KinematicsSample>& samples) {
+  if (!std::isnan(lo)) return {lo, hi};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (color_by != "speed" && color_by != "vy") return {nan, nan};
+  double peak = 0;
+  for (const auto& k : samples) peak = std::max(peak, std::abs(k.velocity));
+  if (!(peak > 0)) peak = 1e-3;  // nothing moved: a 1 mm/s scale, every grain at its low end
+  return color_by == "speed" ? std::array<double, 2>{0.0, peak} : std::array<double, 2>{-peak, peak};
+}
+
+#if QS_WITH_GL
+// Draws frames first..last (every `every`) of `rd` into outdir/frame_NNNNNN.png, numbered from `index`.
+std::int64_t render_frames(const H5mdReader& rd, const RenderOptions& ro, const std::string& gl,
+                           const std::string& outdir, std::int64_t first, std::int64_t last, std::int64_t every,
+                           std::int64_t index, std::string* backend, bool* interrupted = nullptr) {
+  namespace fs = std::filesystem;
+  const RunMeta m = rd.meta();
+  auto ctx = make_gl_context(gl, ro.width, ro.height);
+  FrameRenderer fr(*ctx, ro, m.box_width, m.box_height);
+  if (ro.color_by == "layer") fr.set_origin_heights(origin_heights(rd));
+  const std::vector<double> tops = rd.box_tops();
+  std::int64_t n = 0;
+  for (std::int64_t k = first; k <= last; k += every) {
+    if (stop_requested()) {  // SIGINT / SIGTERM: every PNG written so far is whole
+      if (interrupted) *interrupted = true;
+      break;
+    }
+    fr.set_box_height(tops.at(static_cast<std::size_t>(k)));
+    const Image img = fr.render(rd.frame(k));
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(index + n++));
+    write_png(
+        (fs::path(outdir) / name).string(), img, 1,
+        {{"Software", std::string("quicksand ") + kVersion}, {"Source", rd.path()}, {"Frame", std::to_string(k)}});
+  }
+  if (backend) *backend = ctx->backend();
+  return n;
+}
+#endif
 
 // every particle's height in frame 0 (the release), by id: the origin layer of the "layer" colouring
 std::vector<double> origin_heights(const H5mdReader& rd) {
@@ -253,6 +315,8 @@ int cmd_run(const RunOptions& o) {
     ro.zoom = s.render_zoom;
     ro.chain_threshold = s.render_chain_threshold;
     ro.chain_force = s.render_chain_force;
+    ro.range_min = s.render_color_lo;  // NaN (auto): a preview; the frames are redrawn at the end
+    ro.range_max = s.render_color_hi;
     renderer = std::make_unique<RenderSink>(ro, s.render_gl, box_w, box_h, (fs::path(outdir) / "frames").string(),
                                             first, std::move(origin));
   };
@@ -395,6 +459,30 @@ int cmd_run(const RunOptions& o) {
       res.emplace_back(std::string("stage_seconds.") + kStageNames[st], full(r.stages.seconds[st]));
     H5mdWriter::write_result(h5, res, {"regime", "reason", "state_hash"});  // text, even if it reads as a number
   }
+#if QS_WITH_GL
+  if (renderer && sink && !r.interrupted && std::isnan(s.render_color_lo) &&
+      (s.render_color_by == "speed" || s.render_color_by == "vy")) {
+    // auto colour range: now that the kinematics are known, redraw every frame with one range
+    const H5mdReader rd(h5);
+    const auto range = run_color_range(s.render_color_by, s.render_color_lo, s.render_color_hi, rd.samples());
+    RenderOptions ro;
+    ro.width = s.render_width;
+    ro.height = s.render_height;
+    ro.color_by = s.render_color_by;
+    ro.camera = s.render_camera;
+    ro.zoom = s.render_zoom;
+    ro.chain_threshold = s.render_chain_threshold;
+    ro.chain_force = s.render_chain_force;
+    ro.range_min = range[0];
+    ro.range_max = range[1];
+    const auto t0 = Clock::now();
+    const std::int64_t nf = render_frames(rd, ro, s.render_gl, (fs::path(outdir) / "frames").string(), 0,
+                                          rd.counts().frames - 1, 1, 0, nullptr);
+    say("redrew " + std::to_string(nf) + " frames with one colour range for the run, " + s.render_color_by + " " +
+        full(range[0]) + " .. " + full(range[1]) + " m/s (render.color_range = auto), in " + g4(seconds_since(t0)) +
+        " s");
+  }
+#endif
   if (renderer && !r.interrupted) {
     // the run's kinematics plot, and an MP4 of the frames if ffmpeg is installed
     const std::string plot = (fs::path(outdir) / "kinematics.png").string();
@@ -487,30 +575,19 @@ int cmd_render(const RenderCmdOptions& o) {
   ro.chain_force = o.chain_force;
   ro.force_chains = !o.no_chains;
   ro.overlays = !o.no_overlays;
+  const auto given = color_range_from_text(o.color_range);
+  const auto range = run_color_range(o.color_by, given[0], given[1], rd.samples());
+  ro.range_min = range[0];
+  ro.range_max = range[1];
   check_render_options(ro);  // before the output folder is made
   fs::create_directories(outdir);
-  auto ctx = make_gl_context(o.gl, o.width, o.height);
-  FrameRenderer fr(*ctx, ro, m.box_width, m.box_height);
-  if (ro.color_by == "layer") fr.set_origin_heights(origin_heights(rd));
-  const std::vector<double> tops = rd.box_tops();
   const auto t0 = Clock::now();
-  std::int64_t n = 0;
+  std::string backend;
   bool interrupted = false;
-  for (std::int64_t k = o.first; k <= last; k += o.every) {
-    if (stop_requested()) {  // SIGINT / SIGTERM: every PNG written so far is whole
-      interrupted = true;
-      break;
-    }
-    fr.set_box_height(tops.at(static_cast<std::size_t>(k)));
-    const Image img = fr.render(rd.frame(k));
-    char name[32];
-    std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(n++));
-    write_png((fs::path(outdir) / name).string(), img, 1,
-              {{"Software", std::string("quicksand ") + kVersion}, {"Source", o.file}, {"Frame", std::to_string(k)}});
-  }
+  const std::int64_t n = render_frames(rd, ro, o.gl, outdir, o.first, last, o.every, 0, &backend, &interrupted);
   const double wall = seconds_since(t0);
   std::printf("rendered %lld frames of %s into %s (%s, %dx%d): %.3g frames/s\n", static_cast<long long>(n),
-              o.file.c_str(), outdir.c_str(), ctx->backend().c_str(), o.width, o.height, n / std::max(wall, 1e-9));
+              o.file.c_str(), outdir.c_str(), backend.c_str(), o.width, o.height, n / std::max(wall, 1e-9));
   if (interrupted) {
     std::printf("interrupted by %s: frames 0 .. %lld are written\n", signal_name().c_str(),
                 static_cast<long long>(n) - 1);

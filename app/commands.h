@@ -46,7 +46,8 @@ struct RenderCmdOptions {
   std::string camera = "bed";
   double zoom = 4.0;
   double chain_threshold = 0.0;
-  double chain_force = 0.0;  // N; 0: chain ratios relative to each frame's <Fn>
+  double chain_force = 0.0;          // N; 0: chain ratios relative to each frame's <Fn>
+  std::string color_range = "auto";  // "[lo, hi]" | "auto" (render.color_range)
   bool no_chains = false, no_overlays = false, overwrite = false;
   std::int64_t first = 0, last = -1, every = 1;  // frames to render
 };
@@ -64,7 +65,8 @@ int cmd_bed(const RunOptions& o);
 int cmd_info(const FileOptions& o);
 int cmd_export(const FileOptions& o);
 int cmd_bench(const BenchOptions& o);
-int cmd_keys();
+/// Every scene key with its value in the given scene (o.scene, o.sets), or in the built-in quick scene.
+int cmd_keys(const RunOptions& o);
 
 /// "quicksand 0.2.0 (GL: ...)": the version and whether the pictures (GL) are compiled in.
 std::string version_text();

@@ -109,6 +109,11 @@ int main(int argc, char** argv) {
       ->add_option("--chain-force", rnd.chain_force,
                    "fixed chain force scale F_ref, N: |Fn|/F_ref comparable across frames (0: <Fn> per frame)")
       ->capture_default_str();
+  render_cmd
+      ->add_option("--color-range", rnd.color_range,
+                   "lo,hi in the field's unit, or auto (speed 0 .. the intruder's peak speed, vy -peak .. peak, "
+                   "from the file's kinematics; the other fields per frame)")
+      ->capture_default_str();
   render_cmd->add_flag("--no-chains", rnd.no_chains, "no force chains");
   render_cmd->add_flag("--no-overlays", rnd.no_overlays, "no time stamp, scale bar, colour bar");
   render_cmd->add_flag("--overwrite", rnd.overwrite, "write into a non-empty output folder");
@@ -139,7 +144,11 @@ int main(int argc, char** argv) {
   plot_cmd->add_option("--width", plot_width, "pixels")->capture_default_str();
   plot_cmd->add_option("--height", plot_height, "pixels")->capture_default_str();
 
-  auto* keys_cmd = app.add_subcommand("keys", "list the scene keys with their defaults");
+  qs::RunOptions keys;
+  auto* keys_cmd =
+      app.add_subcommand("keys", "list the scene keys with their values in a scene (default: the quick scene)");
+  keys_cmd->add_option("scene", keys.scene, "scene file (TOML)");
+  keys_cmd->add_option("--set", keys.sets, "override a scene key, key=value; repeatable");
 
   // the analytic penetration model (sim/model)
   qs::ModelCmdOptions mdl;
@@ -245,7 +254,7 @@ int main(int argc, char** argv) {
     if (*info_cmd) return qs::cmd_info(info);
     if (*export_cmd) return qs::cmd_export(exp);
     if (*bench_cmd) return qs::cmd_bench(bench);
-    if (*keys_cmd) return qs::cmd_keys();
+    if (*keys_cmd) return qs::cmd_keys(keys);
     if (*render_cmd) return qs::cmd_render(rnd);
     if (*plot_cmd) return qs::cmd_plot(plot_files, plot_out, plot_gl, plot_width, plot_height);
     if (*model_cmd) return qs::cmd_model(mdl);

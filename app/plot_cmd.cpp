@@ -1,6 +1,7 @@
 #include "app/plot_cmd.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "app/h5md.h"
@@ -24,7 +25,7 @@ int cmd_plot(const std::vector<std::string>& files, const std::string& out, cons
   depth.y_down = true;
   velocity.title = "Velocity";
   velocity.xlabel = "t (s)";
-  velocity.ylabel = "velocity (m/s)";
+  velocity.ylabel = "velocity, downward (m/s)";  // down positive, as depth
   for (const std::string& file : files) {
     const H5mdReader rd(file);
     const RunMeta m = rd.meta();
@@ -34,7 +35,21 @@ int cmd_plot(const std::vector<std::string>& files, const std::string& out, cons
     if (name.empty()) name = fs::path(file).parent_path().filename().string();
     if (name.empty()) name = fs::path(file).stem().string();
     const std::string psi = m.parameter("intruder.psi");
-    const std::string label = psi.empty() ? name : name + ", psi = " + psi;
+    // zeta = d_i / d_p as the run resolved it (intruder.diameter may have been given instead)
+    std::string zeta = m.parameter("intruder.zeta");
+    const double di = std::atof(m.parameter("resolved.intruder_diameter").c_str()),
+                 dp = std::atof(m.parameter("bed.diameter").c_str());
+    if (di > 0 && dp > 0) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.3g", di / dp);
+      zeta = b;
+    }
+    const std::string label =
+        name + (psi.empty() ? "" : ", psi = " + psi) + (zeta.empty() || zeta == "0" ? "" : ", zeta = " + zeta);
+    if (files.size() == 1) {  // one run: no legend box, so the titles name it
+      depth.title = "Depth: " + label;
+      velocity.title = "Velocity: " + label;
+    }
     Series d{label, {}, {}}, v{label, {}, {}};
     d.x.reserve(samples.size()), d.y.reserve(samples.size());
     v.x.reserve(samples.size()), v.y.reserve(samples.size());

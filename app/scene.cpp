@@ -2,9 +2,11 @@
 
 #include <toml++/toml.h>
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -20,6 +22,22 @@ std::string num(double v) {
   os.precision(10);
   os << v;
   return os.str();
+}
+
+/// render.color_range: "auto", or "[lo, hi]" / "lo,hi" with finite lo < hi.
+std::array<double, 2> parse_color_range(const std::string& text) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (text == "auto") return {nan, nan};
+  std::string t = text;
+  for (char& c : t)
+    if (c == '[' || c == ']' || c == ',') c = ' ';
+  std::istringstream in(t);
+  double lo = nan, hi = nan;
+  std::string rest;
+  if (!(in >> lo >> hi) || (in >> rest) || !std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi))
+    throw ParameterError("key 'render.color_range' = '" + text +
+                         "': expected [lo, hi] with lo < hi (numbers in color_by's unit), or \"auto\"");
+  return {lo, hi};
 }
 
 /// A key's value as text: the shortest form that reads back as the same double (full precision
@@ -218,6 +236,18 @@ std::vector<SceneKey> build_keys() {
   real("render.zoom", &Scene::render_zoom, "follow camera: the view spans box width / zoom (> 0)");
   real("render.chain_threshold", &Scene::render_chain_threshold,
        "draw contacts with |Fn| / F_ref at least this (>= 0); F_ref = <Fn> of the frame, or render.chain_force");
+  k.push_back({"render.color_range", SceneKey::text,
+               "[lo, hi] in color_by's unit (m/s for speed and vy), or \"auto\": speed 0 .. the intruder's peak "
+               "speed, vy -peak .. peak, fixed for the whole run; contacts and layer: each frame's range",
+               [](Scene& s, const KeyValue& v) {
+                 const auto r = parse_color_range(as_text("render.color_range", v));
+                 s.render_color_lo = r[0], s.render_color_hi = r[1];
+               },
+               [](const Scene& s) {
+                 return std::isnan(s.render_color_lo)
+                            ? std::string("auto")
+                            : "[" + exact(s.render_color_lo) + ", " + exact(s.render_color_hi) + "]";
+               }});
   real("render.chain_force", &Scene::render_chain_force,
        "fixed chain force scale F_ref, N (> 0): width and colour from |Fn| / F_ref, comparable across frames; "
        "0 = <Fn> of each frame");
@@ -235,6 +265,15 @@ std::vector<SceneKey> build_keys() {
 }
 
 KeyValue from_toml(const toml::node& n, const std::string& where, const std::string& key) {
+  if (auto a = n.as_array(); a && key == "render.color_range") {  // the one array key: [lo, hi], as text
+    std::string t = "[";
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const auto x = (*a)[i].value<double>();
+      if (!x) bad(where, "key 'render.color_range': expected [lo, hi], two numbers");
+      t += (i ? ", " : "") + exact(*x);
+    }
+    return t + "]";
+  }
   if (auto v = n.as_integer()) return static_cast<std::int64_t>(v->get());
   if (auto v = n.as_floating_point()) return v->get();
   if (auto v = n.as_boolean()) return v->get();
@@ -472,5 +511,7 @@ Scene quick_scene() {
   s.checkpoint_interval = 0.05;
   return s;
 }
+
+std::array<double, 2> color_range_from_text(const std::string& text) { return parse_color_range(text); }
 
 }  // namespace qs

@@ -8,8 +8,10 @@
 // through the same table. Defaults are the paper's values where it gives them (Table 1 and the
 // text; ../shared/PHYSICS.md) and stated project choices where it does not.
 
+#include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <set>
 #include <string>
 #include <variant>
@@ -77,8 +79,11 @@ struct Scene {
   double render_zoom = 4.0;
   double render_chain_threshold = 0.0;
   double render_chain_force = 0.0;  // N; > 0: a fixed force scale for the chains; 0: each frame's <Fn>
-  int render_fps = 30;              // frame rate of the MP4 made from the sequence (when ffmpeg exists)
-  bool render_mp4 = true;           // make OUTDIR/run.mp4 at the end if ffmpeg is on the machine
+  // colour range of color_by's field (its unit); NaN, NaN = auto: fixed for the whole run from its
+  // kinematics (speed 0 .. the intruder's peak speed, vy -peak .. peak), each frame's own for the rest
+  double render_color_lo = std::numeric_limits<double>::quiet_NaN(), render_color_hi = render_color_lo;
+  int render_fps = 30;     // frame rate of the MP4 made from the sequence (when ffmpeg exists)
+  bool render_mp4 = true;  // make OUTDIR/run.mp4 at the end if ffmpeg is on the machine
   // regime classification
   RegimeCriteria regime;
 
@@ -111,6 +116,10 @@ void apply_setting(Scene& s, const std::string& assignment);
 void validate_scene(const Scene& s, const std::string& source);
 /// Every key with its current value, in table order.
 std::vector<std::pair<std::string, std::string>> scene_parameters(const Scene& s);
+
+/// render.color_range as text: "auto" gives {NaN, NaN}, "[lo, hi]" or "lo,hi" (finite, lo < hi)
+/// gives {lo, hi}; anything else is a ParameterError naming the key.
+std::array<double, 2> color_range_from_text(const std::string& text);
 
 /// The built-in default scene: a quick experiment a new user runs in under a minute.
 Scene quick_scene();

@@ -340,7 +340,7 @@ Image FrameRenderer::render(const Frame& f) {
         if (opt_.color_by == "flat") {
           fill = kFlatColor;
         } else {
-          const double t = hi_ > lo_ ? (field[k] - lo_) / (hi_ - lo_) : 0.5;
+          const double t = hi_ > lo_ ? (field[k] - lo_) / (hi_ - lo_) : 0.0;
           fill = cmap_.map(t);
         }
         rim = fill;

@@ -320,6 +320,51 @@ TEST_F(CliFixture, LiveFramesEqualFramesReRenderedFromTheFile) {
   }
 }
 
+// A fixed colour range (render.color_range = [lo, hi]) is drawn by the live renderer itself (no redraw
+// at the end), and equals the replay with --color-range; the default (auto, speed) redraws the frames
+// with one range for the run, 0 .. the intruder's peak speed, which the replay computes the same way.
+TEST_F(CliFixture, ColourRangeIsFixedForTheWholeRunLiveAndReplayed) {
+  if (!QS_WITH_GL) GTEST_SKIP() << "built without GL (-DQS_WITH_GL=OFF): no pictures";
+  const fs::path fixed = dir / "fixed", autor = dir / "auto";
+  ASSERT_EQ(
+      run("run " + scene + " -o " + fixed.string() + " --set run.max_time=0.01 --set 'render.color_range=[0, 0.05]'"),
+      0)
+      << output();
+  EXPECT_EQ(output().find("redrew"), std::string::npos) << output();
+  ASSERT_EQ(run("run " + scene + " -o " + autor.string() + " --set run.max_time=0.01"), 0) << output();
+  EXPECT_NE(output().find("redrew"), std::string::npos) << output();
+  EXPECT_NE(output().find("speed 0 .. "), std::string::npos) << output();
+  const auto frames = H5mdReader((fixed / "run.h5").string()).counts().frames;
+  ASSERT_GT(frames, 2);
+  ASSERT_EQ(run("render " + (fixed / "run.h5").string() + " --width 160 --height 120 --color-range 0,0.05 -o " +
+                (dir / "replay-fixed").string()),
+            0)
+      << output();
+  ASSERT_EQ(
+      run("render " + (autor / "run.h5").string() + " --width 160 --height 120 -o " + (dir / "replay-auto").string()),
+      0)
+      << output();
+  bool any_differs = false;
+  for (std::int64_t k = 0; k < frames; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(k));
+    EXPECT_EQ(run("imgdiff " + (fixed / "frames" / name).string() + " " + (dir / "replay-fixed" / name).string() +
+                  " --threshold 0"),
+              0)
+        << "fixed range, frame " << k << ": " << output();
+    EXPECT_EQ(run("imgdiff " + (autor / "frames" / name).string() + " " + (dir / "replay-auto" / name).string() +
+                  " --threshold 0"),
+              0)
+        << "auto range, frame " << k << ": " << output();
+    any_differs = any_differs || run("imgdiff " + (fixed / "frames" / name).string() + " " +
+                                     (autor / "frames" / name).string() + " --threshold 0") == 1;
+  }
+  EXPECT_TRUE(any_differs) << "the range changes the colours";
+  // bad ranges are refused, naming the key
+  EXPECT_EQ(run("run " + scene + " -q --no-output --set 'render.color_range=[0.5, 0.1]'"), 2);
+  EXPECT_NE(output().find("render.color_range"), std::string::npos) << output();
+}
+
 TEST_F(CliFixture, RenderReplaysTheFramesOfAResultFile) {
   if (!QS_WITH_GL) GTEST_SKIP() << "built without GL (-DQS_WITH_GL=OFF): no pictures";
   const fs::path out = dir / "rnd";

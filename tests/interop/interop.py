@@ -105,13 +105,34 @@ def check_paraview(run_dir, qs, work):
     png = fresh(os.path.join(work, "paraview.png"))
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "paraview_open.py")
     cmd = [pvbatch, "--force-offscreen-rendering", script, os.path.join(run_dir, "run.xdmf"), ej, png]
-    # Debian's ParaView renders through X (vtkXOpenGLRenderWindow) even off-screen: give it a virtual display
-    if not os.environ.get("DISPLAY"):
-        xvfb = shutil.which("xvfb-run")
-        if not xvfb:
-            skip("no DISPLAY and no xvfb-run (Debian package xvfb): Debian's pvbatch needs an X display to render")
-        cmd = [xvfb, "-a", "-s", "-screen 0 1024x768x24"] + cmd
-    p = run(cmd, timeout=300)
+    # Debian's ParaView renders through X (vtkXOpenGLRenderWindow) even off-screen: give it a virtual
+    # display of its own (Xvfb -displayfd picks a free one and says when it is ready; xvfb-run -a
+    # races with other X servers starting at the same time)
+    env, xvfb = dict(os.environ), None
+    if not env.get("DISPLAY"):
+        if not shutil.which("Xvfb"):
+            skip("no DISPLAY and no Xvfb (Debian package xvfb): Debian's pvbatch needs an X display to render")
+        rfd, wfd = os.pipe()
+        xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(wfd), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+                                pass_fds=(wfd,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        os.close(wfd)
+        number = b""
+        while not number.endswith(b"\n"):
+            ch = os.read(rfd, 1)
+            if not ch:
+                break
+            number += ch
+        os.close(rfd)
+        if not expect(number.strip().isdigit(), "Xvfb started"):
+            return
+        env["DISPLAY"] = ":" + number.decode().strip()
+        print("Xvfb on", env["DISPLAY"], flush=True)
+    try:
+        p = run(cmd, timeout=300, env=env)
+    finally:
+        if xvfb:
+            xvfb.terminate()
+            xvfb.wait()
     print(p.stdout[-4000:], p.stderr[-2000:])
     expect(p.returncode == 0, f"pvbatch exit code {p.returncode} (139: a crash)")
     expect(os.path.exists(png), "ParaView rendered the picture")
