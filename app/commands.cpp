@@ -81,10 +81,6 @@ std::int64_t peak_rss_bytes() {
   return 0;
 }
 
-namespace {
-Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text);
-}  // namespace
-
 std::string version_text() { return std::string("quicksand ") + kVersion + " (" + gl_build_summary() + ")"; }
 
 int cmd_keys(const RunOptions& o) {

@@ -5,7 +5,8 @@ usage: interop.py CLIENT RUN_DIR QUICKSAND [WORK_DIR]
   CLIENT  paraview | mdanalysis | lammps | ffmpeg | box
   RUN_DIR a finished `quicksand run tests/interop/splash.toml` (the ctest fixture interop.run)
 
-Each check fails (exit 1) when its client is installed and the file is wrong; it is skipped
+Each check fails (exit 1) when its client is installed and the file is wrong; it is skipped (and under
+CI=... fails)
 (exit 77, ctest's SKIP_RETURN_CODE) with a message only when the client is absent.
 Run with Debian's /usr/bin/python3 (h5py, MDAnalysis are Debian packages).
 """
@@ -30,6 +31,9 @@ def expect(cond, what):
 
 
 def skip(msg):
+    if os.environ.get("CI"):  # .ci/run installs every client (setup.sh --clients): absent there is a failure
+        print("FAILED: under CI every client must be installed:", msg, flush=True)
+        sys.exit(1)
     print("SKIPPED:", msg, "(install the clients with ./setup.sh --clients)", flush=True)
     sys.exit(SKIP)
 
