@@ -90,7 +90,8 @@ def main():
             zmax = float(s(res["z_max"]))
             expect(math.isclose(zmax, float(depth.max()), rel_tol=1e-3), f"z_max {zmax} vs deepest {depth.max()}")
             expect(int(s(res["steps"])) >= int(steps[-1]), "result steps >= the last frame's step")
-            expect(math.isclose(float(s(res["dt"])), dt, rel_tol=1e-3), "result dt = parameters dt")
+            expect(isinstance(res["dt"], (float, np.floating)) and float(res["dt"]) == dt,
+                   f"result dt {res['dt']!r} = parameters dt {dt!r}: a number, at full precision")
             expect(len(s(res["state_hash"])) == 16, "state hash: 16 hex digits")
         else:
             expect(len(res) == 0, "a killed run has no /result")
@@ -124,7 +125,7 @@ def main():
                     fw[walls[j]] -= F
                     if i == iid:
                         fi += F
-                    sd = (x[i][1] if walls[j] == "floor" else x[i][0] if walls[j] == "left" else f["particles/all/box/edges"][0] - x[i][0])
+                    sd = (x[i][1] if walls[j] == "floor" else x[i][0] if walls[j] == "left" else f["particles/all/box/edges/value"][t][0] - x[i][0])
                     worst_delta = max(worst_delta, abs((radius[i] - sd) - dl_) / radius[i])
                 else:
                     d = x[i] - x[j]

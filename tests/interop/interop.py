@@ -93,6 +93,37 @@ def check_box(run_dir, qs, work):
     expect(splash > edges[0][1], "a grain rises above the release frame's box top, so the box had to grow")
 
 
+def run_pvbatch(cmd):
+    """Runs pvbatch with a virtual display of its own when there is none (Debian's ParaView renders
+    through X even off-screen; Xvfb -displayfd picks a free display and says when it is ready).
+    Returns the process and whether the X connection itself failed."""
+    env, xvfb = dict(os.environ), None
+    if not env.get("DISPLAY"):
+        if not shutil.which("Xvfb"):
+            skip("no DISPLAY and no Xvfb (Debian package xvfb): Debian's pvbatch needs an X display to render")
+        rfd, wfd = os.pipe()
+        xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(wfd), "-screen", "0", "1024x768x24", "-nolisten", "tcp", "-ac"],
+                                pass_fds=(wfd,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        os.close(wfd)
+        number = b""
+        while not number.endswith(b"\n"):
+            ch = os.read(rfd, 1)
+            if not ch:
+                break
+            number += ch
+        os.close(rfd)
+        env["DISPLAY"] = ":" + number.decode().strip()
+        print("Xvfb on", env["DISPLAY"], flush=True)
+    try:
+        p = run(cmd, timeout=300, env=env)
+    finally:
+        if xvfb:
+            xvfb.terminate()
+            xvfb.wait()
+    x_failed = p.returncode != 0 and ("bad X server connection" in p.stderr or "Could not open display" in p.stderr)
+    return p, x_failed
+
+
 def check_paraview(run_dir, qs, work):
     pvbatch = shutil.which("pvbatch")
     if not pvbatch:
@@ -112,31 +143,11 @@ def check_paraview(run_dir, qs, work):
     # Debian's ParaView renders through X (vtkXOpenGLRenderWindow) even off-screen: give it a virtual
     # display of its own (Xvfb -displayfd picks a free one and says when it is ready; xvfb-run -a
     # races with other X servers starting at the same time)
-    env, xvfb = dict(os.environ), None
-    if not env.get("DISPLAY"):
-        if not shutil.which("Xvfb"):
-            skip("no DISPLAY and no Xvfb (Debian package xvfb): Debian's pvbatch needs an X display to render")
-        rfd, wfd = os.pipe()
-        xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(wfd), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-                                pass_fds=(wfd,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        os.close(wfd)
-        number = b""
-        while not number.endswith(b"\n"):
-            ch = os.read(rfd, 1)
-            if not ch:
-                break
-            number += ch
-        os.close(rfd)
-        if not expect(number.strip().isdigit(), "Xvfb started"):
-            return
-        env["DISPLAY"] = ":" + number.decode().strip()
-        print("Xvfb on", env["DISPLAY"], flush=True)
-    try:
-        p = run(cmd, timeout=300, env=env)
-    finally:
-        if xvfb:
-            xvfb.terminate()
-            xvfb.wait()
+    for attempt in range(3):
+        p, x_failed = run_pvbatch(cmd)
+        if not x_failed:
+            break
+        print(f"attempt {attempt + 1}: the X display failed (not the file), trying a new one", flush=True)
     print(p.stdout[-4000:], p.stderr[-2000:])
     expect(p.returncode == 0, f"pvbatch exit code {p.returncode} (139: a crash)")
     expect(os.path.exists(png), "ParaView rendered the picture")
