@@ -3,7 +3,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -11,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <sstream>
@@ -19,6 +22,7 @@
 #include "app/estimate.h"
 #include "app/experiment.h"
 #include "app/export.h"
+#include "app/export_mda.h"
 #include "app/faults.h"
 #include "app/h5md.h"
 #include "app/lammps_data.h"
@@ -79,8 +83,18 @@ std::int64_t peak_rss_bytes() {
 
 std::string version_text() { return std::string("quicksand ") + kVersion + " (" + gl_build_summary() + ")"; }
 
-int cmd_keys() {
-  const Scene d;
+int cmd_keys(const RunOptions& o) {
+  Scene d;
+  if (o.scene.empty() && o.sets.empty()) {
+    d = quick_scene();
+    std::printf(
+        "# the built-in quick scene (`quicksand run` without a scene file); `quicksand keys FILE` prints a "
+        "scene's values; keys a file leaves out take the paper's defaults\n");
+  } else {
+    std::string source, text;
+    d = resolve_scene(o, source, text);
+    std::printf("# the values of %s\n", source.c_str());
+  }
   for (const SceneKey& k : scene_keys())
     std::printf("%-34s = %-14s %s\n", k.key.c_str(), k.get(d).c_str(), k.help.c_str());
   return 0;
@@ -130,6 +144,13 @@ class H5Sink final : public RunSink {
   H5mdWriter w_;
 };
 
+// shortest round-trip text: a number stored in /result keeps every bit
+std::string full(double v) {
+  char b[32];
+  auto r = std::to_chars(b, b + sizeof b, v);
+  return std::string(b, r.ptr);
+}
+
 std::string g4(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4g", v);
@@ -144,6 +165,52 @@ std::string hash_hex(std::uint64_t h) {
 }
 
 }  // namespace
+
+std::vector<double> origin_heights(const H5mdReader& rd);
+
+// The colour range of a run's pictures: `lo, hi` when given (render.color_range); when auto, for
+// speed and vy one range for the whole run from its kinematics (0 .. the intruder's peak |v|, or
+// -peak .. peak), so one colour is one speed in every frame; NaN, NaN (each frame's own) otherwise.
+std::array<double, 2> run_color_range(const std::string& color_by, double lo, double hi,
+                                      const std::vector<KinematicsSample>& samples) {
+  if (!std::isnan(lo)) return {lo, hi};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (color_by != "speed" && color_by != "vy") return {nan, nan};
+  double peak = 0;
+  for (const auto& k : samples) peak = std::max(peak, std::abs(k.velocity));
+  if (!(peak > 0)) peak = 1e-3;  // nothing moved: a 1 mm/s scale, every grain at its low end
+  return color_by == "speed" ? std::array<double, 2>{0.0, peak} : std::array<double, 2>{-peak, peak};
+}
+
+#if QS_WITH_GL
+// Draws frames first..last (every `every`) of `rd` into outdir/frame_NNNNNN.png, numbered from `index`.
+std::int64_t render_frames(const H5mdReader& rd, const RenderOptions& ro, const std::string& gl,
+                           const std::string& outdir, std::int64_t first, std::int64_t last, std::int64_t every,
+                           std::int64_t index, std::string* backend, bool* interrupted = nullptr) {
+  namespace fs = std::filesystem;
+  const RunMeta m = rd.meta();
+  auto ctx = make_gl_context(gl, ro.width, ro.height);
+  FrameRenderer fr(*ctx, ro, m.box_width, m.box_height);
+  if (ro.color_by == "layer") fr.set_origin_heights(origin_heights(rd));
+  const std::vector<double> tops = rd.box_tops();
+  std::int64_t n = 0;
+  for (std::int64_t k = first; k <= last; k += every) {
+    if (stop_requested()) {  // SIGINT / SIGTERM: every PNG written so far is whole
+      if (interrupted) *interrupted = true;
+      break;
+    }
+    fr.set_box_height(tops.at(static_cast<std::size_t>(k)));
+    const Image img = fr.render(rd.frame(k));
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(index + n++));
+    write_png(
+        (fs::path(outdir) / name).string(), img, 1,
+        {{"Software", std::string("quicksand ") + kVersion}, {"Source", rd.path()}, {"Frame", std::to_string(k)}});
+  }
+  if (backend) *backend = ctx->backend();
+  return n;
+}
+#endif
 
 // every particle's height in frame 0 (the release), by id: the origin layer of the "layer" colouring
 std::vector<double> origin_heights(const H5mdReader& rd) {
@@ -246,6 +313,8 @@ int cmd_run(const RunOptions& o) {
     ro.zoom = s.render_zoom;
     ro.chain_threshold = s.render_chain_threshold;
     ro.chain_force = s.render_chain_force;
+    ro.range_min = s.render_color_lo;  // NaN (auto): a preview; the frames are redrawn at the end
+    ro.range_max = s.render_color_hi;
     renderer = std::make_unique<RenderSink>(ro, s.render_gl, box_w, box_h, (fs::path(outdir) / "frames").string(),
                                             first, std::move(origin));
   };
@@ -268,7 +337,10 @@ int cmd_run(const RunOptions& o) {
     {
       const H5mdReader rd(h5);
       const RunMeta m = rd.meta();
-      make_renderer(m.box_width, m.box_height, exp->checkpoint_frames(), origin_heights(rd));
+      const auto tops = rd.box_tops();
+      const std::int64_t k0 = exp->checkpoint_frames();
+      make_renderer(m.box_width, k0 > 0 && k0 <= static_cast<std::int64_t>(tops.size()) ? tops[k0 - 1] : m.box_height,
+                    k0, origin_heights(rd));
     }
     sink = std::make_unique<H5Sink>(
         H5mdWriter::reopen(h5, {exp->checkpoint_frames(), exp->checkpoint_samples(), exp->checkpoint_contacts()}));
@@ -283,14 +355,16 @@ int cmd_run(const RunOptions& o) {
     if (output) {
       // the folder is made only now, when the scene is known to run
       if (fs::exists(outdir)) {  // --overwrite: replace what a run writes there, nothing else
-        for (const char* f :
-             {"run.h5", "run.xdmf", "checkpoint.bin", "scene.toml", "checkpoint.bin.tmp", "kinematics.png", "run.mp4"})
+        for (const char* f : {"run.h5", "run.xdmf", "run.xdmf.h5", "checkpoint.bin", "scene.toml", "checkpoint.bin.tmp",
+                              "kinematics.png", "run.mp4"})
           fs::remove(fs::path(outdir) / f);
         fs::remove_all(fs::path(outdir) / "frames");
       }
       write_text_file((fs::path(outdir) / "scene.toml").string(), scene_toml(s));
       RunMeta m;
       m.parameters = scene_parameters(s);
+      for (const SceneKey& k : scene_keys())
+        if (k.type == SceneKey::text) m.text_parameters.insert(k.key);
       m.scene_text = text.empty() ? scene_toml(s) : text;
       m.code_version = kVersion;
       m.seed = s.seed;
@@ -366,23 +440,47 @@ int cmd_run(const RunOptions& o) {
         {"reason", r.interrupted ? "interrupted by " + signal_name() + " at t = " + g4(r.time) +
                                        " s (`quicksand run --resume " + outdir + "` continues it)"
                                  : r.regime.reason},
-        {"z_max", g4(r.regime.z_max)},
-        {"v_peak", g4(r.regime.v_peak)},
-        {"v_terminal", g4(r.regime.v_terminal)},
+        {"z_max", full(r.regime.z_max)},
+        {"v_peak", full(r.regime.v_peak)},
+        {"v_terminal", full(r.regime.v_terminal)},
         {"arrested", r.arrested ? "true" : "false"},
         {"reached_bottom", r.reached_bottom ? "true" : "false"},
         {"interrupted", r.interrupted ? "true" : "false"},
         {"steps", std::to_string(r.steps)},
-        {"time", g4(r.time)},
-        {"bed_depth", g4(r.bed_depth)},
-        {"dt", g4(r.dt)},
-        {"wall_seconds", g4(r.wall_seconds)},
-        {"particle_steps_per_s", g4(n * (r.steps - step0) / r.wall_seconds)},
+        {"time", full(r.time)},
+        {"bed_depth", full(r.bed_depth)},
+        {"dt", full(r.dt)},
+        {"wall_seconds", full(r.wall_seconds)},
+        {"particle_steps_per_s", full(n * (r.steps - step0) / r.wall_seconds)},
         {"state_hash", hash_hex(r.state_hash)}};
     for (int st = 0; st < kNumStages; ++st)
-      res.emplace_back(std::string("stage_seconds.") + stage_name(st), g4(r.stages.seconds[st]));
-    H5mdWriter::write_result(h5, res);
+      res.emplace_back(std::string("stage_seconds.") + stage_name(st), full(r.stages.seconds[st]));
+    H5mdWriter::write_result(h5, res, {"regime", "reason", "state_hash"});  // text, even if it reads as a number
   }
+#if QS_WITH_GL
+  if (renderer && sink && !r.interrupted && std::isnan(s.render_color_lo) &&
+      (s.render_color_by == "speed" || s.render_color_by == "vy")) {
+    // auto colour range: now that the kinematics are known, redraw every frame with one range
+    const H5mdReader rd(h5);
+    const auto range = run_color_range(s.render_color_by, s.render_color_lo, s.render_color_hi, rd.samples());
+    RenderOptions ro;
+    ro.width = s.render_width;
+    ro.height = s.render_height;
+    ro.color_by = s.render_color_by;
+    ro.camera = s.render_camera;
+    ro.zoom = s.render_zoom;
+    ro.chain_threshold = s.render_chain_threshold;
+    ro.chain_force = s.render_chain_force;
+    ro.range_min = range[0];
+    ro.range_max = range[1];
+    const auto t0 = Clock::now();
+    const std::int64_t nf = render_frames(rd, ro, s.render_gl, (fs::path(outdir) / "frames").string(), 0,
+                                          rd.counts().frames - 1, 1, 0, nullptr);
+    say("redrew " + std::to_string(nf) + " frames with one colour range for the run, " + s.render_color_by + " " +
+        full(range[0]) + " .. " + full(range[1]) + " m/s (render.color_range = auto), in " + g4(seconds_since(t0)) +
+        " s");
+  }
+#endif
   if (renderer && !r.interrupted) {
     // the run's kinematics plot, and an MP4 of the frames if ffmpeg is installed
     const std::string plot = (fs::path(outdir) / "kinematics.png").string();
@@ -393,7 +491,8 @@ int cmd_run(const RunOptions& o) {
         const std::string mp4 = (fs::path(outdir) / "run.mp4").string();
         const std::string cmd = "ffmpeg -y -loglevel error -framerate " + std::to_string(s.render_fps) + " -i '" +
                                 (fs::path(outdir) / "frames" / "frame_%06d.png").string() +
-                                "' -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p '" + mp4 + "'";
+                                "' -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p -movflags +faststart '" + mp4 +
+                                "'";
         say(std::system(cmd.c_str()) == 0 ? "wrote " + mp4 : "ffmpeg failed; no MP4 (the PNG frames are complete)");
       } else {
         say("no MP4: ffmpeg is not installed (apt-get install ffmpeg); the PNG frames are in " +
@@ -474,28 +573,19 @@ int cmd_render(const RenderCmdOptions& o) {
   ro.chain_force = o.chain_force;
   ro.force_chains = !o.no_chains;
   ro.overlays = !o.no_overlays;
+  const auto given = color_range_from_text(o.color_range);
+  const auto range = run_color_range(o.color_by, given[0], given[1], rd.samples());
+  ro.range_min = range[0];
+  ro.range_max = range[1];
   check_render_options(ro);  // before the output folder is made
   fs::create_directories(outdir);
-  auto ctx = make_gl_context(o.gl, o.width, o.height);
-  FrameRenderer fr(*ctx, ro, m.box_width, m.box_height);
-  if (ro.color_by == "layer") fr.set_origin_heights(origin_heights(rd));
   const auto t0 = Clock::now();
-  std::int64_t n = 0;
+  std::string backend;
   bool interrupted = false;
-  for (std::int64_t k = o.first; k <= last; k += o.every) {
-    if (stop_requested()) {  // SIGINT / SIGTERM: every PNG written so far is whole
-      interrupted = true;
-      break;
-    }
-    const Image img = fr.render(rd.frame(k));
-    char name[32];
-    std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(n++));
-    write_png((fs::path(outdir) / name).string(), img, 1,
-              {{"Software", std::string("quicksand ") + kVersion}, {"Source", o.file}, {"Frame", std::to_string(k)}});
-  }
+  const std::int64_t n = render_frames(rd, ro, o.gl, outdir, o.first, last, o.every, 0, &backend, &interrupted);
   const double wall = seconds_since(t0);
   std::printf("rendered %lld frames of %s into %s (%s, %dx%d): %.3g frames/s\n", static_cast<long long>(n),
-              o.file.c_str(), outdir.c_str(), ctx->backend().c_str(), o.width, o.height, n / std::max(wall, 1e-9));
+              o.file.c_str(), outdir.c_str(), backend.c_str(), o.width, o.height, n / std::max(wall, 1e-9));
   if (interrupted) {
     std::printf("interrupted by %s: frames 0 .. %lld are written\n", signal_name().c_str(),
                 static_cast<long long>(n) - 1);
@@ -507,15 +597,25 @@ int cmd_render(const RenderCmdOptions& o) {
 
 int cmd_export(const FileOptions& o) {
   install_signal_handlers();
-  if (o.format != "lammps-dump")
-    throw ParameterError("--format '" + o.format + "' is not supported; allowed: lammps-dump");
+  if (o.format != "lammps-dump" && o.format != "lammps-data" && o.format != "mdanalysis")
+    throw ParameterError("--format '" + o.format + "' is not supported; allowed: lammps-dump, lammps-data, mdanalysis");
+  if (o.frame != -1 && o.format != "lammps-data") throw ParameterError("--frame is for --format lammps-data only");
   std::string prefix = o.out;
   if (prefix.empty()) {
     prefix = o.file;
     if (prefix.size() > 3 && prefix.substr(prefix.size() - 3) == ".h5") prefix.resize(prefix.size() - 3);
   }
-  export_lammps_dump(o.file, prefix);
-  std::printf("wrote %s.dump and %s.contacts.dump\n", prefix.c_str(), prefix.c_str());
+  if (o.format == "lammps-data") {
+    const std::int64_t k = export_lammps_data(o.file, prefix + ".data", o.frame);
+    std::printf("wrote %s.data (frame %lld; LAMMPS: units si, dimension 2, atom_style sphere)\n", prefix.c_str(),
+                static_cast<long long>(k));
+  } else if (o.format == "mdanalysis") {
+    export_mdanalysis(o.file, prefix + ".h5md");
+    std::printf("wrote %s.h5md (H5MD for MDAnalysis: 3D with z = 0, nm, ps)\n", prefix.c_str());
+  } else {
+    export_lammps_dump(o.file, prefix);
+    std::printf("wrote %s.dump and %s.contacts.dump\n", prefix.c_str(), prefix.c_str());
+  }
   return 0;
 }
 

@@ -2,9 +2,11 @@
 
 #include <toml++/toml.h>
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -20,6 +22,30 @@ std::string num(double v) {
   os.precision(10);
   os << v;
   return os.str();
+}
+
+/// render.color_range: "auto", or "[lo, hi]" / "lo,hi" with finite lo < hi.
+std::array<double, 2> parse_color_range(const std::string& text) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (text == "auto") return {nan, nan};
+  std::string t = text;
+  for (char& c : t)
+    if (c == '[' || c == ']' || c == ',') c = ' ';
+  std::istringstream in(t);
+  double lo = nan, hi = nan;
+  std::string rest;
+  if (!(in >> lo >> hi) || (in >> rest) || !std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi))
+    throw ParameterError("key 'render.color_range' = '" + text +
+                         "': expected [lo, hi] with lo < hi (numbers in color_by's unit), or \"auto\"");
+  return {lo, hi};
+}
+
+/// A key's value as text: the shortest form that reads back as the same double (full precision
+/// in /parameters and in the scene.toml of --resume).
+std::string exact(double v) {
+  char b[32];
+  auto r = std::to_chars(b, b + sizeof b, v);
+  return std::string(b, r.ptr);
 }
 
 [[noreturn]] void bad(const std::string& where, const std::string& what) {
@@ -84,7 +110,7 @@ std::vector<SceneKey> build_keys() {
   std::vector<SceneKey> k;
   auto real = [&](const std::string& key, double Scene::*f, const std::string& help) {
     k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.*f = as_real(key, v); },
-                 [f](const Scene& s) { return num(s.*f); }});
+                 [f](const Scene& s) { return exact(s.*f); }});
   };
   auto boolean = [&](const std::string& key, bool Scene::*f, const std::string& help) {
     k.push_back({key, SceneKey::boolean, help, [f, key](Scene& s, const KeyValue& v) { s.*f = as_bool(key, v); },
@@ -111,7 +137,7 @@ std::vector<SceneKey> build_keys() {
     auto field = [&](const char* name, double Material::*f, const std::string& help) {
       const std::string key = prefix + "." + name;
       k.push_back({key, SceneKey::real, help, [m, f, key](Scene& s, const KeyValue& v) { (s.*m).*f = as_real(key, v); },
-                   [m, f](const Scene& s) { return num((s.*m).*f); }});
+                   [m, f](const Scene& s) { return exact((s.*m).*f); }});
     };
     field("E", &Material::E, "Young's modulus, Pa (> 0)");
     field("nu", &Material::nu, "Poisson ratio (-1 < nu < 0.5)");
@@ -212,6 +238,18 @@ std::vector<SceneKey> build_keys() {
   real("render.zoom", &Scene::render_zoom, "follow camera: the view spans box width / zoom (> 0)");
   real("render.chain_threshold", &Scene::render_chain_threshold,
        "draw contacts with |Fn| / F_ref at least this (>= 0); F_ref = <Fn> of the frame, or render.chain_force");
+  k.push_back({"render.color_range", SceneKey::text,
+               "[lo, hi] in color_by's unit (m/s for speed and vy), or \"auto\": speed 0 .. the intruder's peak "
+               "speed, vy -peak .. peak, fixed for the whole run; contacts and layer: each frame's range",
+               [](Scene& s, const KeyValue& v) {
+                 const auto r = parse_color_range(as_text("render.color_range", v));
+                 s.render_color_lo = r[0], s.render_color_hi = r[1];
+               },
+               [](const Scene& s) {
+                 return std::isnan(s.render_color_lo)
+                            ? std::string("auto")
+                            : "[" + exact(s.render_color_lo) + ", " + exact(s.render_color_hi) + "]";
+               }});
   real("render.chain_force", &Scene::render_chain_force,
        "fixed chain force scale F_ref, N (> 0): width and colour from |Fn| / F_ref, comparable across frames; "
        "0 = <Fn> of each frame");
@@ -219,7 +257,7 @@ std::vector<SceneKey> build_keys() {
   boolean("render.mp4", &Scene::render_mp4, "make OUTDIR/run.mp4 with ffmpeg at the end, when ffmpeg is installed");
   auto rc = [&](const std::string& key, double RegimeCriteria::*f, const std::string& help) {
     k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.regime.*f = as_real(key, v); },
-                 [f](const Scene& s) { return num(s.regime.*f); }});
+                 [f](const Scene& s) { return exact(s.regime.*f); }});
   };
   rc("regime.plateau_tolerance", &RegimeCriteria::plateau_tolerance, "relative velocity band of a plateau (0, 1)");
   rc("regime.plateau_fraction", &RegimeCriteria::plateau_fraction,
@@ -229,6 +267,15 @@ std::vector<SceneKey> build_keys() {
 }
 
 KeyValue from_toml(const toml::node& n, const std::string& where, const std::string& key) {
+  if (auto a = n.as_array(); a && key == "render.color_range") {  // the one array key: [lo, hi], as text
+    std::string t = "[";
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const auto x = (*a)[i].value<double>();
+      if (!x) bad(where, "key 'render.color_range': expected [lo, hi], two numbers");
+      t += (i ? ", " : "") + exact(*x);
+    }
+    return t + "]";
+  }
   if (auto v = n.as_integer()) return static_cast<std::int64_t>(v->get());
   if (auto v = n.as_floating_point()) return v->get();
   if (auto v = n.as_boolean()) return v->get();
@@ -448,8 +495,8 @@ void validate_scene(const Scene& s, const std::string& source) {
 std::vector<std::pair<std::string, std::string>> scene_parameters(const Scene& s) {
   std::vector<std::pair<std::string, std::string>> out;
   for (const SceneKey& k : scene_keys()) out.emplace_back(k.key, k.get(s));
-  out.emplace_back("resolved.bed_density", num(s.bed_density()));
-  out.emplace_back("resolved.intruder_diameter", num(s.intruder_d()));
+  out.emplace_back("resolved.bed_density", exact(s.bed_density()));
+  out.emplace_back("resolved.intruder_diameter", exact(s.intruder_d()));
   return out;
 }
 
@@ -466,5 +513,7 @@ Scene quick_scene() {
   s.checkpoint_interval = 0.05;
   return s;
 }
+
+std::array<double, 2> color_range_from_text(const std::string& text) { return parse_color_range(text); }
 
 }  // namespace qs
