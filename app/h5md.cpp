@@ -1043,11 +1043,14 @@ H5mdWriter H5mdWriter::create(const std::string& path, const RunMeta& meta) {
     impl->meta = meta;
     Handle fapl = latest_fapl();
     Handle fcpl = creation_plist(H5P_FILE_CREATE);
-    const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get());
+    // made under a temporary name and renamed once the layout is on disk in SWMR mode, so a kill
+    // at any moment leaves either no file or one that opens (the folder is this run's: a leftover
+    // temporary from a killed run is removed)
+    const std::string tmp = path + ".creating";
+    std::filesystem::remove(tmp, ec);
+    const hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get());
     if (f < 0) {
       const std::string msg = hdf5_message();
-      if (std::filesystem::exists(path, ec))
-        throw ParameterError(path + ": output file exists; refusing to overwrite it");
       throw ParameterError(path + ": cannot create the output file (" + msg + ")");
     }
     impl->file = Handle(f, H5Fclose);
@@ -1055,9 +1058,13 @@ H5mdWriter H5mdWriter::create(const std::string& path, const RunMeta& meta) {
       create_layout(f, meta);
       check(H5Fstart_swmr_write(f), "H5Fstart_swmr_write");
       impl->open_all({});
+      check(H5Fflush(f, H5F_SCOPE_GLOBAL), "H5Fflush");
+      if (std::filesystem::exists(path, ec))
+        throw ParameterError(path + ": output file exists; refusing to overwrite it");
+      std::filesystem::rename(tmp, path);
     } catch (...) {
       impl->release();
-      std::filesystem::remove(path, ec);
+      std::filesystem::remove(tmp, ec);
       throw;
     }
     return H5mdWriter(std::move(impl));

@@ -152,7 +152,9 @@ TEST_F(Faults, SigintAndSigtermDuringSedimentationSaveTheSettlingAndBedContinues
     const fs::path log = dir / ("bed" + std::to_string(k++) + ".txt");
     const pid_t pid = spawn({"bed", sc}, log);
     ASSERT_TRUE(wait_for([&] { return slurp(log).find("sedimenting") != std::string::npos; }));
-    std::this_thread::sleep_for(1500ms);  // well inside the ~7 s of settling
+    // well inside the settling (about 3 s on an idle machine, 10 s under load): the second run
+    // continues the first one's settling, so it has less left and is signalled sooner
+    std::this_thread::sleep_for(k == 1 ? 800ms : 300ms);
     const auto t0 = std::chrono::steady_clock::now();
     kill(pid, sig);
     const int code = wait_exit(pid);
