@@ -3,7 +3,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(ZLIB REQUIRED)  # crc32 of the state files (app/binio.h)
-add_library(qs_app STATIC faults.cpp estimate.cpp scene.cpp lammps_data.cpp commands.cpp h5md.cpp xdmf.cpp export.cpp export_mda.cpp bed_prep.cpp experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp sweep_spec.cpp sweep_run.cpp figures_cmd.cpp lammps_engine.cpp)
+add_library(qs_app STATIC faults.cpp estimate.cpp scene.cpp lammps_data.cpp commands.cpp h5md.cpp xdmf.cpp export.cpp export_mda.cpp bed_prep.cpp experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp sweep_spec.cpp sweep_run.cpp sweep_folder.cpp sweep_summary.cpp sweep_slurm.cpp figures_cmd.cpp lammps_engine.cpp)
 if(NOT QS_WITH_GL)
   # a build without GL: the live renderer and the plot command are replaced by stand-ins that
   # refuse with the no-GL message (app/no_gl.cpp); commands.cpp checks early, before anything runs

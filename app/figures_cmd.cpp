@@ -14,6 +14,7 @@
 #include "render/gl_build.h"
 #include "sim/core.h"
 #include "sim/model/fit.h"
+#include "sim/regime.h"
 
 namespace qs {
 namespace {
@@ -23,10 +24,17 @@ namespace fs = std::filesystem;
 std::string g(double v, int digits = 4) { return format_number(v, digits); }
 
 // regime colours (plot_color indices): arrested blue, terminal velocity green, accelerating red
-int regime_color(const std::string& r) {
-  if (r == "arrested") return 0;
-  if (r == "terminal-velocity") return 2;
-  if (r == "accelerating") return 3;
+int regime_color(const std::string& name) {
+  switch (parse_regime(name).value_or(Regime::undetermined)) {
+    case Regime::arrested:
+      return 0;
+    case Regime::terminal_velocity:
+      return 2;
+    case Regime::accelerating:
+      return 3;
+    case Regime::undetermined:
+      break;
+  }
   return 7;  // grey: undetermined
 }
 

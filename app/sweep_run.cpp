@@ -22,7 +22,9 @@
 #include "app/h5md.h"
 #include "app/scene.h"
 #include "app/sweep.h"
+#include "app/sweep_folder.h"
 #include "sim/core.h"
+#include "sim/regime.h"
 
 namespace qs {
 namespace {
@@ -32,55 +34,6 @@ using Clock = std::chrono::steady_clock;
 
 std::atomic<int> g_signal{0};
 extern "C" void on_signal(int sig) { g_signal.store(sig); }
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Writes `text` to `p` atomically (a temporary file in the same folder, then rename).
-void write_atomic(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp" + std::to_string(getpid());  // concurrent writers (array tasks)
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, p);
-}
-
-// The record of one ended case (DIR/.sweep/<name>.status): "exit = N", "reason = ...", "wall = s".
-struct Status {
-  bool present = false;
-  int exit = -1;
-  std::string reason;
-  double wall = 0;
-};
-
-Status read_status(const fs::path& p) {
-  Status s;
-  std::ifstream in(p);
-  if (!in) return s;
-  std::string line;
-  bool have_exit = false;
-  while (std::getline(in, line)) {
-    const auto eq = line.find(" = ");
-    if (eq == std::string::npos) continue;
-    const std::string k = line.substr(0, eq), v = line.substr(eq + 3);
-    try {
-      if (k == "exit") s.exit = std::stoi(v), have_exit = true;
-      if (k == "wall") s.wall = std::stod(v);
-    } catch (const std::exception&) {
-      have_exit = false;
-    }
-    if (k == "reason") s.reason = v;
-  }
-  s.present = have_exit;  // a damaged record counts as absent: the case is looked at again
-  return s;
-}
 
 // The last line of a log that carries a quicksand error, for a failed case's reason.
 std::string failure_reason(const fs::path& log, int code) {
@@ -93,24 +46,10 @@ std::string failure_reason(const fs::path& log, int code) {
 }
 
 // The regime codes --refine compares; -1 for runs whose regime says nothing about a boundary.
-int regime_code(const std::string& r) {
-  if (r == "arrested") return 1;
-  if (r == "accelerating") return 2;
-  if (r == "terminal-velocity") return 3;
-  return -1;
-}
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
-std::string fmt(double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
+int regime_code(const std::string& name) {
+  const auto r = parse_regime(name);
+  if (!r || *r == Regime::undetermined) return -1;
+  return *r == Regime::arrested ? 1 : *r == Regime::accelerating ? 2 : 3;
 }
 
 std::string duration(double s) {
@@ -133,30 +72,22 @@ double tidy(double mid, double lo, double hi) {
   return (r > lo && r < hi) ? r : mid;
 }
 
-std::string shortest(double v) {
-  char b[64];
-  for (int p = 1; p <= 17; ++p) {
-    std::snprintf(b, sizeof b, "%.*g", p, v);
-    if (std::strtod(b, nullptr) == v) break;
-  }
-  return b;
-}
-
 class Sweep {
  public:
   Sweep(const SweepOptions& o) : o_(o) {}
 
   int main() {
     open();
-    if (o_.collect) return collect();
-    if (o_.slurm) return write_sbatch();
+    const Say say = [this](const std::string& m) { this->say(m); };
+    if (o_.collect) return collect_sweep(f_, say);
+    if (o_.slurm) return write_sbatch(f_, o_, say);
     if (o_.case_index >= 0) return run_one();
     int rc = run_cases(pending());
     if (rc == 0 && !o_.refine.empty()) rc = refine();
-    write_summary();
+    write_summary(f_);
     const auto counts = tally();
-    say("sweep " + dir_.string() + ": " + std::to_string(counts.first) + " of " + std::to_string(cases_.size()) +
-        " cases finished, " + std::to_string(counts.second) + " failed; summary in " + (dir_ / "sweep.csv").string());
+    say("sweep " + f_.dir.string() + ": " + std::to_string(counts.first) + " of " + std::to_string(f_.cases.size()) +
+        " cases finished, " + std::to_string(counts.second) + " failed; summary in " + (f_.dir / "sweep.csv").string());
     if (rc != 0) return rc;
     return counts.second > 0 ? 1 : 0;
   }
@@ -171,28 +102,28 @@ class Sweep {
     }
     if (!o_.resume.empty()) {
       if (!o_.file.empty()) throw ParameterError("sweep --resume DIR takes no sweep file (DIR holds its own)");
-      dir_ = o_.resume;
-      if (!fs::is_regular_file(dir_ / ".sweep" / "sweep.toml"))
-        throw ParameterError("--resume " + dir_.string() + ": not a sweep folder (no .sweep/sweep.toml)");
-      file_ = (dir_ / ".sweep" / "sweep.toml").string();
-      text = read_file(file_);
-      spec_ = parse_sweep(text, file_);
-      spec_.base_scene = read_file(dir_ / ".sweep" / "base_path");
+      f_.dir = o_.resume;
+      if (!fs::is_regular_file(f_.dir / ".sweep" / "sweep.toml"))
+        throw ParameterError("--resume " + f_.dir.string() + ": not a sweep folder (no .sweep/sweep.toml)");
+      f_.file = (f_.dir / ".sweep" / "sweep.toml").string();
+      text = read_text(f_.file);
+      f_.spec = parse_sweep(text, f_.file);
+      f_.spec.base_scene = read_text(f_.dir / ".sweep" / "base_path");
     } else {
       if (o_.file.empty()) throw ParameterError("sweep: give a sweep file, or --resume DIR");
       if (!fs::is_regular_file(o_.file)) throw ParameterError(o_.file + ": cannot open the sweep file");
-      file_ = o_.file;
-      text = read_file(file_);
-      spec_ = parse_sweep(text, file_);
-      dir_ = o_.outdir.empty() ? fs::path("sweeps") / fs::path(file_).stem() : fs::path(o_.outdir);
+      f_.file = o_.file;
+      text = read_text(f_.file);
+      f_.spec = parse_sweep(text, f_.file);
+      f_.dir = o_.outdir.empty() ? fs::path("sweeps") / fs::path(f_.file).stem() : fs::path(o_.outdir);
     }
-    if (!spec_.base_scene.empty() && spec_.base_scene.front() != '/')
-      spec_.base_scene = fs::absolute(spec_.base_scene).lexically_normal().string();
-    cases_ = expand_sweep(spec_);  // every case validated before anything is written
+    if (!f_.spec.base_scene.empty() && f_.spec.base_scene.front() != '/')
+      f_.spec.base_scene = fs::absolute(f_.spec.base_scene).lexically_normal().string();
+    f_.cases = expand_sweep(f_.spec);  // every case validated before anything is written
     if (!o_.refine.empty()) {
-      const auto it =
-          std::find_if(spec_.axes.begin(), spec_.axes.end(), [&](const SweepAxis& a) { return a.key == o_.refine; });
-      if (it == spec_.axes.end()) throw ParameterError("--refine " + o_.refine + ": not a varied key of " + file_);
+      const auto it = std::find_if(f_.spec.axes.begin(), f_.spec.axes.end(),
+                                   [&](const SweepAxis& a) { return a.key == o_.refine; });
+      if (it == f_.spec.axes.end()) throw ParameterError("--refine " + o_.refine + ": not a varied key of " + f_.file);
       for (const auto& v : it->values) {
         char* end = nullptr;
         std::strtod(v.c_str(), &end);
@@ -204,16 +135,16 @@ class Sweep {
     }
     if (o_.jobs < 0) throw ParameterError("-j must be >= 1 (0: as many as cores / threads per case)");
 
-    const fs::path rec = dir_ / ".sweep";
-    if (fs::exists(dir_) && !fs::exists(rec) && !fs::is_empty(dir_))
-      throw ParameterError("output folder " + dir_.string() + " exists and is not a sweep folder; give another -o");
+    const fs::path rec = f_.dir / ".sweep";
+    if (fs::exists(f_.dir) && !fs::exists(rec) && !fs::is_empty(f_.dir))
+      throw ParameterError("output folder " + f_.dir.string() + " exists and is not a sweep folder; give another -o");
     if (fs::exists(rec / "sweep.toml")) {
-      if (read_file(rec / "sweep.toml") != text)
-        throw ParameterError(dir_.string() + " holds another sweep (its .sweep/sweep.toml differs from " + file_ +
-                             "); give another -o, or `sweep --resume " + dir_.string() + "`");
+      if (read_text(rec / "sweep.toml") != text)
+        throw ParameterError(f_.dir.string() + " holds another sweep (its .sweep/sweep.toml differs from " + f_.file +
+                             "); give another -o, or `sweep --resume " + f_.dir.string() + "`");
     }
     if ((o_.case_index >= 0 || o_.collect) && !fs::exists(rec / "sweep.toml"))
-      throw ParameterError(dir_.string() +
+      throw ParameterError(f_.dir.string() +
                            ": not a sweep folder (no .sweep/sweep.toml); --case and --collect work "
                            "on an existing sweep");
     fs::create_directories(rec / "logs");
@@ -222,16 +153,16 @@ class Sweep {
     const fs::path lock = o_.case_index >= 0 ? rec / ("case-" + std::to_string(o_.case_index) + ".lock") : rec / "lock";
     lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (!o_.collect && (lock_fd_ < 0 || flock(lock_fd_, LOCK_EX | LOCK_NB) != 0))
-      throw ParameterError(dir_.string() +
+      throw ParameterError(f_.dir.string() +
                            (o_.case_index >= 0 ? ": case " + std::to_string(o_.case_index) + " is being run already"
                                                : std::string(": another `quicksand sweep` is running on this folder")));
     if (!fs::exists(rec / "sweep.toml")) {
-      write_atomic(rec / "sweep.toml", text);
-      write_atomic(rec / "base_path", spec_.base_scene);
-      if (!spec_.base_scene.empty()) write_atomic(rec / "base.toml", read_file(spec_.base_scene));
-    } else if (!spec_.base_scene.empty() && fs::exists(rec / "base.toml") &&
-               read_file(rec / "base.toml") != read_file(spec_.base_scene)) {
-      throw ParameterError("the base scene " + spec_.base_scene + " changed since the sweep in " + dir_.string() +
+      write_text_atomic(rec / "sweep.toml", text);
+      write_text_atomic(rec / "base_path", f_.spec.base_scene);
+      if (!f_.spec.base_scene.empty()) write_text_atomic(rec / "base.toml", read_text(f_.spec.base_scene));
+    } else if (!f_.spec.base_scene.empty() && fs::exists(rec / "base.toml") &&
+               read_text(rec / "base.toml") != read_text(f_.spec.base_scene)) {
+      throw ParameterError("the base scene " + f_.spec.base_scene + " changed since the sweep in " + f_.dir.string() +
                            " started (its copy: .sweep/base.toml); restore it or start a new sweep");
     }
     load_refined();
@@ -243,26 +174,27 @@ class Sweep {
     int threads = 1;
     if (has_threads_key) {
       bool set = false;
-      for (const auto& [k, v] : spec_.sets)
+      for (const auto& [k, v] : f_.spec.sets)
         if (k == "run.threads") threads = std::max(1, std::atoi(v.c_str())), set = true;
-      for (const auto& a : spec_.axes) set |= a.key == "run.threads";
+      for (const auto& a : f_.spec.axes) set |= a.key == "run.threads";
       if (!set) threads = std::max(1, cores / std::max(1, o_.jobs > 0 ? o_.jobs : cores));
       if (const char* c = std::getenv("SLURM_CPUS_PER_TASK"); !set && c && std::atoi(c) > 0) threads = std::atoi(c);
       if (!set) threads_arg_ = "run.threads=" + std::to_string(threads);
     }
     jobs_ = o_.case_index >= 0 ? 1 : (o_.jobs > 0 ? o_.jobs : std::max(1, cores / threads));
-    if (o_.case_index >= static_cast<int>(cases_.size()))
-      throw ParameterError("--case " + std::to_string(o_.case_index) + ": the sweep in " + dir_.string() + " has " +
-                           std::to_string(cases_.size()) + " cases (0 .. " + std::to_string(cases_.size() - 1) + ")");
+    if (o_.case_index >= static_cast<int>(f_.cases.size()))
+      throw ParameterError("--case " + std::to_string(o_.case_index) + ": the sweep in " + f_.dir.string() + " has " +
+                           std::to_string(f_.cases.size()) + " cases (0 .. " + std::to_string(f_.cases.size() - 1) +
+                           ")");
     if (o_.case_index >= 0 || o_.collect || o_.slurm) return;
-    say("sweep " + file_ + ": " + std::to_string(cases_.size()) + " cases in " + dir_.string() + ", " +
+    say("sweep " + f_.file + ": " + std::to_string(f_.cases.size()) + " cases in " + f_.dir.string() + ", " +
         std::to_string(jobs_) + " at a time" +
         (has_threads_key ? ", " + std::to_string(threads) + " threads each" : ""));
   }
 
   // Refinement cases added by earlier calls (.sweep/refined.tsv: name TAB key=value TAB ...).
   void load_refined() {
-    std::ifstream in(dir_ / ".sweep" / "refined.tsv");
+    std::ifstream in(f_.dir / ".sweep" / "refined.tsv");
     std::string line;
     while (std::getline(in, line)) {
       std::stringstream ss(line);
@@ -273,37 +205,34 @@ class Sweep {
         const auto eq = field.find('=');
         if (eq != std::string::npos) c.values.emplace_back(field.substr(0, eq), field.substr(eq + 1));
       }
-      if (c.values.size() == spec_.axes.size() &&
-          std::none_of(cases_.begin(), cases_.end(), [&](const SweepCase& x) { return x.name == c.name; }))
-        cases_.push_back(std::move(c));
+      if (c.values.size() == f_.spec.axes.size() &&
+          std::none_of(f_.cases.begin(), f_.cases.end(), [&](const SweepCase& x) { return x.name == c.name; }))
+        f_.cases.push_back(std::move(c));
     }
   }
   void save_refined() {
     std::string text;
-    for (std::size_t i = grid_size(); i < cases_.size(); ++i) {
-      text += cases_[i].name;
-      for (const auto& [k, v] : cases_[i].values) text += "\t" + k + "=" + v;
+    for (std::size_t i = grid_size(); i < f_.cases.size(); ++i) {
+      text += f_.cases[i].name;
+      for (const auto& [k, v] : f_.cases[i].values) text += "\t" + k + "=" + v;
       text += "\n";
     }
-    write_atomic(dir_ / ".sweep" / "refined.tsv", text);
+    write_text_atomic(f_.dir / ".sweep" / "refined.tsv", text);
   }
   std::size_t grid_size() const {
     std::size_t n = 1;
-    for (const auto& a : spec_.axes) n *= a.values.size();
+    for (const auto& a : f_.spec.axes) n *= a.values.size();
     return n;
   }
-
-  fs::path status_path(const SweepCase& c) const { return dir_ / ".sweep" / (c.name + ".status"); }
-  fs::path log_path(const SweepCase& c) const { return dir_ / ".sweep" / "logs" / (c.name + ".log"); }
 
   // The cases still to run, in order: not finished, and not failed unless --retry-failed.
   std::vector<std::size_t> pending() {
     std::vector<std::size_t> out;
-    for (std::size_t i = 0; i < cases_.size(); ++i) {
-      const Status s = read_status(status_path(cases_[i]));
+    for (std::size_t i = 0; i < f_.cases.size(); ++i) {
+      const CaseStatus s = f_.status((f_.cases[i]));
       if (s.present && s.exit == 0) continue;
       if (s.present && !o_.retry_failed) continue;
-      if (s.present) fs::remove(status_path(cases_[i]));
+      if (s.present) fs::remove(f_.status_path(f_.cases[i]));
       out.push_back(i);
     }
     return out;
@@ -311,8 +240,8 @@ class Sweep {
 
   std::pair<int, int> tally() const {
     int done = 0, failed = 0;
-    for (const auto& c : cases_) {
-      const Status s = read_status(status_path(c));
+    for (const auto& c : f_.cases) {
+      const CaseStatus s = f_.status((c));
       if (s.present) (s.exit == 0 ? done : failed)++;
     }
     return {done, failed};
@@ -320,7 +249,7 @@ class Sweep {
 
   // ---- running ----
   pid_t start(const SweepCase& c) {
-    const fs::path out = dir_ / c.name;
+    const fs::path out = f_.dir / c.name;
     std::vector<std::string> args = {"quicksand", "run"};
     std::string how;
     if (fs::exists(out / "checkpoint.bin")) {
@@ -328,8 +257,8 @@ class Sweep {
       args.push_back(out.string());
       how = "resuming";
     } else {
-      if (!spec_.base_scene.empty()) args.push_back(spec_.base_scene);
-      for (const auto& [k, v] : spec_.sets) args.insert(args.end(), {"--set", k + "=" + v});
+      if (!f_.spec.base_scene.empty()) args.push_back(f_.spec.base_scene);
+      for (const auto& [k, v] : f_.spec.sets) args.insert(args.end(), {"--set", k + "=" + v});
       for (const auto& [k, v] : c.values) args.insert(args.end(), {"--set", k + "=" + v});
       if (!threads_arg_.empty()) args.insert(args.end(), {"--set", threads_arg_});
       args.insert(args.end(), {"-o", out.string()});
@@ -340,8 +269,8 @@ class Sweep {
     std::string line = "== sweep: " + how + " case " + c.name + ":";
     for (const auto& a : args) line += " " + a;
     line += "\n";
-    const int fd = ::open(log_path(c).c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-    if (fd < 0) throw std::runtime_error("cannot write " + log_path(c).string());
+    const int fd = ::open(f_.log_path(c).c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (fd < 0) throw std::runtime_error("cannot write " + f_.log_path(c).string());
     if (::write(fd, line.data(), line.size()) < 0) { /* the log line is informative only */
     }
     std::vector<char*> argv;
@@ -399,15 +328,15 @@ class Sweep {
             std::to_string(running.size()) +
             " running cases were interrupted with it and resume from their "
             "checkpoints: `quicksand sweep --resume " +
-            dir_.string() + "`");
-        write_summary();
+            f_.dir.string() + "`");
+        write_summary(f_);
         std::signal(SIGINT, SIG_DFL);
         std::signal(SIGTERM, SIG_DFL);
         return 128 + sig;
       }
       while (running.size() < static_cast<std::size_t>(jobs_) && next < todo.size()) {
         const std::size_t i = todo[next++];
-        running[start(cases_[i])] = {i, Clock::now()};
+        running[start(f_.cases[i])] = {i, Clock::now()};
       }
       int st = 0;
       const pid_t pid = waitpid(-1, &st, WNOHANG);
@@ -418,30 +347,29 @@ class Sweep {
       }
       const auto it = running.find(pid);
       if (it == running.end()) continue;
-      const SweepCase& c = cases_[it->second.idx];
+      const SweepCase& c = f_.cases[it->second.idx];
       const double wall = std::chrono::duration<double>(Clock::now() - it->second.t0).count();
       running.erase(it);
       --left_total;
       const int code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      const fs::path partial = dir_ / ".sweep" / (c.name + ".partial");
+      const fs::path partial = f_.dir / ".sweep" / (c.name + ".partial");
       double before = 0;
       if (std::ifstream in(partial); in) in >> before;
       if (g_signal.load() != 0 && (code == 130 || code == 143)) {  // interrupted with the sweep: resumes later
-        write_atomic(partial, fmt(before + wall) + "\n");
+        write_text_atomic(partial, fmt6(before + wall) + "\n");
         continue;
       }
-      Status s;
+      CaseStatus s;
       s.present = true;
       s.exit = code;
       s.wall = before + wall;  // every attempt's wall time, interrupted ones included
-      s.reason = code == 0 ? "finished" : failure_reason(log_path(c), code);
-      write_atomic(status_path(c),
-                   "exit = " + std::to_string(s.exit) + "\nreason = " + s.reason + "\nwall = " + fmt(s.wall) + "\n");
+      s.reason = code == 0 ? "finished" : failure_reason(f_.log_path(c), code);
+      f_.write_status(c, s);
       fs::remove(partial);
       ++ended_here;
       wall_here += wall;
       say("  " + c.name + (code == 0 ? ": finished" : ": FAILED (" + s.reason + ")") + " in " + duration(wall));
-      write_summary();
+      write_summary(f_);
       progress();
     }
     std::signal(SIGINT, SIG_DFL);
@@ -451,8 +379,8 @@ class Sweep {
 
   // ---- one case (a SLURM array task) ----
   int run_one() {
-    const SweepCase& c = cases_[static_cast<std::size_t>(o_.case_index)];
-    const Status s = read_status(status_path(c));
+    const SweepCase& c = f_.cases[static_cast<std::size_t>(o_.case_index)];
+    const CaseStatus s = f_.status((c));
     if (s.present && s.exit == 0) {
       say("case " + std::to_string(o_.case_index) + " (" + c.name + ") is finished; nothing to do");
       return 0;
@@ -462,134 +390,24 @@ class Sweep {
           " (--retry-failed runs it again)");
       return 1;
     }
-    if (s.present) fs::remove(status_path(c));
+    if (s.present) fs::remove(f_.status_path(c));
     const int rc = run_cases({static_cast<std::size_t>(o_.case_index)});
     if (rc != 0) return rc;
-    const Status e = read_status(status_path(c));
+    const CaseStatus e = f_.status((c));
     return e.present && e.exit == 0 ? 0 : 1;
-  }
-
-  // ---- --collect: the summary from whatever has ended ----
-  int collect() {
-    write_summary();
-    int missing = 0, failed = 0;
-    for (std::size_t i = 0; i < cases_.size(); ++i) {
-      const Status s = read_status(status_path(cases_[i]));
-      if (s.present && s.exit == 0) continue;
-      if (s.present) {
-        ++failed;
-        say("failed:  case " + std::to_string(i) + " " + cases_[i].name + ": " + s.reason);
-      } else {
-        ++missing;
-        say(std::string(fs::exists(dir_ / cases_[i].name) ? "interrupted" : "missing") + ": case " + std::to_string(i) +
-            " " + cases_[i].name);
-      }
-    }
-    say("collected " + dir_.string() + ": " + std::to_string(cases_.size() - missing - failed) + " of " +
-        std::to_string(cases_.size()) + " finished, " + std::to_string(failed) + " failed, " + std::to_string(missing) +
-        " not finished; " + (dir_ / "sweep.csv").string());
-    return missing + failed > 0 ? 1 : 0;
-  }
-
-  // ---- --slurm: a job array over the unfinished cases ----
-  int write_sbatch() {
-    if (o_.cpus_per_task < 1) throw ParameterError("--cpus-per-task must be >= 1");
-    for (const std::string* v : {&o_.partition, &o_.time_limit, &o_.account, &o_.mem})
-      if (v->find_first_of(" \t\n'\"\\$`;") != std::string::npos)
-        throw ParameterError("SLURM option '" + *v + "': no spaces, quotes or shell characters");
-    std::vector<std::size_t> todo;
-    for (std::size_t i = 0; i < cases_.size(); ++i) {
-      const Status s = read_status(status_path(cases_[i]));
-      if (!(s.present && (s.exit == 0 || !o_.retry_failed))) todo.push_back(i);
-    }
-    write_summary();
-    if (todo.empty()) {
-      say("every case of " + dir_.string() + " has ended; nothing to submit (`quicksand sweep " + dir_.string() +
-          " --collect`)");
-      return 0;
-    }
-    std::string array;  // "0-3,5,7-9"
-    for (std::size_t k = 0; k < todo.size();) {
-      std::size_t e = k;
-      while (e + 1 < todo.size() && todo[e + 1] == todo[e] + 1) ++e;
-      array += (array.empty() ? "" : ",") + std::to_string(todo[k]) +
-               (e > k ? "-" + std::to_string(todo[e]) : std::string());
-      k = e + 1;
-    }
-    const fs::path abs_dir = fs::absolute(dir_).lexically_normal();
-    const std::string exe = fs::read_symlink("/proc/self/exe").string();
-    fs::create_directories(dir_ / ".sweep" / "slurm");
-    std::string t = "#!/bin/bash\n";
-    t += "# quicksand sweep " + abs_dir.string() + ": one array task per unfinished case (" +
-         std::to_string(todo.size()) + " of " + std::to_string(cases_.size()) +
-         "); written by `quicksand sweep --slurm`\n";
-    t += "#SBATCH --job-name=quicksand-" + fs::path(abs_dir).filename().string() + "\n";
-    t += "#SBATCH --array=" + array + "\n";
-    t += "#SBATCH --cpus-per-task=" + std::to_string(o_.cpus_per_task) + "\n";
-    t += "#SBATCH --ntasks=1\n";
-    t += "#SBATCH --output=" + (abs_dir / ".sweep" / "slurm" / "%A_%a.out").string() + "\n";
-    t += "#SBATCH --requeue\n";
-    t += "#SBATCH --signal=B:TERM@120\n";  // the case checkpoints and ends before the time limit
-    if (!o_.partition.empty()) t += "#SBATCH --partition=" + o_.partition + "\n";
-    if (!o_.time_limit.empty()) t += "#SBATCH --time=" + o_.time_limit + "\n";
-    if (!o_.account.empty()) t += "#SBATCH --account=" + o_.account + "\n";
-    if (!o_.mem.empty()) t += "#SBATCH --mem=" + o_.mem + "\n";
-    t += "cd '" + fs::current_path().string() +
-         "' || exit 1  # relative paths of the scene (bed cache) as at submission\n";
-    t += "exec '" + exe + "' sweep '" + abs_dir.string() + "' --case \"$SLURM_ARRAY_TASK_ID\"" +
-         (o_.retry_failed ? " --retry-failed" : "") + "\n";
-    const fs::path script = dir_ / "sweep.sbatch";
-    write_atomic(script, t);
-    fs::permissions(script, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
-    const std::string cmd = "sbatch --parsable '" + fs::absolute(script).string() + "'";
-    if (!o_.submit) {
-      say("wrote " + script.string() + ": " + std::to_string(todo.size()) + " array tasks; submit with\n  " + cmd);
-      return 0;
-    }
-    std::FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-    if (!p) throw std::runtime_error("cannot run sbatch");
-    std::string outp;
-    char buf[256];
-    while (std::fgets(buf, sizeof buf, p)) outp += buf;
-    const int st = pclose(p);
-    while (!outp.empty() && (outp.back() == '\n' || outp.back() == ' ')) outp.pop_back();
-    if (st != 0) throw std::runtime_error("sbatch failed: " + outp);
-    say("submitted job array " + outp + " (" + std::to_string(todo.size()) + " tasks) from " + script.string() +
-        "; collect with `quicksand sweep " + dir_.string() + " --collect`");
-    write_atomic(dir_ / ".sweep" / "slurm" / "last_job", outp + "\n");
-    return 0;
-  }
-
-  // ---- reading results ----
-  std::map<std::string, std::string> result_of(const SweepCase& c) const {
-    std::map<std::string, std::string> out;
-    const fs::path h5 = dir_ / c.name / "run.h5";
-    if (!fs::exists(h5)) return out;
-    try {
-      const H5mdReader rd(h5.string());
-      for (const auto& [k, v] : rd.result()) out[k] = v;
-      const RunMeta m = rd.meta();
-      const double d = std::atof(m.parameter("intruder.diameter").c_str());
-      const double zeta = std::atof(m.parameter("intruder.zeta").c_str());
-      const double dp = std::atof(m.parameter("bed.diameter").c_str());
-      out["d_i"] = fmt(d > 0 ? d : zeta * dp);
-    } catch (const std::exception& e) {
-      out["error"] = e.what();
-    }
-    return out;
   }
 
   // ---- --refine: bisect between neighbours of different regimes ----
   int refine() {
     std::size_t axis = 0;
-    while (spec_.axes[axis].key != o_.refine) ++axis;
+    while (f_.spec.axes[axis].key != o_.refine) ++axis;
     for (int round = 0; round < o_.refine_max_rounds; ++round) {
       // group the finished cases by the values of the other keys
       std::map<std::vector<std::pair<std::string, std::string>>, std::vector<std::pair<double, int>>> groups;
-      for (const auto& c : cases_) {
-        const Status s = read_status(status_path(c));
+      for (const auto& c : f_.cases) {
+        const CaseStatus s = f_.status((c));
         if (!s.present || s.exit != 0) continue;
-        const auto r = result_of(c);
+        const auto r = f_.result_of(c);
         const auto reg = r.find("regime");
         if (reg == r.end() || regime_code(reg->second) < 0) continue;
         auto others = c.values;
@@ -610,16 +428,17 @@ class Sweep {
           SweepCase c;
           c.values = others;
           c.values.insert(c.values.begin() + static_cast<std::ptrdiff_t>(axis),
-                          {o_.refine, shortest(tidy(mid, lo, hi))});
+                          {o_.refine, exact_number(tidy(mid, lo, hi))});
           c.name = case_name(c.values);
-          if (std::any_of(cases_.begin(), cases_.end(), [&](const SweepCase& x) { return x.name == c.name; })) continue;
-          cases_.push_back(std::move(c));
-          added.push_back(cases_.size() - 1);
+          if (std::any_of(f_.cases.begin(), f_.cases.end(), [&](const SweepCase& x) { return x.name == c.name; }))
+            continue;
+          f_.cases.push_back(std::move(c));
+          added.push_back(f_.cases.size() - 1);
         }
       }
       if (added.empty()) {
         say("refine " + o_.refine + ": every regime boundary is located to a relative width of " +
-            fmt(o_.refine_width) + " (or no neighbouring cases differ)");
+            fmt6(o_.refine_width) + " (or no neighbouring cases differ)");
         return 0;
       }
       save_refined();
@@ -629,39 +448,8 @@ class Sweep {
       if (rc != 0) return rc;
     }
     say("refine " + o_.refine + ": stopped after " + std::to_string(o_.refine_max_rounds) +
-        " rounds (--refine-rounds); some boundaries are wider than " + fmt(o_.refine_width));
+        " rounds (--refine-rounds); some boundaries are wider than " + fmt6(o_.refine_width));
     return 0;
-  }
-
-  // ---- DIR/sweep.csv ----
-  void write_summary() const {
-    std::string out;
-    for (const auto& a : spec_.axes) out += csv_field(a.key) + ",";
-    out +=
-        "regime,z_max_m,z_max_over_d_i,v_peak_m_s,v_terminal_m_s,stop_time_s,steps,wall_s,exit,status,reason,"
-        "run_file\n";
-    for (const auto& c : cases_) {
-      for (const auto& [k, v] : c.values) out += csv_field(v) + ",";
-      const Status s = read_status(status_path(c));
-      std::map<std::string, std::string> r;
-      if (s.present && s.exit == 0) r = result_of(c);
-      auto get = [&](const char* k) {
-        const auto it = r.find(k);
-        return it == r.end() ? std::string() : it->second;
-      };
-      std::string zd;
-      if (!get("z_max").empty() && std::atof(get("d_i").c_str()) > 0)
-        zd = fmt(std::atof(get("z_max").c_str()) / std::atof(get("d_i").c_str()));
-      const bool terminal = get("regime") == "terminal-velocity";
-      const std::string status = !s.present ? (fs::exists(dir_ / c.name) ? "interrupted" : "not started")
-                                            : (s.exit == 0 ? "finished" : "failed");
-      out += csv_field(get("regime")) + "," + get("z_max") + "," + zd + "," + get("v_peak") + "," +
-             (terminal ? get("v_terminal") : "") + "," + get("time") + "," + get("steps") + "," +
-             (s.present ? fmt(s.wall) : "") + "," + (s.present ? std::to_string(s.exit) : "") + "," + status + "," +
-             csv_field(s.present ? s.reason : "") + "," +
-             ((fs::exists(dir_ / c.name / "run.h5")) ? csv_field((fs::path(c.name) / "run.h5").string()) : "") + "\n";
-    }
-    write_atomic(dir_ / "sweep.csv", out);
   }
 
   void say(const std::string& m) const {
@@ -671,10 +459,7 @@ class Sweep {
   }
 
   SweepOptions o_;
-  SweepSpec spec_;
-  std::string file_;
-  fs::path dir_;
-  std::vector<SweepCase> cases_;
+  SweepFolder f_;
   std::string threads_arg_;
   int jobs_ = 1;
   int lock_fd_ = -1;

@@ -19,17 +19,11 @@ namespace {
 [[noreturn]] void bad(const std::string& where, const std::string& what) { throw ParameterError(where + ": " + what); }
 
 // Shortest text that reads back as the same double (std::to_chars without a precision).
-std::string number_text(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 std::string value_text(const toml::node& n, const std::string& where, const std::string& key) {
   if (auto v = n.as_integer()) return std::to_string(v->get());
   if (auto v = n.as_floating_point()) {
     if (!std::isfinite(v->get())) bad(where, "key '" + key + "': values must be finite numbers");
-    return number_text(v->get());
+    return exact_number(v->get());
   }
   if (auto v = n.as_boolean()) return v->get() ? "true" : "false";
   if (auto v = n.as_string()) return v->get();
@@ -67,7 +61,7 @@ std::vector<std::string> range_values(const toml::table& t, const std::string& w
     const bool int_step = ints && t.get("step")->is_integer();
     for (int k = 0; k < static_cast<int>(count); ++k) {
       const double v = from + k * step;
-      out.push_back(int_step ? std::to_string(static_cast<std::int64_t>(std::llround(v))) : number_text(v));
+      out.push_back(int_step ? std::to_string(static_cast<std::int64_t>(std::llround(v))) : exact_number(v));
     }
     return out;
   }
@@ -86,7 +80,7 @@ std::vector<std::string> range_values(const toml::table& t, const std::string& w
     const double f = static_cast<double>(k) / static_cast<double>(n - 1);
     double v = scale == "log" ? from * std::pow(to / from, f) : from + (to - from) * f;
     if (k == n - 1) v = to;  // the end exactly
-    out.push_back(number_text(v));
+    out.push_back(exact_number(v));
   }
   return out;
 }

@@ -34,6 +34,10 @@ struct ParameterError : std::runtime_error {
 /// A number for messages, `digits` significant digits ("%g" style).
 std::string format_number(double v, int digits = 4);
 
+/// The shortest text that reads back as the same double (std::to_chars): for values kept in text
+/// (scene keys, /parameters, sweep values, exported decks) without losing a bit.
+std::string exact_number(double v);
+
 /// Throws ParameterError "KEY = VALUE is out of range; allowed: ALLOWED", the one wording every
 /// range check uses.
 [[noreturn]] void refuse_range(const std::string& key, double value, const std::string& allowed);

@@ -34,6 +34,12 @@ const char* regime_name(Regime r) {
   return "undetermined";
 }
 
+std::optional<Regime> parse_regime(std::string_view name) {
+  for (Regime r : {Regime::arrested, Regime::terminal_velocity, Regime::accelerating, Regime::undetermined})
+    if (name == regime_name(r)) return r;
+  return std::nullopt;
+}
+
 void validate(const RegimeCriteria& c) {
   if (!(c.plateau_tolerance > 0 && c.plateau_tolerance < 1))
     refuse("plateau_tolerance", c.plateau_tolerance, "0 < plateau_tolerance < 1");

@@ -23,7 +23,9 @@
 // regime. Bad input is refused with ParameterError: criteria out of range, no samples, H not
 // finite and > 0, bottom_exclusion >= H, a non-finite time, depth or velocity, time going back.
 
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sim/frame.h"
@@ -34,6 +36,9 @@ enum class Regime { arrested, terminal_velocity, accelerating, undetermined };
 
 /// "arrested", "terminal-velocity", "accelerating", "undetermined".
 const char* regime_name(Regime);
+
+/// The regime named by regime_name(), or nullopt for any other text.
+std::optional<Regime> parse_regime(std::string_view name);
 
 struct RegimeCriteria {
   double plateau_tolerance = 0.05;  // relative: a plateau is where max(v) - min(v) <= 2 * tol * mean(v)

@@ -1,0 +1,86 @@
+// The records of a sweep folder (see app/sweep_folder.h).
+#include "app/sweep_folder.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "app/h5md.h"
+
+namespace qs {
+
+namespace fs = std::filesystem;
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_text_atomic(const fs::path& p, const std::string& text) {
+  const fs::path tmp = p.string() + ".tmp" + std::to_string(getpid());  // concurrent writers (array tasks)
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, p);
+}
+
+std::string fmt6(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+CaseStatus SweepFolder::status(const SweepCase& c) const {
+  CaseStatus s;
+  std::ifstream in(status_path(c));
+  if (!in) return s;
+  std::string line;
+  bool have_exit = false;
+  while (std::getline(in, line)) {
+    const auto eq = line.find(" = ");
+    if (eq == std::string::npos) continue;
+    const std::string k = line.substr(0, eq), v = line.substr(eq + 3);
+    try {
+      if (k == "exit") s.exit = std::stoi(v), have_exit = true;
+      if (k == "wall") s.wall = std::stod(v);
+    } catch (const std::exception&) {
+      have_exit = false;
+    }
+    if (k == "reason") s.reason = v;
+  }
+  s.present = have_exit;
+  return s;
+}
+
+void SweepFolder::write_status(const SweepCase& c, const CaseStatus& s) const {
+  write_text_atomic(status_path(c),
+                    "exit = " + std::to_string(s.exit) + "\nreason = " + s.reason + "\nwall = " + fmt6(s.wall) + "\n");
+}
+
+std::map<std::string, std::string> SweepFolder::result_of(const SweepCase& c) const {
+  std::map<std::string, std::string> out;
+  const fs::path h5 = dir / c.name / "run.h5";
+  if (!fs::exists(h5)) return out;
+  try {
+    const H5mdReader rd(h5.string());
+    for (const auto& [k, v] : rd.result()) out[k] = v;
+    const RunMeta m = rd.meta();
+    const double d = std::atof(m.parameter("intruder.diameter").c_str());
+    const double zeta = std::atof(m.parameter("intruder.zeta").c_str());
+    const double dp = std::atof(m.parameter("bed.diameter").c_str());
+    out["d_i"] = fmt6(d > 0 ? d : zeta * dp);
+  } catch (const std::exception& e) {
+    out["error"] = e.what();
+  }
+  return out;
+}
+
+}  // namespace qs
