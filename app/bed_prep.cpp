@@ -243,6 +243,7 @@ WorldSpec<2> scene_world_spec(const Scene& s, std::vector<ParticleSpec<2>> parti
   c.tangential_damping_ratio = s.tangential_damping_ratio;
   c.background_damping = background_damping;
   c.threads = s.threads > 0 ? s.threads : hardware_threads();
+  c.parallel_grain = s.parallel_grain;
   if (s.dt_rule == "fixed") {
     c.dt.mode = TimeStepMode::fixed;
     c.dt.value = s.dt;

@@ -231,6 +231,8 @@ std::vector<SceneKey> build_keys() {
   integer("render.height", &Scene::render_height, 16, 16384, "image height, pixels");
   integer("run.threads", &Scene::threads, 0, 1024,
           "stepping threads (0 = all cores); the results are bitwise the same for any number");
+  integer("run.parallel_grain", &Scene::parallel_grain, 1, 1000000000,
+          "particles per stepping thread at least (a smaller world runs fewer threads); results do not depend on it");
   choice("render.gl", &Scene::render_gl, {"osmesa", "egl"}, "off-screen GL backend: osmesa | egl");
   choice("render.color_by", &Scene::render_color_by, {"speed", "vy", "contacts", "layer", "flat"},
          "bed particle colour: speed | vy | contacts | layer (depth of origin, striped) | flat");

@@ -65,6 +65,7 @@ struct Scene {
   bool stop_at_bottom = true;
   double bounce_time = 0.0;  // s to keep going after reaching the bottom
   int threads = 0;           // stepping threads; 0 = all cores (results do not depend on it)
+  int parallel_grain = SimConfig<2>{}.parallel_grain;  // particles per stepping thread at least
   // output
   double kinematics_interval = 1e-4;  // s
   double frame_interval = 5e-3;       // s

@@ -1,6 +1,7 @@
 #include "sim/world.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numbers>
 #include <thread>
@@ -26,12 +27,18 @@ struct StageTimer {
 
 int hardware_threads() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
 
+namespace {
+std::atomic<int> g_forced_threads{0};
+}
+void force_threads_for_tests(int n) { g_forced_threads.store(std::max(0, n)); }
+
 // ---------------------------------------------------------------------------------------------
 // set-up (the checks and coefficients are in world_setup.cpp)
 
 template <int D, class T>
 World<D, T>::World(const WorldSpec<D>& spec) {
   validate_and_build(spec);
+  if (const int forced = g_forced_threads.load(); forced > 0) cfg_.threads = forced, cfg_.parallel_grain = 1;
   build_coeffs();
   choose_time_step();
   acc_.assign(p_.size(), ForceAcc<T>{});

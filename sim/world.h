@@ -93,6 +93,12 @@ struct SimConfig {
 /// The number of threads "all cores" means here (std::thread::hardware_concurrency, >= 1).
 int hardware_threads();
 
+/// Test hook: with n > 0, every World built afterwards runs n threads with a grain of 1 particle
+/// (so even a two-particle world takes the threaded paths), whatever its SimConfig says; 0 undoes
+/// it. The test driver sets it from QS_TEST_THREADS, to run the verification groups at several
+/// thread counts (tests/CMakeLists.txt). set_threads() still overrides it afterwards.
+void force_threads_for_tests(int n);
+
 template <int D>
 struct WorldSpec {
   SimConfig<D> config;
