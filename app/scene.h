@@ -63,8 +63,8 @@ struct Scene {
   double arrest_speed = 1e-3;  // m/s
   double arrest_time = 0.02;   // s below arrest_speed to count as arrested
   bool stop_at_bottom = true;
-  double bounce_time = 0.0;  // s to keep going after reaching the bottom
-  int threads = 0;           // stepping threads; 0 = all cores (results do not depend on it)
+  double bounce_time = 0.0;                            // s to keep going after reaching the bottom
+  int threads = 0;                                     // stepping threads; 0 = all cores (results do not depend on it)
   int parallel_grain = SimConfig<2>{}.parallel_grain;  // particles per stepping thread at least
   // output
   double kinematics_interval = 1e-4;  // s
