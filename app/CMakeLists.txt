@@ -3,10 +3,14 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(ZLIB REQUIRED)  # crc32 of the state files (app/binio.h)
-add_library(qs_app STATIC faults.cpp estimate.cpp scene.cpp lammps_data.cpp commands.cpp h5md.cpp xdmf.cpp export.cpp export_mda.cpp bed_prep.cpp experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp sweep_spec.cpp sweep_run.cpp sweep_folder.cpp sweep_summary.cpp sweep_slurm.cpp figures_cmd.cpp lammps_engine.cpp)
+add_library(qs_app STATIC
+  faults.cpp estimate.cpp scene.cpp lammps_data.cpp
+  cmd_util.cpp run_cmd.cpp bed_cmd.cpp info_cmd.cpp export_cmd.cpp render_cmd.cpp bench_cmd.cpp keys_cmd.cpp
+  h5md.cpp xdmf.cpp export.cpp export_mda.cpp bed_prep.cpp experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp
+  sweep_spec.cpp sweep_run.cpp sweep_folder.cpp sweep_summary.cpp sweep_slurm.cpp figures_cmd.cpp lammps_engine.cpp)
 if(NOT QS_WITH_GL)
   # a build without GL: the live renderer and the plot command are replaced by stand-ins that
-  # refuse with the no-GL message (app/no_gl.cpp); commands.cpp checks early, before anything runs
+  # refuse with the no-GL message (app/no_gl.cpp); run_cmd.cpp and render_cmd.cpp check early, before anything runs
   set_source_files_properties(render_sink.cpp plot_cmd.cpp PROPERTIES HEADER_FILE_ONLY ON)
   target_sources(qs_app PRIVATE no_gl.cpp)
 endif()

@@ -1,5 +1,9 @@
 #pragma once
-// The quicksand sub-commands, callable from main() and from tests.
+// The quicksand sub-commands, callable from main() and from tests: their options and entry
+// points. One file per command: run_cmd.cpp, bed_cmd.cpp, info_cmd.cpp, export_cmd.cpp,
+// render_cmd.cpp (with the frame drawing `run` shares, app/render_cmd.h), bench_cmd.cpp,
+// keys_cmd.cpp; what they share is in cmd_util.{h,cpp}. The other commands have their own headers
+// (plot_cmd.h, model_cmd.h, sweep.h, figures_cmd.h, lammps_engine.h).
 
 #include <cstdint>
 #include <string>

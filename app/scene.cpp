@@ -469,15 +469,8 @@ void validate_scene(const Scene& s, const std::string& source) {
                     " make a bed about " + num(depth_min) + " m deep; allowed: at least 2 bed.diameter (" +
                     num(2 * s.bed_diameter) + " m; the regime rule excludes the last d_p above the floor)");
   try {
-    RenderOptions ro;  // checked whether or not pictures are drawn: every key is valid up front
-    ro.width = s.render_width;
-    ro.height = s.render_height;
-    ro.color_by = s.render_color_by;
-    ro.camera = s.render_camera;
-    ro.zoom = s.render_zoom;
-    ro.chain_threshold = s.render_chain_threshold;
-    ro.chain_force = s.render_chain_force;
-    ro.overlays = false;  // the font is checked when pictures are made
+    RenderOptions ro = render_options(s);  // checked whether or not pictures are drawn: every key is valid up front
+    ro.overlays = false;                   // the font is checked when pictures are made
     check_render_options(ro);
   } catch (const ParameterError& e) {
     bad(source, std::string("render: ") + e.what());
@@ -492,6 +485,20 @@ void validate_scene(const Scene& s, const std::string& source) {
   } catch (const ParameterError& e) {
     bad(source, e.what());
   }
+}
+
+RenderOptions render_options(const Scene& s) {
+  RenderOptions ro;
+  ro.width = s.render_width;
+  ro.height = s.render_height;
+  ro.color_by = s.render_color_by;
+  ro.camera = s.render_camera;
+  ro.zoom = s.render_zoom;
+  ro.chain_threshold = s.render_chain_threshold;
+  ro.chain_force = s.render_chain_force;
+  ro.range_min = s.render_color_lo;
+  ro.range_max = s.render_color_hi;
+  return ro;
 }
 
 std::vector<std::pair<std::string, std::string>> scene_parameters(const Scene& s) {

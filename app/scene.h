@@ -123,6 +123,11 @@ std::vector<std::pair<std::string, std::string>> scene_parameters(const Scene& s
 /// gives {lo, hi}; anything else is a ParameterError naming the key.
 std::array<double, 2> color_range_from_text(const std::string& text);
 
+struct RenderOptions;
+/// The frame renderer's options as the scene's render.* keys give them; the colour range is
+/// render.color_range's (NaN, NaN when auto).
+RenderOptions render_options(const Scene& s);
+
 /// The built-in default scene: a quick experiment a new user runs in under a minute.
 Scene quick_scene();
 
