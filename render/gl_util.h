@@ -1,6 +1,7 @@
 #pragma once
-// Small GL helpers shared by the frame renderer and the plots: shader compilation and linking
-// with the driver's log in the error, and one instanced-attribute vertex array per primitive kind.
+// Small GL helpers of the GL stage (render/gl_draw.cpp) and the GL tests: shader compilation and
+// linking with the driver's log in the error, one instanced-attribute vertex array per primitive
+// kind, and the read-back as an RGB image.
 // Every call goes through the context's function table (render/gl_functions.h).
 
 #include <initializer_list>
@@ -11,70 +12,19 @@
 
 namespace qs::glu {
 
-// GLSL 330 core shared by the frame renderer and the plots: a prelude (pixel -> clip space, the
-// quad corner of gl_VertexID), thick segments as quads with 1 px soft edges, and text glyphs
-// sampled from an 8-bit atlas; all output premultiplied alpha.
-inline constexpr const char* kCommonVs =
-    "#version 330 core\n"
-    "uniform vec2 u_viewport;\n"
-    "vec4 to_clip(vec2 p) { return vec4(p.x / u_viewport.x * 2.0 - 1.0, 1.0 - p.y / u_viewport.y * 2.0, 0.0, 1.0); }\n"
-    "vec2 corner() { return vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)); }\n";
-
-inline constexpr const char* kSegVs =
-    "layout(location = 0) in vec4 a_ends;\n"
-    "layout(location = 1) in vec2 a_w;\n"
-    "layout(location = 2) in vec4 a_color;\n"
-    "out float v_across;\n"
-    "flat out float v_hw;\n"
-    "flat out float v_feather;\n"
-    "flat out vec4 v_color;\n"
-    "void main() {\n"
-    "  vec2 c = corner();\n"
-    "  vec2 d = a_ends.zw - a_ends.xy;\n"
-    "  float len = length(d);\n"
-    "  vec2 dir = len > 0.0 ? d / len : vec2(1.0, 0.0);\n"
-    "  vec2 n = vec2(-dir.y, dir.x);\n"
-    "  float across = (c.y * 2.0 - 1.0) * (a_w.x + a_w.y);\n"
-    "  v_across = across; v_hw = a_w.x; v_feather = a_w.y; v_color = a_color;\n"
-    "  gl_Position = to_clip(a_ends.xy + d * c.x + n * across);\n"
-    "}\n";
-inline constexpr const char* kSegFs =
-    "#version 330 core\n"
-    "in float v_across;\n"
-    "flat in float v_hw;\n"
-    "flat in float v_feather;\n"
-    "flat in vec4 v_color;\n"
-    "out vec4 frag;\n"
-    "void main() {\n"
-    "  float a = v_feather > 0.0 ? clamp((v_hw - abs(v_across)) / v_feather + 0.5, 0.0, 1.0) : 1.0;\n"
-    "  a *= v_color.a;\n"
-    "  if (a <= 0.0) discard;\n"
-    "  frag = vec4(v_color.rgb * a, a);\n"
-    "}\n";
-
-inline constexpr const char* kTextVs =
-    "layout(location = 0) in vec4 a_rect;\n"
-    "layout(location = 1) in vec4 a_uv;\n"
-    "layout(location = 2) in vec4 a_color;\n"
-    "out vec2 v_uv;\n"
-    "flat out vec4 v_color;\n"
-    "void main() {\n"
-    "  vec2 c = corner();\n"
-    "  v_uv = mix(a_uv.xy, a_uv.zw, c);\n"
-    "  v_color = a_color;\n"
-    "  gl_Position = to_clip(mix(a_rect.xy, a_rect.zw, c));\n"
-    "}\n";
-inline constexpr const char* kTextFs =
-    "#version 330 core\n"
-    "uniform sampler2D u_atlas;\n"
-    "in vec2 v_uv;\n"
-    "flat in vec4 v_color;\n"
-    "out vec4 frag;\n"
-    "void main() {\n"
-    "  float a = texture(u_atlas, v_uv).r * v_color.a;\n"
-    "  if (a <= 0.0) discard;\n"
-    "  frag = vec4(v_color.rgb * a, a);\n"
-    "}\n";
+/// Throws GlError "<owner>: the <what> <kind> <fails>: <log>" and deletes obj unless its status is
+/// GL_TRUE (shaders: GL_COMPILE_STATUS through glGetShaderiv, programs: GL_LINK_STATUS).
+template <class GetIv, class GetLog, class Delete>
+void check_status(GLuint obj, GLenum status, GetIv get_iv, GetLog get_log, Delete del, const char* owner,
+                  const char* what, const char* kind, const char* fails) {
+  GLint ok = 0;
+  get_iv(obj, status, &ok);
+  if (ok) return;
+  char log[4096] = {};
+  get_log(obj, sizeof log, nullptr, log);
+  del(obj);
+  throw GlError(std::string(owner) + ": the " + what + " " + kind + " " + fails + ": " + log);
+}
 
 /// Compiles one shader; GlError "<owner>: the <what> shader does not compile: <log>".
 inline unsigned compile_shader(const GlFunctions& gl, GLenum kind, const std::string& src, const char* owner,
@@ -83,14 +33,8 @@ inline unsigned compile_shader(const GlFunctions& gl, GLenum kind, const std::st
   const char* p = src.c_str();
   gl.glShaderSource(s, 1, &p, nullptr);
   gl.glCompileShader(s);
-  GLint ok = 0;
-  gl.glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[4096] = {};
-    gl.glGetShaderInfoLog(s, sizeof log, nullptr, log);
-    gl.glDeleteShader(s);
-    throw GlError(std::string(owner) + ": the " + what + " shader does not compile: " + log);
-  }
+  check_status(s, GL_COMPILE_STATUS, gl.glGetShaderiv, gl.glGetShaderInfoLog, gl.glDeleteShader, owner, what, "shader",
+               "does not compile");
   return s;
 }
 
@@ -111,14 +55,8 @@ inline unsigned link_program(const GlFunctions& gl, const char* prelude, const c
   gl.glLinkProgram(p);
   gl.glDeleteShader(v);
   gl.glDeleteShader(f);
-  GLint ok = 0;
-  gl.glGetProgramiv(p, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[4096] = {};
-    gl.glGetProgramInfoLog(p, sizeof log, nullptr, log);
-    gl.glDeleteProgram(p);
-    throw GlError(std::string(owner) + ": the " + what + " program does not link: " + log);
-  }
+  check_status(p, GL_LINK_STATUS, gl.glGetProgramiv, gl.glGetProgramInfoLog, gl.glDeleteProgram, owner, what, "program",
+               "does not link");
   return p;
 }
 

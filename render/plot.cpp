@@ -5,65 +5,19 @@
 #include <cstdint>
 #include <cstdio>
 #include <initializer_list>
+#include <memory>
 #include <optional>
 
 #include "render/font.h"
-#include "render/gl_util.h"
+#include "render/gl_context.h"
+#include "render/gl_draw.h"
 #include "sim/core.h"
 
 namespace qs {
 
 namespace {
 
-// ---- instance layouts and shaders: those of the frame renderer (render/frame_renderer.cpp) ----
-struct SegInst {
-  float x0, y0, x1, y1;  // ends, pixels
-  float hw;              // half width, pixels
-  float feather;         // 0: hard edges; 1: a 1 px coverage ramp across
-  std::uint8_t color[4];
-};
-struct GlyphInst {
-  float x0, y0, x1, y1;
-  float s0, t0, s1, t1;
-  std::uint8_t color[4];
-};
-static_assert(sizeof(SegInst) == 28 && sizeof(GlyphInst) == 36);
-
-using glu::kCommonVs;
-
-using glu::kSegFs;
-using glu::kSegVs;
-using glu::kTextFs;
-using glu::kTextVs;
-
 constexpr double kLineHalfWidth = 1.0;  // 2 px lines
-
-// shared helpers (render/gl_util.h), named for this file's messages
-unsigned link_program(const GlFunctions& gl, const char* vs_body, const char* fs, const char* what) {
-  return glu::link_program(gl, kCommonVs, vs_body, fs, "plot", what);
-}
-using glu::Attr;
-using glu::make_layer;
-
-// Every GL object of one plot_panels call, deleted on the way out (also when something throws).
-struct GlObjects {
-  const GlFunctions& gl;
-  unsigned prog_seg = 0, prog_text = 0;
-  unsigned vao[3] = {}, vbo[3] = {};  // grid + series + rects share the segment layout; glyphs
-  unsigned tex = 0;
-  explicit GlObjects(const GlFunctions& g) : gl(g) {}
-  GlObjects(const GlObjects&) = delete;
-  GlObjects& operator=(const GlObjects&) = delete;
-  ~GlObjects() {
-    for (int k = 0; k < 3; ++k) {
-      if (vbo[k]) gl.glDeleteBuffers(1, &vbo[k]);
-      if (vao[k]) gl.glDeleteVertexArrays(1, &vao[k]);
-    }
-    if (tex) gl.glDeleteTextures(1, &tex);
-    if (prog_seg) gl.glDeleteProgram(prog_seg);
-    if (prog_text) gl.glDeleteProgram(prog_text);
-  }
-};
 
 std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
@@ -283,8 +237,6 @@ void check_options(const PlotOptions& opt) {
   }
 }
 
-std::array<std::uint8_t, 4> rgba(const Rgb& c, std::uint8_t a = 255) { return {c[0], c[1], c[2], a}; }
-
 }  // namespace
 
 Rgb plot_color(std::size_t k) {
@@ -366,41 +318,30 @@ std::vector<PanelLayout> plot_layout(const std::vector<Axes>& panels, const Plot
   return out;
 }
 
-Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOptions& opt) {
+DrawList plot_draw_list(const std::vector<Axes>& panels, const PlotOptions& opt) {
   check_options(opt);
   check_panels(panels);
-  if (ctx.width() != opt.width || ctx.height() != opt.height) {
-    throw ParameterError("plot: the GL context is " + std::to_string(ctx.width()) + "x" + std::to_string(ctx.height()) +
-                         " but the plot is " + std::to_string(opt.width) + "x" + std::to_string(opt.height));
-  }
-  const Font font = Font::load(opt.font, font_px(opt, panels.size()));
+  const auto font_ptr = std::make_shared<const Font>(Font::load(opt.font, font_px(opt, panels.size())));
+  const Font& font = *font_ptr;
   const std::vector<Placed> placed = place(panels, opt, font);
   const Metrics m = metrics(font);
   const int W = opt.width, H = opt.height;
 
-  std::vector<SegInst> grid, rects;
-  std::vector<std::vector<SegInst>> lines(panels.size());
-  std::vector<GlyphInst> glyphs;
-  const auto rect_into = [](std::vector<SegInst>& v, double x0, double y0, double x1, double y1, const Rgb& c) {
-    const auto cc = rgba(c);
-    SegInst q{static_cast<float>(x0),
-              static_cast<float>((y0 + y1) / 2),
-              static_cast<float>(x1),
-              static_cast<float>((y0 + y1) / 2),
-              static_cast<float>((y1 - y0) / 2),
-              0.0f,
-              {}};
-    std::copy(cc.begin(), cc.end(), q.color);
-    v.push_back(q);
+  DrawList out;
+  out.width = W, out.height = H, out.background = kPlotBackground, out.font = font_ptr;
+  // the grid first, then each panel's series clipped to its plot area, then frames, ticks, text
+  out.batches.push_back({"grid", std::nullopt, {}, {}, {}, {}});
+  for (std::size_t p = 0; p < panels.size(); ++p)
+    out.batches.push_back({"series " + std::to_string(p + 1), placed[p].lay.area, {}, {}, {}, {}});
+  out.batches.push_back({"axes", std::nullopt, {}, {}, {}, {}});
+  std::vector<Segment>& grid = out.batches.front().segments;
+  std::vector<Segment>& rects = out.batches.back().segments;
+  std::vector<Text>& texts = out.batches.back().texts;
+  const auto rect_into = [](std::vector<Segment>& v, double x0, double y0, double x1, double y1, const Rgb& c) {
+    v.push_back(make_rect(x0, y0, x1, y1, c));
   };
   const auto text = [&](const std::string& str, double x, double baseline) {
-    const auto tc = rgba(kPlotFrame);
-    for (const GlyphQuad& g :
-         font.layout(str, static_cast<float>(std::round(x)), static_cast<float>(std::round(baseline)))) {
-      GlyphInst q{g.x0, g.y0, g.x1, g.y1, g.s0, g.t0, g.s1, g.t1, {}};
-      std::copy(tc.begin(), tc.end(), q.color);
-      glyphs.push_back(q);
-    }
+    texts.push_back({str, std::round(x), std::round(baseline), rgba(kPlotFrame)});
   };
   const double mid = (font.ascent() + font.descent()) / 2;  // baseline offset that centres digits
 
@@ -432,19 +373,12 @@ Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOpt
     for (std::size_t k = 0; k < a.series.size(); ++k) {
       const Series& sr = a.series[k];
       const auto col = rgba(plot_color(sr.color >= 0 ? static_cast<std::size_t>(sr.color) : k));
+      std::vector<Segment>& line = out.batches[p + 1].segments;
       if (sr.markers) {  // 8 px squares: a segment as long as it is wide
         const double r = 4 * kLineHalfWidth;
         for (std::size_t i = 0; i < sr.x.size(); ++i) {
           const auto q0 = L.to_pixel(sr.x[i], sr.y[i]);
-          SegInst q{static_cast<float>(q0[0] - r),
-                    static_cast<float>(q0[1]),
-                    static_cast<float>(q0[0] + r),
-                    static_cast<float>(q0[1]),
-                    static_cast<float>(r),
-                    1.0f,
-                    {}};
-          std::copy(col.begin(), col.end(), q.color);
-          lines[p].push_back(q);
+          line.push_back({q0[0] - r, q0[1], q0[0] + r, q0[1], r, 1.0, col});
         }
         continue;
       }
@@ -456,15 +390,7 @@ Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOpt
         // extend each end by half the width along the segment: the joins have no gaps
         const double dx = q1[0] - q0[0], dy = q1[1] - q0[1], len = std::hypot(dx, dy);
         const double ux = len > 0 ? dx / len : 1.0, uy = len > 0 ? dy / len : 0.0, e = kLineHalfWidth * 0.5;
-        SegInst q{static_cast<float>(q0[0] - ux * e),
-                  static_cast<float>(q0[1] - uy * e),
-                  static_cast<float>(q1[0] + ux * e),
-                  static_cast<float>(q1[1] + uy * e),
-                  static_cast<float>(kLineHalfWidth),
-                  1.0f,
-                  {}};
-        std::copy(col.begin(), col.end(), q.color);
-        lines[p].push_back(q);
+        line.push_back({q0[0] - ux * e, q0[1] - uy * e, q1[0] + ux * e, q1[1] + uy * e, kLineHalfWidth, 1.0, col});
       }
     }
     // the frame (1 px, just outside the area)
@@ -495,78 +421,19 @@ Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOpt
     }
   }
 
-  // ---- draw ----
-  ctx.make_current();
-  const GlFunctions& gl = ctx.gl();
-  GlObjects o(gl);
-  o.prog_seg = link_program(gl, kSegVs, kSegFs, "segment");
-  o.prog_text = link_program(gl, kTextVs, kTextFs, "text");
-  const int u_seg_vp = gl.glGetUniformLocation(o.prog_seg, "u_viewport");
-  const int u_text_vp = gl.glGetUniformLocation(o.prog_text, "u_viewport");
-  const int u_text_atlas = gl.glGetUniformLocation(o.prog_text, "u_atlas");
-  for (int k = 0; k < 2; ++k) {
-    make_layer(gl, o.vao[k], o.vbo[k], sizeof(SegInst),
-               {{0, 4, GL_FLOAT, offsetof(SegInst, x0)},
-                {1, 2, GL_FLOAT, offsetof(SegInst, hw)},
-                {2, 4, GL_UNSIGNED_BYTE, offsetof(SegInst, color)}});
-  }
-  make_layer(gl, o.vao[2], o.vbo[2], sizeof(GlyphInst),
-             {{0, 4, GL_FLOAT, offsetof(GlyphInst, x0)},
-              {1, 4, GL_FLOAT, offsetof(GlyphInst, s0)},
-              {2, 4, GL_UNSIGNED_BYTE, offsetof(GlyphInst, color)}});
-  gl.glGenTextures(1, &o.tex);
-  gl.glActiveTexture(GL_TEXTURE0);
-  gl.glBindTexture(GL_TEXTURE_2D, o.tex);
-  gl.glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  gl.glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, font.atlas_width(), font.atlas_height(), 0, GL_RED, GL_UNSIGNED_BYTE,
-                  font.atlas().data());
-  gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  gl.glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  gl.glBindTexture(GL_TEXTURE_2D, 0);
+  return out;
+}
 
-  gl.glBindFramebuffer(GL_FRAMEBUFFER, ctx.framebuffer());
-  gl.glViewport(0, 0, W, H);
-  gl.glDisable(GL_DEPTH_TEST);
-  gl.glDisable(GL_SCISSOR_TEST);
-  gl.glClearColor(kPlotBackground[0] / 255.0f, kPlotBackground[1] / 255.0f, kPlotBackground[2] / 255.0f, 1.0f);
-  gl.glClear(GL_COLOR_BUFFER_BIT);
-  gl.glEnable(GL_BLEND);
-  gl.glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  const auto draw = [&](unsigned prog, int u_vp, int layer, const void* data, std::size_t count, std::size_t size) {
-    if (count == 0) return;
-    gl.glUseProgram(prog);
-    gl.glUniform2f(u_vp, static_cast<float>(W), static_cast<float>(H));
-    gl.glBindVertexArray(o.vao[layer]);
-    gl.glBindBuffer(GL_ARRAY_BUFFER, o.vbo[layer]);
-    gl.glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(count * size), data, GL_STREAM_DRAW);
-    gl.glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(count));
-  };
-  draw(o.prog_seg, u_seg_vp, 0, grid.data(), grid.size(), sizeof(SegInst));
-  gl.glEnable(GL_SCISSOR_TEST);
-  for (std::size_t p = 0; p < panels.size(); ++p) {  // each panel's series clipped to its plot area
-    const auto& ar = placed[p].lay.area;
-    gl.glScissor(ar[0], H - ar[3], ar[2] - ar[0], ar[3] - ar[1]);
-    draw(o.prog_seg, u_seg_vp, 1, lines[p].data(), lines[p].size(), sizeof(SegInst));
+Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOptions& opt) {
+  check_options(opt);
+  check_panels(panels);
+  if (ctx.width() != opt.width || ctx.height() != opt.height) {
+    throw ParameterError("plot: the GL context is " + std::to_string(ctx.width()) + "x" + std::to_string(ctx.height()) +
+                         " but the plot is " + std::to_string(opt.width) + "x" + std::to_string(opt.height));
   }
-  gl.glDisable(GL_SCISSOR_TEST);
-  draw(o.prog_seg, u_seg_vp, 0, rects.data(), rects.size(), sizeof(SegInst));
-  if (!glyphs.empty()) {
-    gl.glActiveTexture(GL_TEXTURE0);
-    gl.glBindTexture(GL_TEXTURE_2D, o.tex);
-    gl.glUseProgram(o.prog_text);
-    gl.glUniform1i(u_text_atlas, 0);
-    draw(o.prog_text, u_text_vp, 2, glyphs.data(), glyphs.size(), sizeof(GlyphInst));
-    gl.glBindTexture(GL_TEXTURE_2D, 0);
-  }
-  gl.glBindVertexArray(0);
-  gl.glUseProgram(0);
-  gl.glDisable(GL_BLEND);
-  const GLenum err = gl.glGetError();
-  if (err != GL_NO_ERROR) throw GlError("plot: GL error " + std::to_string(err) + " while drawing");
-
-  return glu::read_rgb(ctx);
+  const DrawList list = plot_draw_list(panels, opt);
+  GlDrawer drawer(ctx, "plot");
+  return drawer.draw(list);
 }
 
 }  // namespace qs

@@ -15,8 +15,9 @@
 //   plot area that covers the fewest data points (ties: top right, top left, bottom right, bottom
 //   left).
 // Text is DejaVu Sans (PlotOptions::font) baked by Font at a size that follows the image size.
-// Blending and shaders are those of the frame renderer (GLSL 330 core, instanced quads,
-// premultiplied alpha). Deterministic for the same input (llvmpipe; see gl_context.h).
+// The panels become a draw list (plot_draw_list, no GL) that any backend draws: the GL stage
+// (render/gl_draw.h, that of the frame renderer) or the vector writers. Deterministic for the
+// same input (llvmpipe; see gl_context.h).
 
 #include <array>
 #include <cstddef>
@@ -24,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "render/draw_list.h"
 #include "render/png.h"
 #include "render/render_options.h"  // Rgb
 
@@ -93,7 +95,12 @@ struct PanelLayout {
 /// gives the layout plot_panels uses.
 std::vector<PanelLayout> plot_layout(const std::vector<Axes>& panels, const PlotOptions& opt);
 
-/// Draws the panels side by side and reads the image back (RGB, opt.width x opt.height). The
+/// The draw list of the panels side by side (render/draw_list.h; no GL): batch "grid", then
+/// "series 1" .. "series N" (each clipped to its panel's plot area), then "axes" (frames, ticks,
+/// legends and every text). Same errors as plot_layout.
+DrawList plot_draw_list(const std::vector<Axes>& panels, const PlotOptions& opt);
+
+/// Draws plot_draw_list with the GL stage and reads the image back (RGB, opt.width x opt.height). The
 /// context must be opt.width x opt.height (ParameterError otherwise); it is made current. Same
 /// errors as plot_layout; GlError if GL reports one. GL objects are created and deleted per call.
 Image plot_panels(GlContext& ctx, const std::vector<Axes>& panels, const PlotOptions& opt);

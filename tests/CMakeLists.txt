@@ -1,10 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-add_executable(qs_tests test_collision.cpp test_contact_pp.cpp test_pinned.cpp test_conservation.cpp test_stability.cpp test_validation.cpp test_neighbours.cpp test_regime.cpp test_h5md.cpp test_experiment.cpp test_cli_run.cpp test_imgdiff.cpp test_gl_context.cpp test_frame_renderer.cpp test_plot.cpp test_model.cpp test_model_cli.cpp test_sweep.cpp test_figures.cpp test_lammps_engine.cpp test_threads.cpp test_faults.cpp thread_override.cpp)
+add_executable(qs_tests test_collision.cpp test_contact_pp.cpp test_pinned.cpp test_conservation.cpp test_stability.cpp test_validation.cpp test_neighbours.cpp test_regime.cpp test_h5md.cpp test_experiment.cpp test_cli_run.cpp test_imgdiff.cpp test_gl_context.cpp test_frame_renderer.cpp test_frame_scene.cpp test_plot.cpp test_model.cpp test_model_cli.cpp test_sweep.cpp test_figures.cpp test_lammps_engine.cpp test_threads.cpp test_faults.cpp thread_override.cpp)
 if(NOT QS_WITH_GL)
   # a build without GL has no contexts, frame renderer or plots to test (the CLI tests check that
   # pictures are refused there and that everything else works)
-  set_source_files_properties(test_gl_context.cpp test_frame_renderer.cpp test_plot.cpp PROPERTIES HEADER_FILE_ONLY ON)
+  set_source_files_properties(test_gl_context.cpp test_frame_renderer.cpp test_frame_scene.cpp test_plot.cpp PROPERTIES HEADER_FILE_ONLY ON)
 endif()
 target_include_directories(qs_tests PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(qs_tests PRIVATE qs_app qs_render qs_sim GTest::gtest_main)

@@ -26,12 +26,14 @@
 #include "render/imgdiff.h"
 #include "render/png.h"
 #include "sim/core.h"
+#include "tests/gl_test_helpers.h"
 #include "tests/golden.h"
 
 namespace {
 
-// llvmpipe reads LP_NUM_THREADS when its first context is created: set it before any test runs.
-const bool kSingleThreadedLlvmpipe = [] { return setenv("LP_NUM_THREADS", "1", 0) == 0; }();
+using qs::test::first_backend;
+using qs::test::px;
+using qs::test::str;
 
 using qs::Rgb;
 
@@ -39,28 +41,8 @@ constexpr const char* kFont = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 constexpr double kBoxW = 0.05, kBoxH = 0.03;
 constexpr int kW = 320, kH = 240;
 
-#define QS_MAKE_OR_SKIP(var, backend, w, h)                    \
-  std::unique_ptr<qs::GlContext> var;                          \
-  try {                                                        \
-    var = qs::make_gl_context(backend, w, h);                  \
-  } catch (const qs::GlError& e) {                             \
-    GTEST_SKIP() << "backend " << backend << ": " << e.what(); \
-  }
-
-std::string first_backend() {
-  const auto b = qs::available_gl_backends();
-  return b.empty() ? std::string("osmesa") : b.front();
-}
-
-Rgb px(const qs::Image& img, int x, int y) {
-  const std::uint8_t* p = img.at(x, y);
-  return {p[0], p[1], p[2]};
-}
 Rgb px_at(const qs::Image& img, const std::array<double, 2>& p) {
   return px(img, static_cast<int>(std::floor(p[0])), static_cast<int>(std::floor(p[1])));
-}
-std::string str(const Rgb& c) {
-  return "(" + std::to_string(c[0]) + "," + std::to_string(c[1]) + "," + std::to_string(c[2]) + ")";
 }
 
 // The small fixed scene: 10 x 3 bed discs of radius 2 mm on a 5 mm grid from (2.5, 2.5) mm, one

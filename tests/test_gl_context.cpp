@@ -15,15 +15,13 @@
 #include <vector>
 
 #include "render/gl_context.h"
+#include "render/gl_util.h"
+#include "tests/gl_test_helpers.h"
 
 namespace {
 
 using qs::GlContext;
 using qs::GlError;
-
-// llvmpipe reads LP_NUM_THREADS when its first context is created: set it before any test runs
-// (unless the caller chose a value).
-const bool kSingleThreadedLlvmpipe = [] { return setenv("LP_NUM_THREADS", "1", 0) == 0; }();
 
 constexpr int kW = 64;
 constexpr int kH = 48;
@@ -54,29 +52,6 @@ std::pair<int, int> pixel_of(double x, double y, int width, int height) {
   return {col, height - 1 - row_from_bottom};
 }
 
-// Creates a context or skips the test with the error text.
-#define QS_MAKE_OR_SKIP(var, backend, w, h)                    \
-  std::unique_ptr<GlContext> var;                              \
-  try {                                                        \
-    var = qs::make_gl_context(backend, w, h);                  \
-  } catch (const GlError& e) {                                 \
-    GTEST_SKIP() << "backend " << backend << ": " << e.what(); \
-  }
-
-unsigned compile(const qs::GlFunctions& gl, GLenum kind, const char* src) {
-  const GLuint s = gl.glCreateShader(kind);
-  gl.glShaderSource(s, 1, &src, nullptr);
-  gl.glCompileShader(s);
-  GLint ok = 0;
-  gl.glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {};
-    gl.glGetShaderInfoLog(s, sizeof log, nullptr, log);
-    ADD_FAILURE() << "shader does not compile: " << log;
-  }
-  return s;
-}
-
 // Clears to kClear and draws, in NDC:
 //   red    one triangle (0,-3) (0,3) (-3,0): after clipping, exactly the left half x < 0;
 //   green  the quadrant x > 0, y > 0 (two triangles): the TOP right of the image;
@@ -94,17 +69,7 @@ void draw_scene(const GlContext& ctx, std::vector<std::uint8_t>& px) {
       "uniform vec4 color;\n"
       "out vec4 frag;\n"
       "void main() { frag = color; }\n";
-  const GLuint v = compile(gl, GL_VERTEX_SHADER, vs);
-  const GLuint f = compile(gl, GL_FRAGMENT_SHADER, fs);
-  const GLuint prog = gl.glCreateProgram();
-  gl.glAttachShader(prog, v);
-  gl.glAttachShader(prog, f);
-  gl.glLinkProgram(prog);
-  GLint linked = 0;
-  gl.glGetProgramiv(prog, GL_LINK_STATUS, &linked);
-  ASSERT_TRUE(linked);
-  gl.glDeleteShader(v);
-  gl.glDeleteShader(f);
+  const GLuint prog = qs::glu::link_program(gl, "", vs, fs, "test", "scene");  // GlError fails the test
 
   const float verts[] = {
       0.0f,  -3.0f,  0.0f,  3.0f,   -3.0f, 0.0f,                                        // red

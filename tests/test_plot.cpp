@@ -25,36 +25,18 @@
 #include "render/plot.h"
 #include "render/png.h"
 #include "sim/core.h"
+#include "tests/gl_test_helpers.h"
 #include "tests/golden.h"
 
 namespace {
 
-// llvmpipe reads LP_NUM_THREADS when its first context is created: set it before any test runs.
-const bool kSingleThreadedLlvmpipe = [] { return setenv("LP_NUM_THREADS", "1", 0) == 0; }();
+using qs::test::first_backend;
+using qs::test::px;
+using qs::test::str;
 
 namespace fs = std::filesystem;
 using qs::Rgb;
 
-#define QS_MAKE_OR_SKIP(var, backend, w, h)                    \
-  std::unique_ptr<qs::GlContext> var;                          \
-  try {                                                        \
-    var = qs::make_gl_context(backend, w, h);                  \
-  } catch (const qs::GlError& e) {                             \
-    GTEST_SKIP() << "backend " << backend << ": " << e.what(); \
-  }
-
-std::string first_backend() {
-  const auto b = qs::available_gl_backends();
-  return b.empty() ? std::string("osmesa") : b.front();
-}
-
-Rgb px(const qs::Image& img, int x, int y) {
-  const std::uint8_t* p = img.at(x, y);
-  return {p[0], p[1], p[2]};
-}
-std::string str(const Rgb& c) {
-  return "(" + std::to_string(c[0]) + "," + std::to_string(c[1]) + "," + std::to_string(c[2]) + ")";
-}
 // Whether some pixel within +-1 px of (x, y) is exactly c.
 bool near_has(const qs::Image& img, double x, double y, const Rgb& c) {
   const int i = static_cast<int>(std::floor(x)), j = static_cast<int>(std::floor(y));

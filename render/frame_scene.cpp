@@ -1,0 +1,429 @@
+// The frame renderer's scene stage (render/frame_scene.h): a Frame to a draw list, no GL.
+
+#include "render/frame_scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <unordered_map>
+
+#include "render/font.h"
+#include "sim/core.h"
+
+namespace qs {
+
+namespace {
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+// The scale bar length: 1, 2 or 5 x 10^k m, closest (in ratio) to target.
+double nice_length(double target) {
+  const double k = std::floor(std::log10(target));
+  double best = 0, best_err = 1e300;
+  for (double m : {1.0, 2.0, 5.0, 10.0}) {
+    const double v = m * std::pow(10.0, k);
+    const double err = std::abs(std::log(v / target));
+    if (err < best_err) best = v, best_err = err;
+  }
+  return best;
+}
+
+// A chain's width, pixels, at ratio = |Fn| / F_ref (r_mean_px: the mean bed radius in pixels).
+double chain_width_px(double ratio, double chain_width, double r_mean_px) {
+  return std::clamp(ratio, 0.2, 3.0) * chain_width * r_mean_px;
+}
+
+std::string length_label(double L) {
+  if (L >= 1.0) return fmt("%g m", L);
+  if (L >= 0.01) return fmt("%g cm", std::round(L * 100.0 * 1e6) / 1e6);
+  return fmt("%g mm", std::round(L * 1000.0 * 1e6) / 1e6);
+}
+
+}  // namespace
+
+FrameScene::FrameScene(const RenderOptions& opt, double box_width, double box_height)
+    : opt_(opt), box_w_(box_width), box_h_(box_height), cmap_(Colormap::load(opt.colormap)) {
+  check_render_options(opt_);
+  if (!(box_w_ > 0) || !std::isfinite(box_w_))
+    throw ParameterError("frame renderer: box_width = " + format_number(box_w_) + " is not allowed; allowed: > 0");
+  if (!(box_h_ > 0) || !std::isfinite(box_h_))
+    throw ParameterError("frame renderer: box_height = " + format_number(box_h_) + " is not allowed; allowed: > 0");
+  const int W = opt_.width, H = opt_.height;
+  wall_px_ = std::max(3, static_cast<int>(std::lround(std::min(W, H) / 160.0)));
+  if (opt_.overlays) {
+    const float fh = static_cast<float>(std::clamp(static_cast<int>(std::lround(H / 22.0)), 11, 40));
+    font_ = std::make_shared<const Font>(Font::load(opt_.font, fh));
+    const int top = static_cast<int>(std::lround(fh * 1.8)), bottom = static_cast<int>(std::lround(fh * 2.2));
+    const int right = static_cast<int>(std::lround(fh * 6.5)), left = static_cast<int>(std::lround(fh * 0.5));
+    sx0_ = left, sy0_ = top, sw_ = W - left - right, sh_ = H - top - bottom;
+  } else {
+    sx0_ = sy0_ = 2;
+    sw_ = W - 4, sh_ = H - 4;
+  }
+  if (sw_ < 2 * wall_px_ + 8 || sh_ < wall_px_ + 8) {
+    throw ParameterError("render options width x height = " + std::to_string(W) + "x" + std::to_string(H) +
+                         " is too small" +
+                         (opt_.overlays ? " for the overlays (overlays = false, or a larger image)" : ""));
+  }
+  setup_view(Frame{});
+}
+
+void FrameScene::set_box_height(double h) {
+  if (!(h > 0) || !std::isfinite(h))
+    throw ParameterError("frame renderer: box_height = " + format_number(h) + " is not allowed; allowed: > 0");
+  box_h_ = h;
+}
+
+void FrameScene::setup_view(const Frame& f) {
+  if (opt_.camera == "bed") {
+    const double tw = wall_px_;
+    scale_ = std::min((sw_ - 2 * tw) / box_w_, (sh_ - tw) / box_h_);
+    ox_ = sx0_ + (sw_ - box_w_ * scale_) / 2;
+    oy_ = sy0_ + (sh_ - (box_h_ * scale_ + tw)) / 2 + box_h_ * scale_;
+    return;
+  }
+  double cx = box_w_ / 2, cy = box_h_ / 2;
+  for (std::size_t k = 0; k < f.material.size() && k < f.x.size() && k < f.y.size(); ++k) {
+    if (f.material[k] == 1) {
+      cx = f.x[k], cy = f.y[k];
+      break;
+    }
+  }
+  scale_ = sw_ / (box_w_ / opt_.zoom);
+  ox_ = sx0_ + sw_ / 2.0 - cx * scale_;
+  oy_ = sy0_ + sh_ / 2.0 + cy * scale_;
+}
+
+namespace {
+// Throws ParameterError unless the frame's arrays have the size of frame.x (or are empty where allowed).
+void check_frame(const Frame& f) {
+  const std::size_t n = f.x.size();
+  const auto check_size = [&](std::size_t got, const char* name, bool may_be_empty) {
+    if (got != n && !(may_be_empty && got == 0)) {
+      throw ParameterError(std::string("frame renderer: frame.") + name + " has " + std::to_string(got) +
+                           " entries; expected " + std::to_string(n) + " (the size of frame.x)");
+    }
+  };
+  check_size(f.y.size(), "y", false);
+  check_size(f.radius.size(), "radius", false);
+  check_size(f.material.size(), "material", true);
+  check_size(f.id.size(), "id", true);
+  check_size(f.vx.size(), "vx", true);
+  check_size(f.vy.size(), "vy", true);
+}
+}  // namespace
+
+// The frame with its particles found by id (identity when the ids are 0 .. n-1 in order).
+struct FrameScene::Indexed {
+  const Frame& f;
+  std::size_t n;
+  bool identity = true;
+  std::unordered_map<std::uint32_t, std::size_t> index;
+  explicit Indexed(const Frame& fr) : f(fr), n(fr.x.size()) {
+    for (std::size_t k = 0; k < f.id.size(); ++k) identity = identity && f.id[k] == k;
+    if (!identity) {
+      for (std::size_t k = 0; k < n; ++k) index.emplace(f.id[k], k);
+    }
+  }
+  int material(std::size_t k) const { return f.material.empty() ? 0 : f.material[k]; }
+  /// The index of particle `id`, n if the frame has none.
+  std::size_t find(std::uint32_t id) const {
+    if (identity) return id < n ? id : n;
+    const auto it = index.find(id);
+    return it == index.end() ? n : it->second;
+  }
+};
+
+// The colour field of every particle (the bed's are the ones coloured).
+std::vector<double> FrameScene::color_field(const Indexed& p) const {
+  const Frame& f = p.f;
+  const std::size_t n = p.n;
+  const auto find = [&](std::uint32_t id) { return p.find(id); };
+  const auto material = [&](std::size_t k) { return p.material(k); };
+  std::vector<double> field(n, 0.0);
+  if (opt_.color_by == "contacts") {
+    for (const FrameContact& c : f.contacts) {
+      const std::size_t i = find(c.i);
+      if (i < n) field[i] += 1;
+      if (!c.wall) {
+        const std::size_t j = find(c.j);
+        if (j < n) field[j] += 1;
+      }
+    }
+  } else if (opt_.color_by == "layer") {
+    // stripes by the layer each particle started in: 4 mean diameters, alternating 0 / 1
+    double dsum = 0, top = -std::numeric_limits<double>::infinity();
+    std::size_t nb = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (f.id[k] >= origin_y_.size())
+        throw ParameterError("color_by = layer needs the release heights of every particle (frame 0)");
+      if (material(k) == 0) dsum += 2 * f.radius[k], ++nb, top = std::max(top, origin_y_[f.id[k]]);
+    }
+    const double thick = nb ? 4 * dsum / static_cast<double>(nb) : 1.0;
+    for (std::size_t k = 0; k < n; ++k)
+      field[k] = static_cast<double>(static_cast<long long>(std::floor((top - origin_y_[f.id[k]]) / thick)) % 2);
+  } else if (opt_.color_by != "flat") {
+    for (std::size_t k = 0; k < n; ++k) {
+      const double vx = f.vx.empty() ? 0.0 : f.vx[k], vy = f.vy.empty() ? 0.0 : f.vy[k];
+      field[k] = opt_.color_by == "speed" ? std::hypot(vx, vy) : vy;
+    }
+  }
+  return field;
+}
+
+// Sets the colour range (the options', else the field's min and max over the bed particles) and
+// returns the mean bed radius, m.
+double FrameScene::fit_range(const Indexed& p, const std::vector<double>& field) {
+  const Frame& f = p.f;
+  const std::size_t n = p.n;
+  double fmin = std::numeric_limits<double>::infinity(), fmax = -fmin, rsum = 0;
+  std::size_t nbed = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (p.material(k) != 0) continue;
+    fmin = std::min(fmin, field[k]), fmax = std::max(fmax, field[k]);
+    rsum += f.radius[k], ++nbed;
+  }
+  if (nbed == 0) fmin = 0, fmax = 1;
+  lo_ = std::isnan(opt_.range_min) ? fmin : opt_.range_min;
+  hi_ = std::isnan(opt_.range_max) ? fmax : opt_.range_max;
+  return nbed > 0 ? rsum / static_cast<double>(nbed) : (n > 0 ? f.radius[0] : 1e-3);
+}
+
+// The discs: bed and wall material first, then the intruder(s) on top; those out of view skipped.
+void FrameScene::add_discs(const Indexed& p, const std::vector<double>& field, std::vector<Disc>& discs) const {
+  const Frame& f = p.f;
+  const std::size_t n = p.n;
+  const double s = scale_;
+  discs.reserve(n);
+  const double vx0 = sx0_, vy0 = sy0_, vx1 = sx0_ + sw_, vy1 = sy0_ + sh_;
+  const auto visible = [&](double px, double py, double r) {
+    return px + r >= vx0 && px - r <= vx1 && py + r >= vy0 && py - r <= vy1;
+  };
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const int m = p.material(k);
+      if ((m == 1) != (pass == 1)) continue;
+      const double px = ox_ + f.x[k] * s, py = oy_ - f.y[k] * s, r = f.radius[k] * s;
+      if (!visible(px, py, r + 1)) continue;
+      Disc d{px, py, r, 0.0, {}, {}};
+      Rgb fill = kWallColor, rim = kWallColor;
+      if (m == 1) {
+        fill = kIntruderFill, rim = kIntruderRim, d.rim = 2.0;
+      } else if (m == 0) {
+        if (opt_.color_by == "flat") {
+          fill = kFlatColor;
+        } else {
+          const double t = hi_ > lo_ ? (field[k] - lo_) / (hi_ - lo_) : 0.0;
+          fill = cmap_.map(t);
+        }
+        rim = fill;
+      }
+      d.fill = rgba(fill), d.rim_color = rgba(rim);
+      discs.push_back(d);
+    }
+  }
+}
+
+// The force chains (select_chains), centre to centre or to the wall; those out of view skipped.
+void FrameScene::add_chains(const Indexed& p, double r_mean, std::vector<Segment>& chains) const {
+  const Frame& f = p.f;
+  const std::size_t n = p.n;
+  const double s = scale_;
+  const double vx0 = sx0_, vy0 = sy0_, vx1 = sx0_ + sw_, vy1 = sy0_ + sh_;
+  {
+    const std::vector<ChainPick> picks = select_chains(f.contacts, opt_);
+    chains.reserve(picks.size());
+    for (const ChainPick& pick : picks) {
+      const FrameContact& c = f.contacts[pick.contact];
+      const double ratio = pick.ratio;
+      const std::size_t i = p.find(c.i);
+      if (i >= n) continue;
+      double x1 = 0, y1 = 0;
+      if (c.wall) {
+        if (c.j == 0) {
+          x1 = f.x[i], y1 = 0;
+        } else if (c.j == 1) {
+          x1 = 0, y1 = f.y[i];
+        } else if (c.j == 2) {
+          x1 = box_w_, y1 = f.y[i];
+        } else {
+          continue;
+        }
+      } else {
+        const std::size_t j = p.find(c.j);
+        if (j >= n) continue;
+        x1 = f.x[j], y1 = f.y[j];
+      }
+      const double px0 = ox_ + f.x[i] * s, py0 = oy_ - f.y[i] * s;
+      const double px1 = ox_ + x1 * s, py1 = oy_ - y1 * s;
+      if (std::max(px0, px1) < vx0 - 4 || std::min(px0, px1) > vx1 + 4 || std::max(py0, py1) < vy0 - 4 ||
+          std::min(py0, py1) > vy1 + 4) {
+        continue;
+      }
+      const double width = chain_width_px(ratio, opt_.chain_width, r_mean * s);
+      chains.push_back({px0, py0, px1, py1, width / 2, 1.0, rgba(chain_color(ratio))});
+    }
+  }
+}
+
+// The container: floor and side walls as bars outside the box (the top is open).
+void FrameScene::add_walls(std::vector<Segment>& walls) const {
+  const double s = scale_;
+  {
+    const double tw = wall_px_;
+    const double xl = ox_, xr = ox_ + box_w_ * s, yf = oy_, yt = oy_ - box_h_ * s;
+    const auto wc = rgba(kWallColor);
+    const auto bar = [&](double x0, double y0, double x1, double y1, double hw) {
+      walls.push_back({x0, y0, x1, y1, hw, 1.0, wc});
+    };
+    bar(xl - tw, yf + tw / 2, xr + tw, yf + tw / 2, tw / 2);  // floor
+    bar(xl - tw / 2, yf + tw, xl - tw / 2, yt, tw / 2);       // left
+    bar(xr + tw / 2, yf + tw, xr + tw / 2, yt, tw / 2);       // right
+  }
+}
+
+// The overlays in the bands around the scene area: time stamp, field name, colour bar, scale bar
+// and chain legend (legend_ says where it went).
+void FrameScene::add_overlays(const Frame& f, double r_mean, DrawBatch& ov) {
+  legend_ = {};
+  const double s = scale_;
+  const int W = opt_.width, H = opt_.height;
+  const double mean_fn = mean_normal_force(f.contacts);
+  std::vector<Segment>& rects = ov.segments;
+  std::vector<Text>& texts = ov.texts;
+  if (font_) {
+    const Font& font = *font_;
+    const float fh = font.pixel_height();
+    const auto tc = rgba(kTextColor);
+    const auto text = [&](const std::string& str, double x, double baseline) {
+      texts.push_back({str, std::round(x), std::round(baseline), tc});
+    };
+    const auto rect = [&](double x0, double y0, double x1, double y1, const Rgb& c) {  // axis-aligned, hard edges
+      rects.push_back(make_rect(x0, y0, x1, y1, c));
+    };
+    const double mid = (font.ascent() + font.descent()) / 2;  // baseline offset that centres digits
+    // time stamp, top left; field name, top right
+    const double top_base = sy0_ / 2.0 + mid;
+    text(fmt("t = %.4f s", f.time), sx0_ + fh * 0.3, top_base);
+    std::string field_name;
+    if (opt_.color_by == "speed") field_name = "speed (m/s)";
+    if (opt_.color_by == "vy") field_name = "vy (m/s)";
+    if (opt_.color_by == "contacts") field_name = "contacts";
+    if (opt_.color_by == "layer") field_name = "origin layer";
+    if (!field_name.empty()) text(field_name, W - fh * 0.5 - font.text_width(field_name), top_base);
+    // colour bar, right band
+    if (!field_name.empty()) {
+      const int bx0 = sx0_ + sw_ + static_cast<int>(std::lround(fh * 0.6));
+      const int bx1 = bx0 + static_cast<int>(std::lround(fh * 0.9));
+      const int by0 = sy0_ + static_cast<int>(std::lround(fh * 0.4));
+      const int by1 = sy0_ + sh_ - static_cast<int>(std::lround(fh * 0.4));
+      rect(bx0 - 1, by0 - 1, bx1 + 1, by1 + 1, kTextColor);  // 1 px frame
+      ColorBar bar{bx0, by0, bx1, by1, {}, lo_, hi_};
+      for (int y = by0; y < by1; ++y) {
+        const double t = (by1 - (y + 0.5)) / (by1 - by0);
+        bar.rows.push_back(cmap_.map(t));
+      }
+      ov.bars.push_back(std::move(bar));
+      text(fmt("%.3g", hi_), bx1 + fh * 0.4, by0 + font.ascent() - 1);
+      text(fmt("%.3g", lo_), bx1 + fh * 0.4, by1);
+    }
+    // scale bar, bottom left
+    const double view_w = sw_ / s;
+    const double L = nice_length(view_w / 5);
+    const double bar_y = sy0_ + sh_ + (H - sy0_ - sh_) / 2.0;
+    const double thick = std::max(2.0, std::round(static_cast<double>(fh) / 4));
+    const double bx = sx0_ + std::round(fh * 0.3), bl = std::round(L * s);
+    rect(bx, std::round(bar_y - thick / 2), bx + bl, std::round(bar_y - thick / 2) + thick, kTextColor);
+    const std::string scale_label = length_label(L);
+    text(scale_label, bx + bl + fh * 0.5, bar_y + mid);
+    const double scale_end = std::round(bx + bl + fh * 0.5) + font.text_width(scale_label);
+    // chain legend, bottom band, right-aligned, at least fh right of the scale bar's label: the
+    // full form if it fits, else the compact one, else none
+    if (opt_.force_chains) {
+      const ChainLegend lg = chain_legend(opt_.chain_force, mean_fn);
+      struct Piece {
+        std::string text;  // empty: a sample segment at ratio
+        double ratio, gap;
+      };
+      const double seg_len = std::round(fh * 1.2), g_seg = std::round(fh * 0.25), g_entry = std::round(fh * 0.6);
+      const auto form = [&](bool compact) {
+        std::vector<Piece> p;
+        if (!compact) p.push_back({lg.title, 0, std::round(fh * 0.5)});
+        for (std::size_t k = 0; k < kChainLegendRatios.size(); ++k) {
+          p.push_back({"", kChainLegendRatios[k], g_seg});
+          p.push_back({lg.labels[k], 0, g_entry});
+        }
+        if (compact) {
+          p.back().gap = std::round(fh * 0.3);
+          p.push_back({lg.compact_tail, 0, 0});
+        } else {
+          p.back().gap = std::round(fh * 0.8);
+          p.push_back({"(" + lg.mean + ")", 0, 0});
+        }
+        return p;
+      };
+      const auto width_of = [&](const Piece& q) { return q.text.empty() ? seg_len : font.text_width(q.text); };
+      for (const bool compact : {false, true}) {
+        const std::vector<Piece> p = form(compact);
+        std::vector<double> at;  // each piece's left edge, from the legend's left edge (whole pixels)
+        double w = 0;
+        for (const Piece& q : p) at.push_back(w), w = std::round(w + width_of(q) + q.gap);
+        const double x_begin = W - std::round(fh * 0.5) - w;
+        if (x_begin < scale_end + fh) continue;  // no room: try the compact form, then none
+        legend_.compact = compact;
+        // the samples as wide as those chains are drawn, all narrowed by one factor if the widest
+        // would not fit the band
+        const double seg_cap = std::round(fh * 1.4);
+        const double widest = chain_width_px(kChainLegendRatios.back(), opt_.chain_width, r_mean * s);
+        const double narrow = widest > seg_cap ? seg_cap / widest : 1.0;
+        std::size_t k = 0;
+        for (std::size_t m = 0; m < p.size(); ++m) {
+          const double x = x_begin + at[m];
+          if (!p[m].text.empty()) {
+            text(p[m].text, x, bar_y + mid);
+            continue;
+          }
+          const double hw = narrow * chain_width_px(p[m].ratio, opt_.chain_width, r_mean * s) / 2;
+          rects.push_back({x, bar_y, x + seg_len, bar_y, hw, 1.0, rgba(chain_color(p[m].ratio))});
+          legend_.samples[k++] = {x, bar_y - hw, x + seg_len, bar_y + hw};
+        }
+        const double base = std::round(bar_y + mid);
+        const double max_hw = narrow * widest / 2;
+        legend_.box = {static_cast<int>(x_begin),
+                       static_cast<int>(std::floor(std::min(base - font.ascent(), bar_y - max_hw))),
+                       static_cast<int>(x_begin + w),
+                       static_cast<int>(std::ceil(std::max(base - font.descent(), bar_y + max_hw)))};
+        break;
+      }
+    }
+  }
+}
+
+DrawList FrameScene::build(const Frame& f) {
+  check_frame(f);
+  setup_view(f);
+  const Indexed p(f);
+  const std::vector<double> field = color_field(p);
+  const double r_mean = fit_range(p, field);
+
+  DrawList out;
+  out.width = opt_.width, out.height = opt_.height, out.background = kBackground, out.font = font_;
+  const std::array<int, 4> area = scene_area();
+  out.batches.push_back({"scene", area, {}, {}, {}, {}});
+  out.batches.push_back({"walls", area, {}, {}, {}, {}});
+  out.batches.push_back({"overlays", std::nullopt, {}, {}, {}, {}});
+  add_discs(p, field, out.batches[0].discs);
+  add_chains(p, r_mean, out.batches[0].segments);
+  add_walls(out.batches[1].segments);
+  add_overlays(f, r_mean, out.batches[2]);
+  return out;
+}
+
+}  // namespace qs

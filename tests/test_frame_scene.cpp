@@ -1,0 +1,236 @@
+// The renderers' GL-free scene stages (render/frame_scene.h, render/plot.h plot_draw_list): given a
+// small Frame (or plot panels), the draw list holds the expected discs, segments, colour bar and
+// labels, with no GL context anywhere in this file.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "render/colormap.h"
+#include "render/draw_list.h"
+#include "render/font.h"
+#include "render/frame_scene.h"
+#include "render/plot.h"
+#include "render/render_options.h"
+#include "sim/core.h"
+
+namespace {
+
+using qs::DrawBatch;
+using qs::DrawList;
+using qs::Rgb;
+
+constexpr double kBoxW = 0.05, kBoxH = 0.03;
+
+// Three bed discs (radius 2 mm) at speeds 0, 0.05 and 0.1 m/s, an intruder (4 mm) above the middle
+// one, and contacts: bed-bed (1 N), intruder-bed (3 N), the first disc on the floor (2 N).
+qs::Frame three_discs() {
+  qs::Frame f;
+  f.time = 0.25;
+  const auto add = [&](double x, double y, double r, std::uint8_t m, double vx) {
+    f.id.push_back(static_cast<std::uint32_t>(f.id.size()));
+    f.material.push_back(m), f.radius.push_back(r), f.x.push_back(x), f.y.push_back(y);
+    f.vx.push_back(vx), f.vy.push_back(0), f.w.push_back(0);
+  };
+  add(0.010, 0.002, 0.002, 0, 0.0);
+  add(0.014, 0.002, 0.002, 0, 0.05);
+  add(0.018, 0.002, 0.002, 0, 0.1);
+  add(0.014, 0.008, 0.004, 1, 0.0);
+  f.contacts.push_back({0, 1, false, 1.0, 0, 1e-6});
+  f.contacts.push_back({3, 1, false, 3.0, 0, 1e-6});
+  f.contacts.push_back({0, 0, true, 2.0, 0, 1e-6});  // floor
+  return f;
+}
+
+qs::RenderOptions options(bool overlays) {
+  qs::RenderOptions o;
+  o.width = 400, o.height = 300;
+  o.overlays = overlays;
+  return o;
+}
+
+bool has_text(const DrawBatch& b, const std::string& s) {
+  return std::any_of(b.texts.begin(), b.texts.end(), [&](const qs::Text& t) { return t.text == s; });
+}
+
+TEST(FrameScene, DiscsAreTheParticlesInPixelsColouredByTheField) {
+  qs::FrameScene scene(options(false), kBoxW, kBoxH);
+  const qs::Frame f = three_discs();
+  const DrawList dl = scene.build(f);
+  EXPECT_EQ(dl.width, 400);
+  EXPECT_EQ(dl.height, 300);
+  EXPECT_EQ(dl.background, qs::kBackground);
+  ASSERT_EQ(dl.batches.size(), 3u);
+  const DrawBatch* s = dl.batch("scene");
+  ASSERT_NE(s, nullptr);
+  ASSERT_TRUE(s->clip.has_value());
+  EXPECT_EQ(*s->clip, scene.scene_area());
+  ASSERT_EQ(s->discs.size(), 4u);
+  // speed range 0 .. 0.1 from the bed discs: colours map(0), map(0.5), map(1); the intruder last
+  const qs::Colormap v = qs::Colormap::load("viridis");
+  const double t[3] = {0.0, 0.5, 1.0};
+  for (std::size_t k = 0; k < 4; ++k) {
+    const qs::Disc& d = s->discs[k];
+    const auto p = scene.to_pixel(f.x[k], f.y[k]);
+    EXPECT_DOUBLE_EQ(d.cx, p[0]) << k;
+    EXPECT_DOUBLE_EQ(d.cy, p[1]) << k;
+    EXPECT_DOUBLE_EQ(d.r, f.radius[k] * scene.scale()) << k;
+    if (k < 3) {
+      EXPECT_EQ(d.fill, qs::rgba(v.map(t[k]))) << k;
+      EXPECT_EQ(d.rim, 0.0);
+    } else {
+      EXPECT_EQ(d.fill, qs::rgba(qs::kIntruderFill));
+      EXPECT_EQ(d.rim_color, qs::rgba(qs::kIntruderRim));
+      EXPECT_EQ(d.rim, 2.0);
+    }
+  }
+  EXPECT_EQ(scene.last_range(), (std::array<double, 2>{0.0, 0.1}));
+  // the bed camera: the box fits the scene area, centred, at one scale in x and y
+  const auto a = scene.scene_area();
+  const auto left = scene.to_pixel(0, 0), right = scene.to_pixel(kBoxW, kBoxH);
+  EXPECT_GE(left[0], a[0]);
+  EXPECT_LE(right[0], a[2]);
+  EXPECT_GE(right[1], a[1]);
+  EXPECT_LE(left[1], a[3]);
+  EXPECT_NEAR((left[0] - a[0]) - (a[2] - right[0]), 0.0, 1e-9);
+  // no overlays: no texts, no bar, no font
+  const DrawBatch* o = dl.batch("overlays");
+  ASSERT_NE(o, nullptr);
+  EXPECT_TRUE(o->texts.empty());
+  EXPECT_TRUE(o->bars.empty());
+  EXPECT_EQ(dl.font, nullptr);
+}
+
+TEST(FrameScene, ChainsJoinTheCentresOrTheWallWithWidthAndColourOfTheirRatio) {
+  qs::FrameScene scene(options(false), kBoxW, kBoxH);
+  const qs::Frame f = three_discs();
+  const DrawList dl = scene.build(f);
+  const std::vector<qs::Segment>& ch = dl.batch("scene")->segments;
+  ASSERT_EQ(ch.size(), 3u);
+  const double mean = (1.0 + 3.0) / 2;  // <Fn> over the particle-particle contacts
+  const double r_px = 0.002 * scene.scale();
+  const struct {
+    std::size_t i;
+    double x1, y1, fn;
+  } want[3] = {{0, 0.014, 0.002, 1.0}, {3, 0.014, 0.002, 3.0}, {0, 0.010, 0.0, 2.0}};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto p0 = scene.to_pixel(f.x[want[k].i], f.y[want[k].i]);
+    const auto p1 = scene.to_pixel(want[k].x1, want[k].y1);
+    EXPECT_DOUBLE_EQ(ch[k].x0, p0[0]) << k;
+    EXPECT_DOUBLE_EQ(ch[k].y0, p0[1]) << k;
+    EXPECT_DOUBLE_EQ(ch[k].x1, p1[0]) << k;
+    EXPECT_DOUBLE_EQ(ch[k].y1, p1[1]) << k;
+    const double ratio = want[k].fn / mean;
+    EXPECT_NEAR(ch[k].hw, std::clamp(ratio, 0.2, 3.0) * 0.35 * r_px / 2, 1e-12) << k;
+    EXPECT_EQ(ch[k].color, qs::rgba(qs::chain_color(ratio))) << k;
+  }
+  // walls: floor, left, right, outside the box
+  const std::vector<qs::Segment>& w = dl.batch("walls")->segments;
+  ASSERT_EQ(w.size(), 3u);
+  for (const qs::Segment& s : w) EXPECT_EQ(s.color, qs::rgba(qs::kWallColor));
+  EXPECT_GT(w[0].y0, scene.to_pixel(0, 0)[1]);  // the floor below y = 0
+  EXPECT_LT(w[1].x0, scene.to_pixel(0, 0)[0]);  // the left wall left of x = 0
+  EXPECT_GT(w[2].x0, scene.to_pixel(kBoxW, 0)[0]);
+  // a threshold above 1.5 <Fn> keeps only the 3 N chain (ratio 1.5 exactly is kept: >=)
+  qs::RenderOptions o = options(false);
+  o.chain_threshold = 1.5;
+  qs::FrameScene strict(o, kBoxW, kBoxH);
+  EXPECT_EQ(strict.build(f).batch("scene")->segments.size(), 1u);
+  o.force_chains = false;
+  qs::FrameScene none(o, kBoxW, kBoxH);
+  EXPECT_TRUE(none.build(f).batch("scene")->segments.empty());
+}
+
+TEST(FrameScene, OverlaysHoldTheLabelsTheColourBarAndTheLegend) {
+  qs::RenderOptions o = options(true);
+  o.range_min = 0, o.range_max = 0.2;
+  qs::FrameScene scene(o, kBoxW, kBoxH);
+  const DrawList dl = scene.build(three_discs());
+  ASSERT_NE(dl.font, nullptr);
+  const DrawBatch& ov = *dl.batch("overlays");
+  EXPECT_FALSE(ov.clip.has_value());
+  EXPECT_TRUE(has_text(ov, "t = 0.2500 s"));
+  EXPECT_TRUE(has_text(ov, "speed (m/s)"));
+  EXPECT_TRUE(has_text(ov, "0.2"));  // the bar's top label
+  EXPECT_TRUE(has_text(ov, "0"));    // and its bottom one
+  EXPECT_TRUE(has_text(ov, "1 cm")) << "the scale bar: 1, 2 or 5 x 10^k m near 1/5 of the 5 cm view";
+  // the chain legend: full or compact, with the frame's mean <Fn> = 2 N
+  const bool full = has_text(ov, "|Fn|/<Fn>") && has_text(ov, "(<Fn> = 2 N)");
+  const bool compact = has_text(ov, "x <Fn> (2 N)");
+  EXPECT_TRUE(full || compact);
+  EXPECT_EQ(scene.last_chain_legend().compact, compact);
+  for (const char* l : {"0.5", "1", "2", "3"}) EXPECT_TRUE(has_text(ov, l)) << l;
+  // the colour bar, right of the scene area, from the map's top (1) to its bottom (0)
+  ASSERT_EQ(ov.bars.size(), 1u);
+  const qs::ColorBar& bar = ov.bars[0];
+  EXPECT_GE(bar.x0, scene.scene_area()[2]);
+  EXPECT_EQ(bar.lo, 0.0);
+  EXPECT_EQ(bar.hi, 0.2);
+  ASSERT_EQ(bar.rows.size(), static_cast<std::size_t>(bar.y1 - bar.y0));
+  const qs::Colormap v = qs::Colormap::load("viridis");
+  const double n = static_cast<double>(bar.rows.size());
+  EXPECT_EQ(bar.rows.front(), v.map((n - 0.5) / n));
+  EXPECT_EQ(bar.rows.back(), v.map(0.5 / n));
+  // every text inside the image
+  for (const qs::Text& t : ov.texts) {
+    EXPECT_GE(t.x, 0) << t.text;
+    EXPECT_LE(t.x + dl.font->text_width(t.text), dl.width) << t.text;
+    EXPECT_GT(t.baseline, 0) << t.text;
+    EXPECT_LE(t.baseline, dl.height) << t.text;
+  }
+}
+
+TEST(FrameScene, FollowCameraCentresTheIntruderAndCullsWhatIsOutOfView) {
+  qs::RenderOptions o = options(false);
+  o.camera = "follow", o.zoom = 2;  // the view spans 25 mm
+  qs::FrameScene scene(o, kBoxW, kBoxH);
+  qs::Frame f = three_discs();
+  f.x[0] = 0.040;  // far right of the intruder, out of the 5 mm view
+  const DrawList dl = scene.build(f);
+  const auto a = scene.scene_area();
+  const auto c = scene.to_pixel(f.x[3], f.y[3]);
+  EXPECT_DOUBLE_EQ(c[0], a[0] + (a[2] - a[0]) / 2.0);
+  EXPECT_DOUBLE_EQ(c[1], a[1] + (a[3] - a[1]) / 2.0);
+  const auto& discs = dl.batch("scene")->discs;
+  for (const qs::Disc& d : discs) EXPECT_NE(d.cx, scene.to_pixel(0.040, 0.002)[0]);
+  EXPECT_EQ(discs.size(), 3u);
+}
+
+TEST(FrameScene, RefusesAnInconsistentFrame) {
+  qs::FrameScene scene(options(false), kBoxW, kBoxH);
+  qs::Frame f = three_discs();
+  f.radius.pop_back();
+  EXPECT_THROW(scene.build(f), qs::ParameterError);
+  EXPECT_THROW(qs::FrameScene(options(false), -1, kBoxH), qs::ParameterError);
+}
+
+TEST(PlotScene, DrawListHoldsSeriesClippedToTheirPanelAndTheLabels) {
+  qs::Axes a;
+  a.title = "Depth", a.xlabel = "t (s)", a.ylabel = "depth (mm)";
+  a.series.push_back({"run A", {0, 1, 2}, {0, 1, 4}});
+  a.series.push_back({"run B", {0, 1, 2}, {0, 2, 3}});
+  qs::PlotOptions po;
+  po.width = 800, po.height = 400;
+  const DrawList dl = qs::plot_draw_list({a}, po);
+  ASSERT_EQ(dl.batches.size(), 3u);
+  EXPECT_EQ(dl.batches[0].name, "grid");
+  EXPECT_EQ(dl.batches[1].name, "series 1");
+  EXPECT_EQ(dl.batches[2].name, "axes");
+  const auto lay = qs::plot_layout({a}, po);
+  EXPECT_EQ(*dl.batches[1].clip, lay[0].area);
+  // two polylines of two segments each, in the series' colours
+  const auto& seg = dl.batches[1].segments;
+  ASSERT_EQ(seg.size(), 4u);
+  EXPECT_EQ(seg[0].color, qs::rgba(qs::plot_color(0)));
+  EXPECT_EQ(seg[2].color, qs::rgba(qs::plot_color(1)));
+  const auto p = lay[0].to_pixel(1, 1);  // the first segment ends (extended by 0.5 px) at (1, 1)
+  EXPECT_NEAR(std::hypot(seg[0].x1 - p[0], seg[0].y1 - p[1]), 0.5, 1e-9);
+  const DrawBatch& ax = dl.batches[2];
+  for (const char* s : {"Depth", "t (s)", "depth (mm)", "run A", "run B", "0", "1", "2"})
+    EXPECT_TRUE(has_text(ax, s)) << s;
+}
+
+}  // namespace
