@@ -25,6 +25,10 @@ void RenderSink::frame(const Frame&) { no_gl(); }
 
 void RenderSink::close() {}
 
+int cmd_plot(const PlotCmdOptions&) {
+  no_gl("`quicksand plot` draws a picture; rebuild with GL (-DQS_WITH_GL=ON, the default)");
+}
+
 int cmd_plot(const std::vector<std::string>&, const std::string&, const std::string&, int, int) {
   no_gl("`quicksand plot` draws a picture; rebuild with GL (-DQS_WITH_GL=ON, the default)");
 }

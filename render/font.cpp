@@ -34,6 +34,7 @@ Font Font::load(const std::string& ttf_path, float pixel_height) {
   const float scale = stbtt_ScaleForPixelHeight(&info, pixel_height);
   f.ascent_ = static_cast<float>(asc) * scale;
   f.descent_ = static_cast<float>(desc) * scale;
+  f.em_px_ = scale / stbtt_ScaleForMappingEmToPixels(&info, 1.0f);
 
   std::vector<stbtt_bakedchar> baked(kCount);
   for (int side = 64;; side *= 2) {

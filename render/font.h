@@ -32,6 +32,8 @@ class Font {
   /// Distance from the baseline to the top (> 0) and bottom (< 0) of the font's glyphs, pixels.
   float ascent() const { return ascent_; }
   float descent() const { return descent_; }
+  /// The em size in pixels (the font size a vector format is given to match pixel_height()).
+  float em_px() const { return em_px_; }
 
   /// Sum of the glyph advances of `text`, pixels.
   float text_width(const std::string& text) const;
@@ -59,7 +61,7 @@ class Font {
 
   std::string path_;
   float pixel_height_ = 0;
-  float ascent_ = 0, descent_ = 0;
+  float ascent_ = 0, descent_ = 0, em_px_ = 0;
   int atlas_w_ = 0, atlas_h_ = 0;
   std::vector<std::uint8_t> atlas_;
   std::vector<Baked> chars_;

@@ -8,11 +8,14 @@
 #include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <string>
@@ -301,6 +304,138 @@ TEST(PlotCommand, WritesOnePngAndRefusesToOverwrite) {
                qs::ParameterError);
   EXPECT_FALSE(fs::exists(dir / "other.png"));
   if (!HasFailure()) fs::remove_all(dir);
+}
+
+// A small result file with these parameters and 51 samples of z = 0.25 (r + 1) t^2.
+std::string small_run(const fs::path& path, const std::vector<std::pair<std::string, std::string>>& params, int r) {
+  qs::RunMeta m;
+  m.parameters = params;
+  m.scene_text = "# test\n";
+  m.code_version = "test";
+  m.box_width = 0.1, m.box_height = 0.1;
+  m.material_names = {"bed", "intruder"};
+  m.wall_names = {"floor", "left", "right"};
+  m.intruder_id = 1;
+  m.n_particles = 2;
+  m.dt = 1e-6;
+  fs::create_directories(path.parent_path());
+  auto w = qs::H5mdWriter::create(path.string(), m);
+  for (int k = 0; k <= 50; ++k) {
+    qs::KinematicsSample s;
+    s.step = k;
+    s.time = 0.002 * k;
+    s.velocity = (r + 1) * 0.5 * s.time;
+    s.depth = (r + 1) * 0.25 * s.time * s.time;
+    w.write_sample(s);
+  }
+  w.close();
+  return path.string();
+}
+
+// The text of every <text> element of an SVG file, parsed by Python's xml.etree (one a line).
+std::vector<std::string> svg_texts(const std::string& svg) {
+  const std::string cmd =
+      "python3 -c \"import sys, xml.etree.ElementTree as E; "
+      "[print(t.text) for t in E.parse(sys.argv[1]).getroot().iter('{http://www.w3.org/2000/svg}text')]\" " +
+      svg + " 2>&1";
+  std::vector<std::string> out;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return out;
+  char line[4096];
+  while (fgets(line, sizeof line, p)) {
+    std::string l = line;
+    if (!l.empty() && l.back() == '\n') l.pop_back();
+    out.push_back(l);
+  }
+  EXPECT_EQ(pclose(p), 0) << "python3 could not parse " << svg << ": " << (out.empty() ? "" : out.front());
+  return out;
+}
+
+bool contains(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+TEST(PlotCommand, LabelsGoIntoAnSvgThatParses) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "qs_plot_svg";
+  fs::remove_all(dir);
+  const std::vector<std::string> files{
+      small_run(dir / "a" / "run.h5", {{"name", "quick"}, {"intruder.psi", "10"}, {"bed.count", "800"}}, 0),
+      small_run(dir / "b" / "run.h5", {{"name", "quick"}, {"intruder.psi", "10"}, {"bed.count", "1600"}}, 1)};
+  qs::PlotCmdOptions o;
+  o.files = files, o.width = 900, o.height = 400;
+  o.out = (dir / "labelled.svg").string();
+  o.labels = {"narrow bed", "wide bed"};
+  ASSERT_EQ(qs::cmd_plot(o), 0);
+  std::vector<std::string> t = svg_texts(o.out);
+  for (const char* s : {"narrow bed", "wide bed", "Depth", "Velocity", "depth (mm)", "t (s)"})
+    EXPECT_TRUE(contains(t, s)) << s;
+  // default labels: the runs share "quick, psi = 10", so the differing key names them
+  o.labels.clear();
+  o.out = (dir / "default.svg").string();
+  ASSERT_EQ(qs::cmd_plot(o), 0);
+  t = svg_texts(o.out);
+  EXPECT_TRUE(contains(t, "bed.count = 800"));
+  EXPECT_TRUE(contains(t, "bed.count = 1600"));
+  o.depth_unit = "di";  // these files have no resolved.intruder_diameter
+  o.out = (dir / "di.svg").string();
+  EXPECT_THROW(qs::cmd_plot(o), qs::ParameterError);
+  EXPECT_FALSE(fs::exists(o.out));
+  o.labels = {"only one"};
+  EXPECT_THROW(qs::cmd_plot(o), qs::ParameterError);
+}
+
+TEST(PlotCommand, DefaultLabelsTellRunsApart) {
+  using P = std::vector<std::pair<std::string, std::string>>;
+  const std::vector<std::string> files{"x/a/run.h5", "x/b/run.h5"};
+  EXPECT_EQ(qs::default_run_labels({P{{"name", "q"}, {"intruder.psi", "10"}}, P{{"name", "q"}, {"intruder.psi", "20"}}},
+                                   files),
+            (std::vector<std::string>{"q, psi = 10", "q, psi = 20"}));
+  EXPECT_EQ(qs::default_run_labels({P{{"name", "q"}, {"intruder.zeta", "2"}, {"output.dir", "a"}},
+                                    P{{"name", "q"}, {"intruder.zeta", "2"}, {"output.dir", "b"}, {"bed.count", "9"}}},
+                                   files),
+            (std::vector<std::string>{"bed.count = ", "bed.count = 9"}));
+  EXPECT_EQ(qs::default_run_labels({P{{"name", "q"}}, P{{"name", "q"}}}, files),
+            (std::vector<std::string>{"a", "b"}));  // nothing differs: the folders
+}
+
+TEST(PlotCommand, DepthInIntruderDiametersAndPdfOutput) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "qs_plot_pdf";
+  fs::remove_all(dir);
+  const std::vector<std::string> files{small_run(
+      dir / "a" / "run.h5", {{"name", "quick"}, {"intruder.psi", "10"}, {"resolved.intruder_diameter", "0.01"}}, 0)};
+  qs::PlotCmdOptions o;
+  o.files = files, o.width = 900, o.height = 400, o.depth_unit = "di";
+  o.out = (dir / "p.svg").string();
+  ASSERT_EQ(qs::cmd_plot(o), 0);
+  const auto t = svg_texts(o.out);
+  EXPECT_TRUE(contains(t, "depth / d_i"));
+  // z = 0.25 t^2 up to t = 0.1 s: 2.5 mm = 0.25 d_i, so the depth ticks end at 0.25
+  EXPECT_TRUE(contains(t, "0.25")) << "a depth tick at 0.25 d_i";
+  o.depth_unit = "cm";
+  o.out = (dir / "bad.svg").string();
+  EXPECT_THROW(qs::cmd_plot(o), qs::ParameterError);
+  o.depth_unit = "mm";
+  o.out = (dir / "p.tiff").string();
+  EXPECT_THROW(qs::cmd_plot(o), qs::ParameterError);
+  o.out = (dir / "p.pdf").string();
+  ASSERT_EQ(qs::cmd_plot(o), 0);
+  std::ifstream in(o.out, std::ios::binary);
+  const std::string pdf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(pdf.rfind("%PDF-1.4", 0), 0u);
+  EXPECT_NE(pdf.find("/FontFile2"), std::string::npos);
+  // every object the xref names starts where it says
+  const std::size_t sx = pdf.rfind("startxref\n");
+  ASSERT_NE(sx, std::string::npos);
+  const std::size_t xref = std::stoul(pdf.substr(sx + 10));
+  ASSERT_EQ(pdf.compare(xref, 4, "xref"), 0);
+  const std::size_t n = std::stoul(pdf.substr(xref + 7));
+  for (std::size_t k = 1; k < n; ++k) {
+    const std::size_t off = std::stoul(pdf.substr(xref + 7 + std::to_string(n).size() + 1 + 20 * k, 10));
+    EXPECT_EQ(pdf.compare(off, std::to_string(k).size() + 6, std::to_string(k) + " 0 obj"), 0) << "object " << k;
+  }
+  EXPECT_THROW(qs::cmd_plot(o), qs::ParameterError) << "an existing file is refused";
+  o.overwrite = true;
+  EXPECT_EQ(qs::cmd_plot(o), 0);
 }
 
 }  // namespace
