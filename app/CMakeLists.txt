@@ -5,7 +5,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(ZLIB REQUIRED)  # crc32 of the state files (app/binio.h)
 add_library(qs_app STATIC
   faults.cpp estimate.cpp scene.cpp lammps_data.cpp
-  cmd_util.cpp run_cmd.cpp bed_cmd.cpp info_cmd.cpp export_cmd.cpp render_cmd.cpp bench_cmd.cpp keys_cmd.cpp
+  cmd_util.cpp run_cmd.cpp bed_cmd.cpp info_cmd.cpp export_cmd.cpp render_cmd.cpp bench_cmd.cpp keys_cmd.cpp paths.cpp
   h5md.cpp xdmf.cpp export.cpp export_mda.cpp bed_prep.cpp experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp
   sweep_spec.cpp sweep_run.cpp sweep_folder.cpp sweep_summary.cpp sweep_slurm.cpp figures_cmd.cpp lammps_engine.cpp)
 if(NOT QS_WITH_GL)
@@ -19,3 +19,8 @@ target_include_directories(qs_app SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(qs_app PUBLIC ${HDF5_C_DEFINITIONS} QS_VERSION="${PROJECT_VERSION}")
 add_executable(quicksand main.cpp)
 target_link_libraries(quicksand PRIVATE qs_app)
+
+# `cmake --install build` (default prefix /usr/local): the binary in <prefix>/bin, the bundled
+# files (assets/, examples/) in <prefix>/share/quicksand, where render/bundled.h finds them
+install(TARGETS quicksand RUNTIME DESTINATION bin)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/assets ${CMAKE_SOURCE_DIR}/examples DESTINATION share/quicksand)

@@ -9,6 +9,7 @@
 #include "app/cmd_util.h"
 #include "app/commands.h"
 #include "app/lammps_data.h"
+#include "render/bundled.h"
 #include "sim/bed.h"
 #include "sim/core.h"
 #include "sim/timestep.h"
@@ -41,8 +42,9 @@ int cmd_bench(const BenchOptions& o) {
   if (o.tile < 1) throw ParameterError("--tile = " + std::to_string(o.tile) + " is out of range; allowed: >= 1");
   if (o.steps < 1) throw ParameterError("--steps must be >= 1");
   if (o.repeat < 1) throw ParameterError("--repeat must be >= 1");
-  if (!(o.rho_p > 0)) throw ParameterError("--rho-p must be > 0 (kg/m^3)");
-  const LammpsData data = read_lammps_data(o.bed);
+  if (!(o.rho_p > 0)) throw ParameterError("--bed.material.rho must be > 0 (kg/m^3)");
+  const std::string bed = o.bed.empty() ? bundled_path("examples/beds/bed8k_settled.data") : o.bed;
+  const LammpsData data = read_lammps_data(bed);
   const double W0 = data.xhi - data.xlo, W = W0 * o.tile;
 
   // the benchmark scene: bed, intruder, walls, Hertz-Mindlin e = 0.5
@@ -73,7 +75,8 @@ int cmd_bench(const BenchOptions& o) {
   spec.config.rolling = o.rolling;
   spec.config.skin = 1e-3;
   spec.config.dt.mode = TimeStepMode::fixed;
-  // the bench step is LAMMPS' (0.2 t_R at R = 2.5 mm and rho = 49 kg/m^3, whatever --rho-p), above
+  // the bench step is LAMMPS' (0.2 t_R at R = 2.5 mm and rho = 49 kg/m^3, whatever
+  // --bed.material.rho), above
   // our 0.2 t_R(r_min)
   spec.config.dt.value = 0.2 * rayleigh_time(0.0025, 49.0, E_bed, nu_bed);
   spec.config.dt.allow_unstable = true;
@@ -83,7 +86,7 @@ int cmd_bench(const BenchOptions& o) {
   const std::vector<int> counts = thread_counts(o.threads);
   const std::size_t n = spec.particles.size();
   std::printf("bench: %zu particles (%s x %d, W = %.3f m), dt = %.5g s, %lld steps, %s%s, %s, threads %s, %d repeats\n",
-              n, o.bed.c_str(), o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(),
+              n, bed.c_str(), o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(),
               o.rolling ? "+rolling" : "", o.single ? "float" : "double", o.threads.empty() ? "all" : o.threads.c_str(),
               o.repeat);
   std::vector<std::vector<double>> rates(counts.size());

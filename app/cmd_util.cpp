@@ -2,13 +2,16 @@
 // (file or built-in, --set, --gl, --threads) with its TOML form.
 #include "app/cmd_util.h"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "app/commands.h"
 #include "app/faults.h"
+#include "app/paths.h"
 #include "app/scene.h"
 #include "render/gl_build.h"
+#include "sim/core.h"
 
 namespace qs {
 
@@ -28,6 +31,7 @@ std::int64_t peak_rss_bytes() {
 std::string version_text() { return std::string("quicksand ") + kVersion + " (" + gl_build_summary() + ")"; }
 
 Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text) {
+  namespace fs = std::filesystem;
   Scene s;
   if (o.scene.empty()) {
     s = quick_scene();
@@ -35,10 +39,15 @@ Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text)
   } else {
     text = read_scene_file(o.scene);  // not a folder, device, empty or oversize file
     s = parse_scene(text, o.scene);
+    resolve_scene_file_paths(s, o.scene);  // settle.cache against the file's folder; the name from the file's
     source = o.scene;
   }
   for (const std::string& a : o.sets) apply_setting(s, a);
+  if (fs::path(s.bed_cache).is_relative())  // --set settle.cache=DIR: the working directory's
+    s.bed_cache = fs::absolute(s.bed_cache).lexically_normal().string();
   if (!o.gl.empty()) apply_setting(s, "render.gl=" + o.gl);
+  if (!o.color_by.empty()) apply_setting(s, "render.color_by=" + o.color_by);
+  if (!o.camera.empty()) apply_setting(s, "render.camera=" + o.camera);
   if (o.threads >= 0) apply_setting(s, "run.threads=" + std::to_string(o.threads));
   validate_scene(s, source);
   return s;
@@ -55,6 +64,42 @@ std::string scene_toml(const Scene& s) {
   }
   if (!s.explicitly_set.count("name")) out += "name = \"" + s.name + "\"\n";
   return out;
+}
+
+std::string run_file_of(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(path)) return path;
+  const std::string f = (fs::path(path) / "run.h5").string();
+  if (!fs::exists(f)) throw ParameterError(path + ": no run.h5 in this folder (not a quicksand output folder?)");
+  return f;
+}
+
+int replacing(bool overwrite, const std::vector<std::string>& paths, const std::function<int()>& write) {
+  namespace fs = std::filesystem;
+  if (!overwrite) return write();
+  std::vector<std::pair<fs::path, fs::path>> aside;  // (path, where it waits)
+  auto put_back = [&] {
+    for (const auto& [p, a] : aside) {
+      std::error_code ec;
+      fs::remove(p, ec);
+      fs::rename(a, p, ec);
+    }
+  };
+  try {
+    for (const std::string& p : paths) {
+      if (!fs::exists(p)) continue;
+      if (fs::is_directory(p)) throw ParameterError(p + " is a folder; --overwrite replaces files only");
+      const fs::path a = p + ".replaced~";
+      fs::rename(p, a);
+      aside.emplace_back(p, a);
+    }
+    const int rc = write();
+    for (const auto& [p, a] : aside) fs::remove(a);
+    return rc;
+  } catch (...) {
+    put_back();
+    throw;
+  }
 }
 
 }  // namespace qs

@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "sim/stage.h"
 
@@ -38,6 +40,15 @@ inline std::string hash_hex(std::uint64_t h) {
   std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
   return b;
 }
+
+/// A command's result file: `path` itself, or path/run.h5 when `path` is a folder (ParameterError
+/// when that folder holds none).
+std::string run_file_of(const std::string& path);
+
+/// --overwrite for commands whose writers refuse an existing file: without `overwrite`, returns
+/// write() (which refuses); with it, each existing path is moved aside (PATH.replaced~), write()
+/// runs, and the old files are removed when it returns or put back when it throws.
+int replacing(bool overwrite, const std::vector<std::string>& paths, const std::function<int()>& write);
 
 /// "stage timings (s, share of stepping): ..." of a world after `wall` seconds of stepping.
 template <class W>

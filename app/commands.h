@@ -19,6 +19,7 @@ struct RunOptions {
   bool overwrite = false;         // replace an existing output folder
   bool no_output = false;         // no HDF5 file, no checkpoints
   std::string gl;                 // render.gl override (osmesa | egl)
+  std::string color_by, camera;   // render.color_by, render.camera overrides ("" = as the scene says)
   int threads = -1;               // run.threads override (>= 0; -1 = as the scene says)
   bool quiet = false;
   bool force = false;  // run beyond a week of estimated wall time
@@ -28,12 +29,14 @@ struct FileOptions {
   std::string file;
   std::string format = "lammps-dump";
   std::string out;          // output prefix (export)
+  bool overwrite = false;   // export: replace existing output files
+  bool json = false;        // info: one JSON object instead of text
   std::int64_t frame = -1;  // lammps-data: the frame (negative: from the end)
 };
 
 struct BenchOptions {
-  std::string bed = "examples/beds/bed8k_settled.data";
-  int tile = 1;  // side-by-side copies of the bed (3 gives the 24,000-particle, 0.72 m bed)
+  std::string bed;  // LAMMPS data file; "" = the bundled examples/beds/bed8k_settled.data (render/bundled.h)
+  int tile = 1;     // side-by-side copies of the bed (3 gives the 24,000-particle, 0.72 m bed)
   std::int64_t steps = 3000;
   int repeat = 3;
   std::string law = "hertz";

@@ -2,11 +2,15 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <string>
+#include <vector>
 
+#include "app/cmd_util.h"
 #include "app/commands.h"
 #include "app/faults.h"
 #include "app/figures_cmd.h"
@@ -19,6 +23,61 @@
 #include "sim/core.h"
 
 namespace {
+
+// One grammar: a flag means the same in every command that has it.
+//   -o,--output   where the command writes (a file, a prefix or a folder)
+//   --overwrite   replace what is there (without it, existing output is refused)
+//   -s,--set      KEY=VALUE, repeatable (scene keys; model keys for model and fit)
+//   --gl          the off-screen GL backend, osmesa | egl
+CLI::Option* add_output(CLI::App* c, std::string& v, const std::string& what) {
+  return c->add_option("-o,--output", v, what);
+}
+CLI::Option* add_overwrite(CLI::App* c, bool& v, const std::string& what) {
+  return c->add_flag("--overwrite", v, what);
+}
+CLI::Option* add_sets(CLI::App* c, std::vector<std::string>& v, const std::string& what) {
+  return c->add_option("-s,--set", v, what)
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+CLI::Option* add_gl(CLI::App* c, std::string& v, const std::string& what = "off-screen GL backend: osmesa | egl") {
+  return c->add_option("--gl", v, what)->check(CLI::IsMember({"osmesa", "egl"}));
+}
+
+// the subcommand nearest to `word` (edit distance), for "did you mean"
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> d(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) d[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t prev = d[0];
+    d[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cur = d[j];
+      d[j] = std::min({d[j] + 1, d[j - 1] + 1, prev + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      prev = cur;
+    }
+  }
+  return d[b.size()];
+}
+bool is_command(const CLI::App& app, const std::string& word) {
+  for (const CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; }))
+    if (c->get_name() == word) return true;
+  return false;
+}
+std::string unknown_command(const CLI::App& app, const std::string& word) {
+  std::string best;
+  std::size_t bd = 1000;
+  for (const CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; })) {
+    const std::string& n = c->get_name();
+    std::size_t d = edit_distance(word, n);
+    if (n.rfind(word, 0) == 0) d = std::min<std::size_t>(d, 1);  // a prefix: "exp" -> "export"
+    if (d < bd) bd = d, best = n;
+  }
+  return "unknown command '" + word + "'" + (bd <= 2 ? "; did you mean '" + best + "'?" : "") +
+         " (`quicksand --help` lists the commands)";
+}
+
 // one line per message: HDF5's descriptions may hold newlines
 std::string one_line(const char* what) {
   std::string s = what;
@@ -42,6 +101,7 @@ int main(int argc, char** argv) {
   }
   qs::quiet_hdf5();  // HDF5 failures become one-line errors; no error stacks, no atexit report
   CLI::App app{"quicksand: a heavy sphere (the intruder) released onto a granular bed, simulated by DEM"};
+  app.name("quicksand");
   app.require_subcommand(1);
   app.set_version_flag("--version", qs::version_text());
 
@@ -49,15 +109,14 @@ int main(int argc, char** argv) {
   auto* run_cmd =
       app.add_subcommand("run", "run an experiment: prepare (or reuse) the bed, release the intruder, write HDF5");
   run_cmd->add_option("scene", run.scene, "scene file (TOML); default: the built-in quick scene");
-  run_cmd->add_option("--set", run.sets, "override a scene key, key=value (see `quicksand keys`); repeatable")
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  run_cmd->add_option("-o,--output", run.outdir, "output folder (default out/<scene name>)");
-  run_cmd->add_flag("--overwrite", run.overwrite, "replace an existing output folder");
+  add_sets(run_cmd, run.sets, "override a scene key (see `quicksand keys`); repeatable");
+  add_output(run_cmd, run.outdir, "output folder (default out/<scene name>)");
+  add_overwrite(run_cmd, run.overwrite, "replace an existing output folder");
   run_cmd->add_option("--resume", run.resume, "continue the run whose output folder this is, from its last checkpoint");
   run_cmd->add_flag("--no-output", run.no_output, "write nothing (no HDF5 file, no checkpoints, no pictures)");
-  run_cmd->add_option("--gl", run.gl, "off-screen GL backend for the pictures: osmesa | egl (= --set render.gl=...)")
-      ->check(CLI::IsMember({"osmesa", "egl"}));
+  add_gl(run_cmd, run.gl, "off-screen GL backend for the pictures: osmesa | egl (= --set render.gl=...)");
+  run_cmd->add_option("--color-by", run.color_by, "speed | vy | contacts | layer | flat (= --set render.color_by=...)");
+  run_cmd->add_option("--camera", run.camera, "bed | follow (= --set render.camera=...)");
   run_cmd->add_flag("-q,--quiet", run.quiet, "only the summary");
   run_cmd->add_option("--threads", run.threads, "stepping threads (= --set run.threads=N; 0 = all cores)")
       ->check(CLI::Range(0, 1024));
@@ -66,34 +125,37 @@ int main(int argc, char** argv) {
   qs::RunOptions bed;
   auto* bed_cmd = app.add_subcommand("bed", "prepare (or reuse) the settled bed of a scene");
   bed_cmd->add_option("scene", bed.scene, "scene file (TOML); default: the built-in quick scene");
-  bed_cmd->add_option("--set", bed.sets, "override a scene key, key=value; repeatable")
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  add_sets(bed_cmd, bed.sets, "override a scene key (see `quicksand keys`); repeatable");
   bed_cmd->add_option("--threads", bed.threads, "stepping threads (= --set run.threads=N; 0 = all cores)")
       ->check(CLI::Range(0, 1024));
   bed_cmd->add_flag("--force", bed.force, "prepare even if the estimate is beyond a week of wall time");
 
   qs::FileOptions info;
   auto* info_cmd = app.add_subcommand("info", "summarise a result file");
-  info_cmd->add_option("file", info.file, "run.h5")->required();
+  info_cmd->add_option("file", info.file, "run.h5, or the output folder holding it")->required();
+  info_cmd->add_flag("--json", info.json,
+                     "print one JSON object (numbers in SI units, null where a quantity does not apply)");
 
   qs::FileOptions exp;
   auto* export_cmd = app.add_subcommand("export", "export a result file for other tools");
-  export_cmd->add_option("file", exp.file, "run.h5")->required();
+  export_cmd->add_option("file", exp.file, "run.h5, or the output folder holding it")->required();
   export_cmd
       ->add_option("--format", exp.format,
                    "lammps-dump (<prefix>.dump + .contacts.dump, for OVITO and LAMMPS read_dump) | lammps-data "
                    "(<prefix>.data, one frame, for LAMMPS read_data) | mdanalysis (<prefix>.h5md: H5MD, 3D with z = 0, "
-                   "nm, ps)")
+                   "nm, ps) | csv (<prefix>.csv: the intruder's kinematics, t, depth, velocity, acceleration, "
+                   "resistance, with units in the header)")
       ->capture_default_str();
   export_cmd->add_option("--frame", exp.frame, "lammps-data: the frame to write (-1: the last)")->capture_default_str();
-  export_cmd->add_option("-o,--output", exp.out, "output prefix (default: the file name without .h5)");
+  add_output(export_cmd, exp.out, "output prefix (default: the file name without .h5)");
+  add_overwrite(export_cmd, exp.overwrite, "replace existing output files");
 
   qs::BenchOptions bench;
   auto* bench_cmd =
       app.add_subcommand("bench", "step the benchmark bed with the intruder released; print particle-steps/s");
-  bench_cmd->add_option("--bed", bench.bed, "LAMMPS data file (atom_style sphere) holding a settled bed")
-      ->capture_default_str();
+  bench_cmd->add_option("--bed", bench.bed,
+                        "LAMMPS data file (atom_style sphere) holding a settled bed (default: the bundled "
+                        "examples/beds/bed8k_settled.data)");
   bench_cmd->add_option("--tile", bench.tile, "side-by-side copies of the bed (3: 24,000 particles, 0.72 m)")
       ->capture_default_str();
   bench_cmd->add_option("--steps", bench.steps, "steps per repeat")->capture_default_str();
@@ -102,7 +164,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"hertz", "linear"}))
       ->capture_default_str();
   bench_cmd->add_flag("--rolling", bench.rolling, "add rolling resistance");
-  bench_cmd->add_option("--rho-p", bench.rho_p, "bed density, kg/m^3")->capture_default_str();
+  bench_cmd->add_option("--bed.material.rho", bench.rho_p, "bed density, kg/m^3 (the scene key's name)")
+      ->capture_default_str();
+  bench_cmd->add_option("--rho-p", bench.rho_p, "deprecated: --bed.material.rho")->group("");
   bench_cmd->add_option("--write-data", bench.write_data, "also write the (tiled) bed as a LAMMPS data file");
   bench_cmd->add_option("--threads", bench.threads, "thread counts to measure, e.g. 1,2 (default: all cores)");
   bench_cmd->add_flag("--float", bench.single,
@@ -111,12 +175,9 @@ int main(int argc, char** argv) {
   qs::RenderCmdOptions rnd;
   auto* render_cmd =
       app.add_subcommand("render", "re-render the frames of a result file into a PNG sequence (no display needed)");
-  render_cmd->add_option("file", rnd.file, "run.h5")->required();
-  render_cmd->add_option("-o,--output", rnd.outdir,
-                         "folder for frame_000000.png, ... (default: frames/ beside the file)");
-  render_cmd->add_option("--gl", rnd.gl, "osmesa | egl")
-      ->check(CLI::IsMember({"osmesa", "egl"}))
-      ->capture_default_str();
+  render_cmd->add_option("file", rnd.file, "run.h5, or the output folder holding it")->required();
+  add_output(render_cmd, rnd.outdir, "folder for frame_000000.png, ... (default: frames/ beside the file)");
+  add_gl(render_cmd, rnd.gl)->capture_default_str();
   render_cmd->add_option("--width", rnd.width, "pixels")->capture_default_str();
   render_cmd->add_option("--height", rnd.height, "pixels")->capture_default_str();
   render_cmd->add_option("--color-by", rnd.color_by, "speed | vy | contacts | layer | flat")->capture_default_str();
@@ -135,7 +196,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   render_cmd->add_flag("--no-chains", rnd.no_chains, "no force chains");
   render_cmd->add_flag("--no-overlays", rnd.no_overlays, "no time stamp, scale bar, colour bar");
-  render_cmd->add_flag("--overwrite", rnd.overwrite, "write into a non-empty output folder");
+  add_overwrite(render_cmd, rnd.overwrite, "write into a non-empty output folder");
   render_cmd->add_option("--first", rnd.first, "first frame")->capture_default_str();
   render_cmd->add_option("--last", rnd.last, "last frame (-1: the last one)")->capture_default_str();
   render_cmd->add_option("--every", rnd.every, "every n-th frame")->capture_default_str();
@@ -146,20 +207,23 @@ int main(int argc, char** argv) {
       app.add_subcommand("imgdiff", "compare two PNG images (exit 0 within tolerance, 1 not, 2 unreadable)");
   diff_cmd->add_option("a", diff_a, "first PNG")->required();
   diff_cmd->add_option("b", diff_b, "second PNG")->required();
-  diff_cmd->add_option("--out", diff_out, "write a diff image highlighting where they differ (never an input)");
-  diff_cmd->add_flag("--overwrite", diff_opts.overwrite, "replace an existing --out file");
+  add_output(diff_cmd, diff_out, "write a diff image (PNG) highlighting where they differ (never an input)");
+  diff_cmd->add_option("--out", diff_out, "deprecated: -o/--output")->group("");
+  add_overwrite(diff_cmd, diff_opts.overwrite, "replace an existing diff image");
   diff_cmd->add_option("--threshold", diff_opts.threshold, "a pixel differs when a channel differs by more (0..255)")
       ->capture_default_str();
   diff_cmd->add_option("--tolerance", diff_opts.tolerance, "allowed fraction of differing pixels (0..1)")
       ->capture_default_str();
 
   std::vector<std::string> plot_files;
-  std::string plot_out, plot_gl = "osmesa";
+  std::string plot_out = "plot.png", plot_gl = "osmesa";
+  bool plot_overwrite = false;
   int plot_width = 1600, plot_height = 700;
   auto* plot_cmd = app.add_subcommand("plot", "plot depth and velocity vs time of one or more result files into a PNG");
   plot_cmd->add_option("files", plot_files, "run.h5 files (one series each)")->required();
-  plot_cmd->add_option("-o,--output", plot_out, "PNG file to write (refused if it exists)")->required();
-  plot_cmd->add_option("--gl", plot_gl, "osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}))->capture_default_str();
+  add_output(plot_cmd, plot_out, "PNG file to write")->capture_default_str();
+  add_overwrite(plot_cmd, plot_overwrite, "replace an existing file");
+  add_gl(plot_cmd, plot_gl)->capture_default_str();
   plot_cmd->add_option("--width", plot_width, "pixels")->capture_default_str();
   plot_cmd->add_option("--height", plot_height, "pixels")->capture_default_str();
 
@@ -167,7 +231,7 @@ int main(int argc, char** argv) {
   auto* keys_cmd =
       app.add_subcommand("keys", "list the scene keys with their values in a scene (default: the quick scene)");
   keys_cmd->add_option("scene", keys.scene, "scene file (TOML)");
-  keys_cmd->add_option("--set", keys.sets, "override a scene key, key=value; repeatable");
+  add_sets(keys_cmd, keys.sets, "override a scene key; repeatable");
 
   // the analytic penetration model (sim/model)
   qs::ModelCmdOptions mdl;
@@ -175,42 +239,41 @@ int main(int argc, char** argv) {
   for (const auto& [k, h] : qs::model_keys()) model_keys_help += "\n    " + k + ": " + h;
   auto* model_cmd = app.add_subcommand(
       "model", "the analytic penetration model: Z_max (Eq. 8, Eq. 10), psi_c, regime, v_t; or a sweep as CSV + plot");
-  model_cmd->add_option("--set", mdl.sets, model_keys_help)
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  add_sets(model_cmd, mdl.sets, model_keys_help);
   model_cmd->add_option("--sweep", mdl.sweep, "sweep one key: key=lo:hi[:n] (n = 200 by default), e.g. psi=1:350");
-  model_cmd->add_option("-o,--output", mdl.out,
-                        "sweep output prefix: PREFIX.csv and PREFIX.png (default model-sweep-KEY)");
-  model_cmd->add_flag("--overwrite", mdl.overwrite, "replace existing sweep output");
-  model_cmd->add_flag("!--no-plot", mdl.plot, "sweep: write the CSV only");
-  model_cmd->add_option("--gl", mdl.gl, "osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}))->capture_default_str();
+  add_output(model_cmd, mdl.out, "sweep output prefix: PREFIX.csv and PREFIX.png (default model-sweep-KEY)");
+  add_overwrite(model_cmd, mdl.overwrite, "replace existing sweep output");
+  bool model_no_plot = false;
+  model_cmd->add_flag("--no-plot", model_no_plot, "sweep: write the CSV only");
+  add_gl(model_cmd, mdl.gl)->capture_default_str();
 
   qs::FitCmdOptions fit;
   auto* fit_cmd = app.add_subcommand("fit", "fit the model's C_D (and drag k) to result files; print it and plot it");
   fit_cmd->add_option("files", fit.files, "run.h5 files")->required();
-  fit_cmd->add_option("--set", fit.sets, "model parameter not in the runs: eps, mu_w, K, g; repeatable")
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  fit_cmd->add_option("-o,--output", fit.out, "plot file (default fit.png)");
-  fit_cmd->add_flag("--overwrite", fit.overwrite, "replace an existing plot file");
-  fit_cmd->add_flag("!--no-drag", fit.drag, "fit C_D alone to the curves (k = 0)");
-  fit_cmd->add_flag("!--no-plot", fit.plot, "print the fit only");
-  fit_cmd->add_option("--gl", fit.gl, "osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}))->capture_default_str();
+  add_sets(fit_cmd, fit.sets, "model parameter not in the runs: eps, mu_w, K, g; repeatable");
+  add_output(fit_cmd, fit.out, "plot file (default fit.png)");
+  add_overwrite(fit_cmd, fit.overwrite, "replace an existing plot file");
+  bool fit_no_drag = false, fit_no_plot = false;
+  fit_cmd->add_flag("--no-drag", fit_no_drag, "fit C_D alone to the curves (k = 0)");
+  fit_cmd->add_flag("--no-plot", fit_no_plot, "print the fit only");
+  add_gl(fit_cmd, fit.gl)->capture_default_str();
 
   qs::CompareOptions cmp;
   auto* cmp_cmd = app.add_subcommand("compare-experiments",
                                      "the model against the published experiments shipped in assets/experiments");
   cmp_cmd->add_option("--data", cmp.data, "folder of data sets (*.toml); default: the shipped ones");
-  cmp_cmd->add_option("-o,--output", cmp.out, "plot file (default experiments.png)");
-  cmp_cmd->add_flag("--overwrite", cmp.overwrite, "replace an existing plot file");
-  cmp_cmd->add_flag("!--no-plot", cmp.plot, "print the table only");
-  cmp_cmd->add_option("--gl", cmp.gl, "osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}))->capture_default_str();
+  add_output(cmp_cmd, cmp.out, "plot file (default experiments.png)");
+  add_overwrite(cmp_cmd, cmp.overwrite, "replace an existing plot file");
+  bool cmp_no_plot = false;
+  cmp_cmd->add_flag("--no-plot", cmp_no_plot, "print the table only");
+  add_gl(cmp_cmd, cmp.gl)->capture_default_str();
 
   qs::SweepOptions swp;
   auto* sweep_cmd = app.add_subcommand(
       "sweep", "run a family of cases (the values of some scene keys) N at a time; resumable; DIR/sweep.csv");
   sweep_cmd->add_option("file", swp.file, "sweep file (TOML: base, [vary], [set]; see docs/sweeps.md)");
-  sweep_cmd->add_option("-o,--output", swp.outdir, "sweep folder (default sweeps/<sweep file name>)");
+  add_output(sweep_cmd, swp.outdir,
+             "sweep folder (default sweeps/<sweep file name>); never replaced: --resume continues it");
   sweep_cmd->add_option("--resume", swp.resume, "continue the sweep in this folder (its own sweep file)");
   sweep_cmd->add_option("-j,--jobs", swp.jobs, "cases at a time (default: cores / threads per case)");
   sweep_cmd->add_option("--refine", swp.refine, "bisect this varied key between cases of different regimes");
@@ -233,11 +296,9 @@ int main(int argc, char** argv) {
   auto* figures_cmd = app.add_subcommand(
       "figures", "the paper's figures from a sweep folder: Fig. 2 family, Z_max/d_i vs psi with the model, regime map");
   figures_cmd->add_option("dir", figs.dir, "sweep folder (holding sweep.csv)")->required();
-  figures_cmd->add_option("-o,--output", figs.outdir, "folder for the PNGs (default DIR/figures)");
-  figures_cmd->add_flag("--overwrite", figs.overwrite, "replace existing figures");
-  figures_cmd->add_option("--gl", figs.gl, "osmesa | egl")
-      ->check(CLI::IsMember({"osmesa", "egl"}))
-      ->capture_default_str();
+  add_output(figures_cmd, figs.outdir, "folder for the PNGs (default DIR/figures)");
+  add_overwrite(figures_cmd, figs.overwrite, "replace existing figures");
+  add_gl(figures_cmd, figs.gl)->capture_default_str();
   figures_cmd->add_option("--width", figs.width, "pixels")->capture_default_str();
   figures_cmd->add_option("--height", figs.height, "pixels")->capture_default_str();
 
@@ -245,20 +306,26 @@ int main(int argc, char** argv) {
   auto* xs_cmd = app.add_subcommand(
       "export-scene", "write a LAMMPS input deck and data file of a scene (its settled bed and the released intruder)");
   xs_cmd->add_option("scene", xs.scene, "scene file (TOML); default: the built-in quick scene");
-  xs_cmd->add_option("--set", xs.sets, "override a scene key, key=value; repeatable")
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  add_sets(xs_cmd, xs.sets, "override a scene key; repeatable");
   xs_cmd->add_option("--format", xs.format, "lammps")->capture_default_str();
-  xs_cmd->add_option("-o,--output", xs.outdir, "folder to write (in.quicksand.lmp, bed.data, ...)")->required();
-  xs_cmd->add_flag("--overwrite", xs.overwrite, "write into an existing folder");
+  add_output(xs_cmd, xs.outdir, "folder to write (in.quicksand.lmp, bed.data, ...)")->required();
+  add_overwrite(xs_cmd, xs.overwrite, "write into an existing folder");
 
   qs::ImportLammpsOptions im;
   auto* im_cmd = app.add_subcommand("import-lammps", "read the dumps of an exported deck's LAMMPS run into run.h5");
   im_cmd->add_option("dump", im.dump, "particles.dump (beside it: scene.toml, export.txt, intruder.txt)")->required();
   im_cmd->add_option("contacts", im.contacts, "contacts.dump (force chains); optional");
-  im_cmd->add_option("-o,--output", im.out, "H5MD file to write")->required();
-  im_cmd->add_flag("--overwrite", im.overwrite, "replace an existing file");
+  add_output(im_cmd, im.out, "H5MD file to write")->required();
+  add_overwrite(im_cmd, im.overwrite, "replace an existing file");
 
+  if (argc < 2 || std::string(argv[1]) == "help") {  // no arguments: the help
+    std::cout << app.help();
+    return 0;
+  }
+  if (argv[1][0] != '-' && !is_command(app, argv[1])) {
+    std::fprintf(stderr, "quicksand: error: %s\n", unknown_command(app, argv[1]).c_str());
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -267,6 +334,10 @@ int main(int argc, char** argv) {
                  app.get_subcommands().empty() ? "" : (" " + app.get_subcommands().front()->get_name()).c_str());
     return 2;
   }
+  mdl.plot = !model_no_plot;
+  fit.drag = !fit_no_drag;
+  fit.plot = !fit_no_plot;
+  cmp.plot = !cmp_no_plot;
   try {
     if (*run_cmd) return qs::cmd_run(run);
     if (*bed_cmd) return qs::cmd_bed(bed);
@@ -275,7 +346,9 @@ int main(int argc, char** argv) {
     if (*bench_cmd) return qs::cmd_bench(bench);
     if (*keys_cmd) return qs::cmd_keys(keys);
     if (*render_cmd) return qs::cmd_render(rnd);
-    if (*plot_cmd) return qs::cmd_plot(plot_files, plot_out, plot_gl, plot_width, plot_height);
+    if (*plot_cmd)
+      return qs::replacing(plot_overwrite, {plot_out},
+                           [&] { return qs::cmd_plot(plot_files, plot_out, plot_gl, plot_width, plot_height); });
     if (*model_cmd) return qs::cmd_model(mdl);
     if (*fit_cmd) return qs::cmd_fit(fit);
     if (*cmp_cmd) return qs::cmd_compare_experiments(cmp);

@@ -14,6 +14,7 @@
 
 #include "app/h5md.h"
 #include "app/plot_cmd.h"
+#include "render/bundled.h"
 #include "render/gl_build.h"
 #include "sim/core.h"
 #include "sim/model/fit.h"
@@ -527,7 +528,7 @@ int cmd_fit(const FitCmdOptions& o) {
 }
 
 int cmd_compare_experiments(const CompareOptions& o) {
-  const std::string dir = o.data.empty() ? std::string(QS_ASSETS_DIR) + "/experiments" : o.data;
+  const std::string dir = o.data.empty() ? bundled_path("assets/experiments") : o.data;
   if (!fs::is_directory(dir)) throw ParameterError("compare-experiments: no data folder " + dir);
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir))

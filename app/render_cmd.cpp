@@ -77,10 +77,10 @@ int cmd_render(const RenderCmdOptions& o) {
 #else
   namespace fs = std::filesystem;
   install_signal_handlers();
-  const H5mdReader rd(o.file);
-  const RunMeta m = rd.meta();
+  const std::string file = run_file_of(o.file);  // an output folder: its run.h5
+  const H5mdReader rd(file);
   const auto c = rd.counts();
-  const std::string outdir = o.outdir.empty() ? (fs::path(o.file).parent_path() / "frames").string() : o.outdir;
+  const std::string outdir = o.outdir.empty() ? (fs::path(file).parent_path() / "frames").string() : o.outdir;
   if (fs::exists(outdir) && !o.overwrite && !fs::is_empty(outdir))
     throw ParameterError("output folder " + outdir +
                          " exists and is not empty; refusing to overwrite (give --overwrite)");
@@ -108,7 +108,7 @@ int cmd_render(const RenderCmdOptions& o) {
   const std::int64_t n = render_frames(rd, ro, o.gl, outdir, o.first, last, o.every, 0, &backend, &interrupted);
   const double wall = seconds_since(t0);
   std::printf("rendered %lld frames of %s into %s (%s, %dx%d): %.3g frames/s\n", static_cast<long long>(n),
-              o.file.c_str(), outdir.c_str(), backend.c_str(), o.width, o.height, n / std::max(wall, 1e-9));
+              file.c_str(), outdir.c_str(), backend.c_str(), o.width, o.height, n / std::max(wall, 1e-9));
   if (interrupted) {
     std::printf("interrupted by %s: frames 0 .. %lld are written\n", signal_name().c_str(),
                 static_cast<long long>(n) - 1);

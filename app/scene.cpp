@@ -197,7 +197,9 @@ std::vector<SceneKey> build_keys() {
   real("settle.reequilibrate_time", &Scene::settle_reequilibrate_time,
        "simulated-time limit of the damped re-equilibration of a cached bed at another rho_p, s (> 0)");
   real("settle.check_interval", &Scene::settle_check_interval, "simulated time between speed checks, s (> 0)");
-  k.push_back({"settle.cache", SceneKey::text, "folder of settled beds, relative to the working directory",
+  k.push_back({"settle.cache", SceneKey::text,
+               "folder of settled beds; default: the per-user cache ~/.cache/quicksand/beds ($XDG_CACHE_HOME); "
+               "relative: to the scene file's folder",
                [](Scene& s, const KeyValue& v) { s.bed_cache = as_text("settle.cache", v); },
                [](const Scene& s) { return s.bed_cache; }});
   real("settle.lattice_gap", &Scene::settle_lattice_gap,

@@ -17,6 +17,7 @@
 #include <variant>
 #include <vector>
 
+#include "app/paths.h"
 #include "sim/material.h"
 #include "sim/regime.h"
 #include "sim/world.h"
@@ -50,14 +51,14 @@ struct Scene {
   double impact_speed = 1.0;
   bool allow_unstable = false;  // skip the set-up stability check (to exercise the run-time failure detection)
   // bed preparation
-  double settle_speed = 1e-5;              // m/s, the paper's criterion
-  double settle_damping = 50.0;            // 1/s background damping while settling
-  double settle_max_time = 3.0;            // s simulated
-  double settle_reequilibrate_time = 0.3;  // s simulated: limit of the re-equilibration at another rho_p
-  double settle_check_interval = 1e-3;     // s simulated between speed checks
-  std::string bed_cache = "beds";          // folder of settled beds, relative to the working directory
-  double settle_density = 49.0;            // kg/m^3: every bed is sedimented at this density (psi = 100)
-  double settle_lattice_gap = 0.1;         // initial lattice spacing beyond the largest diameter, fraction of it
+  double settle_speed = 1e-5;                   // m/s, the paper's criterion
+  double settle_damping = 50.0;                 // 1/s background damping while settling
+  double settle_max_time = 3.0;                 // s simulated
+  double settle_reequilibrate_time = 0.3;       // s simulated: limit of the re-equilibration at another rho_p
+  double settle_check_interval = 1e-3;          // s simulated between speed checks
+  std::string bed_cache = default_bed_cache();  // folder of settled beds (app/paths.h)
+  double settle_density = 49.0;                 // kg/m^3: every bed is sedimented at this density (psi = 100)
+  double settle_lattice_gap = 0.1;              // initial lattice spacing beyond the largest diameter, fraction of it
   // the experiment
   double max_time = 1.0;       // s after release
   double arrest_speed = 1e-3;  // m/s

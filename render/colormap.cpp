@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "render/bundled.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -32,7 +33,7 @@ Colormap Colormap::load(const std::string& name) {
   if (!ok_name) {
     throw ParameterError("colormap = '" + name + "' is not a colour map name (letters, digits, '_', '-')");
   }
-  const std::string path = std::string(QS_ASSETS_DIR) + "/colormaps/" + name + ".txt";
+  const std::string path = bundled_path("assets/colormaps/" + name + ".txt");
   std::ifstream in(path);
   if (!in) throw ParameterError("colormap '" + name + "': cannot open " + path);
   std::vector<std::array<double, 3>> table;

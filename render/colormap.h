@@ -1,7 +1,7 @@
 #pragma once
 // Colour maps for the renderer: a table of RGB entries in [0, 1], read from
-// QS_ASSETS_DIR/colormaps/<name>.txt (one entry a line, "r g b"; blank lines and lines starting
-// with '#' are skipped). assets/colormaps/README.md gives each table's source and licence.
+// assets/colormaps/<name>.txt of the bundled files (render/bundled.h) (one entry a line, "r g b"; blank lines and lines
+// starting with '#' are skipped). assets/colormaps/README.md gives each table's source and licence.
 //
 // map(t) clamps t to [0, 1] (NaN counts as 0), interpolates linearly between the two nearest
 // entries (entry k sits at t = k / (n - 1)) and rounds each channel to 8 bits: map(0) is the first
@@ -17,8 +17,8 @@ namespace qs {
 
 class Colormap {
  public:
-  /// Reads QS_ASSETS_DIR/colormaps/<name>.txt. `name` is letters, digits, '_' and '-' only.
-  /// Throws ParameterError naming the file (cannot open, or the bad line) or the bad name.
+  /// Reads assets/colormaps/<name>.txt of the bundled files (render/bundled.h). `name` is letters, digits, '_' and '-'
+  /// only. Throws ParameterError naming the file (cannot open, or the bad line) or the bad name.
   static Colormap load(const std::string& name);
 
   /// A map from a table given in code (at least 2 entries, each channel in [0, 1]).

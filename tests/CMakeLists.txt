@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-add_executable(qs_tests test_collision.cpp test_contact_pp.cpp test_pinned.cpp test_conservation.cpp test_stability.cpp test_validation.cpp test_neighbours.cpp test_regime.cpp test_h5md.cpp test_experiment.cpp test_cli_run.cpp test_imgdiff.cpp test_gl_context.cpp test_frame_renderer.cpp test_frame_scene.cpp test_plot.cpp test_model.cpp test_model_cli.cpp test_sweep.cpp test_figures.cpp test_lammps_engine.cpp test_threads.cpp test_faults.cpp thread_override.cpp)
+add_executable(qs_tests test_collision.cpp test_contact_pp.cpp test_pinned.cpp test_conservation.cpp test_stability.cpp test_validation.cpp test_neighbours.cpp test_regime.cpp test_h5md.cpp test_experiment.cpp test_cli_run.cpp test_imgdiff.cpp test_gl_context.cpp test_frame_renderer.cpp test_frame_scene.cpp test_plot.cpp test_model.cpp test_model_cli.cpp test_sweep.cpp test_figures.cpp test_lammps_engine.cpp test_threads.cpp test_faults.cpp thread_override.cpp test_cli_grammar.cpp)
 if(NOT QS_WITH_GL)
   # a build without GL has no contexts, frame renderer or plots to test (the CLI tests check that
   # pictures are refused there and that everything else works)
@@ -9,15 +9,18 @@ endif()
 target_include_directories(qs_tests PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(qs_tests PRIVATE qs_app qs_render qs_sim GTest::gtest_main)
 # OpenMP threads wait passively (as the quicksand binary sets for itself, app/main.cpp): spinning
-# threads take the CPU from the other tests and helpers sharing the cores
-gtest_discover_tests(qs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT OMP_WAIT_POLICY=passive)
+# threads take the CPU from the other tests and helpers sharing the cores. The default bed cache
+# (app/paths.h) goes into the build folder, not the user's ~/.cache.
+gtest_discover_tests(qs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT
+                     "OMP_WAIT_POLICY=passive;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
 # The verification groups again with every World on 3 threads and a grain of one particle
 # (tests/thread_override.cpp): the physics, the pinned hash and the determinism checks hold at
 # another thread count, through the threaded kernels (issue: bitwise independent of threads).
 gtest_discover_tests(qs_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "threads3/"
   TEST_FILTER "Restitution*:Duration.*:Moduli.*:Static.*:Energy.*:Friction.*:Rolling.*:ObliqueImpact.*:SphereOnSphere.*:Stability.*:ExperimentRules.*:Determinism.*:Pinned.*:Neighbours.*:Experiment.*:StateHash.*:Bed.*"
-  PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive;QS_TEST_THREADS=3")
-target_compile_definitions(qs_tests PRIVATE QS_BINARY="$<TARGET_FILE:quicksand>" QS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive;QS_TEST_THREADS=3;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
+target_compile_definitions(qs_tests PRIVATE QS_BINARY="$<TARGET_FILE:quicksand>" QS_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                            QS_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(qs_tests quicksand)
 
 # The code follows .clang-format (checked when clang-format is installed; setup.sh installs it).
