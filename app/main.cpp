@@ -215,17 +215,21 @@ int main(int argc, char** argv) {
   diff_cmd->add_option("--tolerance", diff_opts.tolerance, "allowed fraction of differing pixels (0..1)")
       ->capture_default_str();
 
-  std::vector<std::string> plot_files;
-  std::string plot_out = "plot.png", plot_gl = "osmesa";
-  bool plot_overwrite = false;
-  int plot_width = 1600, plot_height = 700;
-  auto* plot_cmd = app.add_subcommand("plot", "plot depth and velocity vs time of one or more result files into a PNG");
-  plot_cmd->add_option("files", plot_files, "run.h5 files (one series each)")->required();
-  add_output(plot_cmd, plot_out, "PNG file to write")->capture_default_str();
-  add_overwrite(plot_cmd, plot_overwrite, "replace an existing file");
-  add_gl(plot_cmd, plot_gl)->capture_default_str();
-  plot_cmd->add_option("--width", plot_width, "pixels")->capture_default_str();
-  plot_cmd->add_option("--height", plot_height, "pixels")->capture_default_str();
+  qs::PlotCmdOptions plt;
+  plt.out = "plot.png";
+  auto* plot_cmd = app.add_subcommand(
+      "plot", "plot depth and velocity vs time of one or more result files (PNG, or SVG / PDF by the extension)");
+  plot_cmd->add_option("files", plt.files, "run.h5 files (one series each)")->required();
+  add_output(plot_cmd, plt.out, "file to write: .png, .svg or .pdf")->capture_default_str();
+  add_overwrite(plot_cmd, plt.overwrite, "replace an existing file");
+  plot_cmd->add_option("--label", plt.labels,
+                       "a series' label, one per file in order (default: what tells them apart)");
+  plot_cmd->add_option("--depth-unit", plt.depth_unit, "mm | di (intruder diameters)")
+      ->check(CLI::IsMember({"mm", "di"}))
+      ->capture_default_str();
+  add_gl(plot_cmd, plt.gl)->capture_default_str();
+  plot_cmd->add_option("--width", plt.width, "pixels")->capture_default_str();
+  plot_cmd->add_option("--height", plt.height, "pixels")->capture_default_str();
 
   qs::RunOptions keys;
   auto* keys_cmd =
@@ -346,9 +350,7 @@ int main(int argc, char** argv) {
     if (*bench_cmd) return qs::cmd_bench(bench);
     if (*keys_cmd) return qs::cmd_keys(keys);
     if (*render_cmd) return qs::cmd_render(rnd);
-    if (*plot_cmd)
-      return qs::replacing(plot_overwrite, {plot_out},
-                           [&] { return qs::cmd_plot(plot_files, plot_out, plot_gl, plot_width, plot_height); });
+    if (*plot_cmd) return qs::cmd_plot(plt);
     if (*model_cmd) return qs::cmd_model(mdl);
     if (*fit_cmd) return qs::cmd_fit(fit);
     if (*cmp_cmd) return qs::cmd_compare_experiments(cmp);
