@@ -358,6 +358,43 @@ TEST_F(H5mdRoundTrip, SameRunGivesByteIdenticalFiles) {
   EXPECT_EQ(read_text(dir_ / "a" / "run.xdmf"), read_text(dir_ / "b" / "run.xdmf"));
 }
 
+/// FNV-1a 64 of a file's bytes.
+std::uint64_t file_hash(const fs::path& p) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : read_text(p)) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+TEST_F(H5mdRoundTrip, FileBytesArePinned) {
+  // The writer's output for a fixed input, byte for byte, as it was before app/h5md.cpp was split
+  // (io helper, issue 15): create, 4 frames, 70 samples, flush, reopen keeping 3 frames and 50
+  // samples, 2 more frames, close, write_result; and the .xdmf text. A refactoring of the writer
+  // must leave both hashes unchanged. The numbers pin HDF5 1.10.8's encoding (Debian 12): on
+  // another HDF5 version recompute them with the writer of a known-good commit.
+  const std::string path = file("run.h5");
+  const std::size_t n = 5;
+  {
+    auto w = H5mdWriter::create(path, make_meta(n));
+    for (std::int64_t k = 0; k < 4; ++k) w.write_frame(make_frame(k, n));
+    for (std::int64_t s = 0; s < 70; ++s) w.write_sample(make_sample(s));
+    w.flush();
+  }
+  {
+    auto w = H5mdWriter::reopen(path, {3, 50, contacts_of(3)});
+    for (std::int64_t k = 3; k < 5; ++k) w.write_frame(make_frame(k, n));
+    for (std::int64_t s = 50; s < 60; ++s) w.write_sample(make_sample(s));
+    w.close();
+  }
+  H5mdWriter::write_result(path, {{"regime", "terminal"}, {"z_max", "0.0421"}, {"steps", "12"}, {"arrested", "true"}},
+                           {"regime"});
+  EXPECT_EQ(file_hash(path), 0xee9e174e1dbd3c29ull) << std::hex << "run.h5 hash 0x" << file_hash(path);
+  EXPECT_EQ(file_hash(dir_ / "run.xdmf"), 0x2c7e87a6f8f94ae8ull)
+      << std::hex << "run.xdmf hash 0x" << file_hash(dir_ / "run.xdmf");
+}
+
 TEST_F(H5mdRoundTrip, ResultAttributes) {
   const std::string path = file("run.h5");
   write_run(path, 5, 1, 3);
