@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "app/h5md.h"
+#include "app/h5md_layout.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -76,7 +77,7 @@ struct Writer {
     Id s(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose, what);
     Id d(H5Dcreate2(loc, name, ftype, s.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose, what);
     check(H5Dwrite(d.get(), mtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data));
-    if (unit) attr_string(d.get(), "unit", unit);
+    if (unit) attr_string(d.get(), layout::attr::kUnit, unit);
   }
 };
 
@@ -132,35 +133,36 @@ void export_mdanalysis(const std::string& h5_path, const std::string& out_path) 
   try {
     Id file(H5Fcreate(out_path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, what);
     const Writer w{file.get(), what};
+    using namespace layout;
     {
-      Id h5md = w.group(file.get(), "h5md");
-      w.attr_int(h5md.get(), "version", {1, 1});
-      Id author = w.group(h5md.get(), "author");
-      w.attr_string(author.get(), "name", "quicksand user");
-      Id creator = w.group(h5md.get(), "creator");
-      w.attr_string(creator.get(), "name", "quicksand");
-      w.attr_string(creator.get(), "version", m.code_version);
+      Id h5md = w.group(file.get(), kH5md);
+      w.attr_int(h5md.get(), attr::kVersion, {1, 1});
+      Id author = w.group(h5md.get(), kAuthor);
+      w.attr_string(author.get(), attr::kName, kAuthorName);
+      Id creator = w.group(h5md.get(), kCreator);
+      w.attr_string(creator.get(), attr::kName, kCreatorName);
+      w.attr_string(creator.get(), attr::kVersion, m.code_version);
     }
-    Id particles = w.group(file.get(), "particles");
+    Id particles = w.group(file.get(), kParticles);
     Id traj = w.group(particles.get(), "trajectory");
     auto element = [&](hid_t loc, const char* name, const std::vector<double>& value, const std::vector<hsize_t>& dims,
                        const char* unit) {
       Id g = w.group(loc, name);
-      w.dataset(g.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, {F}, steps.data());
-      w.dataset(g.get(), "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {F}, times.data(), "ps");
-      w.dataset(g.get(), "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, dims, value.data(), unit);
+      w.dataset(g.get(), kStep, H5T_STD_I64LE, H5T_NATIVE_INT64, {F}, steps.data());
+      w.dataset(g.get(), kTime, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {F}, times.data(), "ps");
+      w.dataset(g.get(), kValue, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, dims, value.data(), unit);
     };
     {
-      Id box = w.group(traj.get(), "box");
-      w.attr_int(box.get(), "dimension", {3}, true);
-      w.attr_strings(box.get(), "boundary", {"none", "none", "none"});
-      element(box.get(), "edges", edges, {F, 3, 3}, "nm");
+      Id box = w.group(traj.get(), kBox);
+      w.attr_int(box.get(), attr::kDimension, {3}, true);
+      w.attr_strings(box.get(), attr::kBoundary, {"none", "none", "none"});
+      element(box.get(), kEdges, edges, {F, 3, 3}, "nm");
     }
-    element(traj.get(), "position", pos, {F, N, 3}, "nm");
-    if (!vel.empty()) element(traj.get(), "velocity", vel, {F, N, 3}, "nm ps-1");
-    w.dataset(traj.get(), "radius", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {N}, radius.data(), "nm");
-    w.dataset(traj.get(), "id", H5T_STD_U32LE, H5T_NATIVE_UINT32, {N}, id.data());
-    w.dataset(traj.get(), "species", H5T_STD_I32LE, H5T_NATIVE_INT32, {N}, species.data());
+    element(traj.get(), kPosition, pos, {F, N, 3}, "nm");
+    if (!vel.empty()) element(traj.get(), kVelocity, vel, {F, N, 3}, "nm ps-1");
+    w.dataset(traj.get(), kRadius, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {N}, radius.data(), "nm");
+    w.dataset(traj.get(), kId, H5T_STD_U32LE, H5T_NATIVE_UINT32, {N}, id.data());
+    w.dataset(traj.get(), kSpecies, H5T_STD_I32LE, H5T_NATIVE_INT32, {N}, species.data());
   } catch (...) {
     H5Eset_auto2(H5E_DEFAULT, func, data);
     std::filesystem::remove(out_path, ec);

@@ -1,7 +1,9 @@
 #pragma once
 // HDF5 output of a run in the H5MD 1.1 layout (https://www.nongnu.org/h5md/h5md.html), its reader,
 // and the XDMF sidecar (app/xdmf.h) that lets ParaView open the particles. docs/h5md.md describes
-// the layout for users.
+// the layout for users. The code: app/h5md_hdf5.{h,cpp} (HDF5 handles and typed helpers),
+// app/h5md_layout.{h,cpp} (every path and attribute name, once; creating, checking and reading
+// the layout), app/h5md_writer.cpp, app/h5md_reader.cpp.
 //
 // Design note: the simulator (sim/) knows nothing about files; it hands Frames and
 // KinematicsSamples to the writer. The whole layout is created up front, then the file is

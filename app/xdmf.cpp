@@ -12,6 +12,9 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "app/h5md_hdf5.h"
+#include "app/h5md_layout.h"
+
 namespace qs {
 
 namespace {
@@ -57,19 +60,13 @@ std::string relative_to(const std::string& target, const std::string& from_file)
   return rel.empty() ? t.string() : rel.string();
 }
 
-/// Closes an hid_t with its closer when it goes out of scope; throws if the id is invalid.
-struct Id {
-  hid_t id;
-  herr_t (*close)(hid_t);
-  Id(hid_t i, herr_t (*c)(hid_t), const std::string& what) : id(i), close(c) {
-    if (id < 0) throw std::runtime_error(what);
-  }
-  ~Id() {
-    if (id >= 0) close(id);
-  }
-  Id(const Id&) = delete;
-  Id& operator=(const Id&) = delete;
-};
+/// `id` owned, or std::runtime_error(what) if it is invalid.
+h5::Handle own_or(hid_t id, h5::Handle::Closer close, const std::string& what) {
+  if (id < 0) throw std::runtime_error(what);
+  return h5::Handle(id, close);
+}
+
+constexpr const char* kConnectivity = "connectivity";  // the sidecar data file's own dataset
 
 void check(herr_t r, const std::string& what) {
   if (r < 0) throw std::runtime_error(what);
@@ -78,55 +75,48 @@ void check(herr_t r, const std::string& what) {
 /// The virtual datasets: one per frame and series, each mapping row k of the run file's dataset.
 void write_vds_file(const std::string& path, const std::string& source, std::size_t n, const std::vector<double>& times,
                     std::size_t rows, bool velocities) {
-  H5E_auto2_t func = nullptr;
-  void* data = nullptr;
-  H5Eget_auto2(H5E_DEFAULT, &func, &data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  struct Restore {
-    H5E_auto2_t f;
-    void* d;
-    ~Restore() { H5Eset_auto2(H5E_DEFAULT, f, d); }
-  } restore{func, data};
+  h5::QuietErrors quiet;
 
   const std::string what = path + ": cannot write the XDMF data file";
-  Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, what);
+  const h5::Handle file = own_or(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, what);
   {
     std::vector<std::uint32_t> conn(n);
     std::iota(conn.begin(), conn.end(), 0u);
     const hsize_t dims[1] = {n};
-    Id sp(H5Screate_simple(1, dims, nullptr), H5Sclose, what);
-    Id d(H5Dcreate2(file.id, "/connectivity", H5T_STD_U32LE, sp.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose,
-         what);
-    check(H5Dwrite(d.id, H5T_NATIVE_UINT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, conn.data()), what);
+    const h5::Handle sp = own_or(H5Screate_simple(1, dims, nullptr), H5Sclose, what);
+    const h5::Handle d =
+        own_or(H5Dcreate2(file.get(), kConnectivity, H5T_STD_U32LE, sp.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+               H5Dclose, what);
+    check(H5Dwrite(d.get(), H5T_NATIVE_UINT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, conn.data()), what);
   }
   struct SeriesDef {
     const char* group;
-    const char* dataset;
+    std::string dataset;
     bool vector;
   };
-  std::vector<SeriesDef> defs{{"position", "/particles/all/position/value", true}};
+  std::vector<SeriesDef> defs{{layout::kPosition, layout::path::value(layout::path::position), true}};
   if (velocities) {
-    defs.push_back({"velocity", "/particles/all/velocity/value", true});
-    defs.push_back({"angular_velocity", "/particles/all/angular_velocity/value", false});
+    defs.push_back({layout::kVelocity, layout::path::value(layout::path::velocity), true});
+    defs.push_back({layout::kAngularVelocity, layout::path::value(layout::path::angular_velocity), false});
   }
   for (const auto& s : defs) {
-    Id g(H5Gcreate2(file.id, s.group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose, what);
+    const h5::Handle g = own_or(H5Gcreate2(file.get(), s.group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose, what);
     const int rank = s.vector ? 2 : 1;
     const hsize_t vdims[2] = {n, 2};
     const hsize_t sdims[3] = {rows, n, 2};
-    Id vspace(H5Screate_simple(rank, vdims, nullptr), H5Sclose, what);
-    Id sspace(H5Screate_simple(rank + 1, sdims, nullptr), H5Sclose, what);
+    const h5::Handle vspace = own_or(H5Screate_simple(rank, vdims, nullptr), H5Sclose, what);
+    const h5::Handle sspace = own_or(H5Screate_simple(rank + 1, sdims, nullptr), H5Sclose, what);
     for (std::size_t k = 0; k < times.size(); ++k) {
       const hsize_t start[3] = {k, 0, 0}, count[3] = {1, n, 2};
-      check(H5Sselect_hyperslab(sspace.id, H5S_SELECT_SET, start, nullptr, count, nullptr), what);
-      Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, what);
-      check(H5Pset_virtual(dcpl.id, vspace.id, source.c_str(), s.dataset, sspace.id), what);
+      check(H5Sselect_hyperslab(sspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr), what);
+      const h5::Handle dcpl = own_or(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, what);
+      check(H5Pset_virtual(dcpl.get(), vspace.get(), source.c_str(), s.dataset.c_str(), sspace.get()), what);
       const std::string name = std::to_string(k);
-      Id d(H5Dcreate2(g.id, name.c_str(), H5T_IEEE_F64LE, vspace.id, H5P_DEFAULT, dcpl.id, H5P_DEFAULT), H5Dclose,
-           what);
+      own_or(H5Dcreate2(g.get(), name.c_str(), H5T_IEEE_F64LE, vspace.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+             H5Dclose, what);
     }
   }
-  check(H5Fflush(file.id, H5F_SCOPE_GLOBAL), what);
+  check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), what);
 }
 
 /// Replaces `target` by `tmp` (rename), removing tmp on failure.
@@ -164,6 +154,10 @@ void write_xdmf_files(const std::string& h5_path, const std::string& xdmf_path, 
     return std::string("<DataItem Dimensions=\"") + N + (vec ? " 2" : "") + "\" NumberType=\"" + type +
            "\" Precision=\"" + std::to_string(precision) + "\" Format=\"HDF\">" + file + ":" + dset + "</DataItem>";
   };
+  auto attribute = [](const char* name, const char* type, const std::string& data) {
+    return "    <Attribute Name=\"" + std::string(name) + "\" AttributeType=\"" + type + "\" Center=\"Node\">" + data +
+           "</Attribute>\n";
+  };
   std::string x;
   x.reserve(1024 + times.size() * 1400);
   x += "<?xml version=\"1.0\" ?>\n";
@@ -176,20 +170,15 @@ void write_xdmf_files(const std::string& h5_path, const std::string& xdmf_path, 
     x += "   <Grid Name=\"frame" + K + "\" GridType=\"Uniform\">\n";
     x += "    <Time Value=\"" + fmt_double(times[k]) + "\"/>\n";
     x += "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + N + "\" NodesPerElement=\"1\">" +
-         item(vds, "/connectivity", false, "UInt", 4) + "</Topology>\n";
-    x += "    <Geometry GeometryType=\"XY\">" + item(vds, "/position/" + K, true) + "</Geometry>\n";
+         item(vds, layout::join({kConnectivity}), false, "UInt", 4) + "</Topology>\n";
+    x += "    <Geometry GeometryType=\"XY\">" + item(vds, layout::join({layout::kPosition, K}), true) + "</Geometry>\n";
     if (velocities) {
-      x += "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">" +
-           item(vds, "/velocity/" + K, true) + "</Attribute>\n";
-      x += "    <Attribute Name=\"angular_velocity\" AttributeType=\"Scalar\" Center=\"Node\">" +
-           item(vds, "/angular_velocity/" + K, false) + "</Attribute>\n";
+      x += attribute(layout::kVelocity, "Vector", item(vds, layout::join({layout::kVelocity, K}), true));
+      x += attribute(layout::kAngularVelocity, "Scalar", item(vds, layout::join({layout::kAngularVelocity, K}), false));
     }
-    x += "    <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">" +
-         item(h5, "/particles/all/radius", false) + "</Attribute>\n";
-    x += "    <Attribute Name=\"species\" AttributeType=\"Scalar\" Center=\"Node\">" +
-         item(h5, "/particles/all/species", false, "Int", 4) + "</Attribute>\n";
-    x += "    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">" +
-         item(h5, "/particles/all/id", false, "UInt", 4) + "</Attribute>\n";
+    x += attribute(layout::kRadius, "Scalar", item(h5, layout::path::radius, false));
+    x += attribute(layout::kSpecies, "Scalar", item(h5, layout::path::species, false, "Int", 4));
+    x += attribute(layout::kId, "Scalar", item(h5, layout::path::id, false, "UInt", 4));
     x += "   </Grid>\n";
   }
   x += "  </Grid>\n </Domain>\n</Xdmf>\n";
