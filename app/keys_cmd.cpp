@@ -77,8 +77,7 @@ int cmd_keys(const RunOptions& o) {
   std::vector<std::string> values;
   for (const SceneKey& k : scene_keys()) {
     leaf_w = std::max(leaf_w, split_key(k.key).second.size());
-    std::string v = k.get(d);
-    if (!d.explicitly_set.count(k.key) && v == "0" && k.help.find("(> 0)") != std::string::npos) v = "unset";
+    std::string v = k.shown(d);  // "unset" for an unset key (intruder.diameter, time.dt)
     if (k.key == "bed.material.rho" && !d.explicitly_set.count(k.key)) {  // resolved: rho_i / psi
       char b[32];
       std::snprintf(b, sizeof b, "%.6g", d.bed_density());

@@ -15,8 +15,10 @@
 #include "app/h5md.h"
 #include "app/plot_cmd.h"
 #include "render/bundled.h"
+#include "app/scene.h"
 #include "render/gl_build.h"
 #include "sim/core.h"
+#include "sim/material.h"
 #include "sim/model/fit.h"
 #include "sim/regime.h"
 
@@ -28,8 +30,11 @@ namespace {
 
 std::string g(double v, int digits = 4) { return format_number(v, digits); }
 
+/// A model key: named as the scene names the same quantity (issue 16: one name per quantity), the
+/// model's older short name still accepted; model-only quantities keep their symbol.
 struct KeyDef {
   const char* key;
+  const char* alias;  // "" for none
   const char* help;
   std::function<void(ModelInput&, double)> set;
   std::function<double(const ModelInput&)> get;
@@ -37,31 +42,33 @@ struct KeyDef {
 
 const std::vector<KeyDef>& key_defs() {
   static const std::vector<KeyDef> defs = {
-      {"d_i", "intruder diameter, m", [](ModelInput& m, double v) { m.p.d_i = v; },
+      {"intruder.diameter", "d_i", "intruder diameter d_i, m", [](ModelInput& m, double v) { m.p.d_i = v; },
        [](const ModelInput& m) { return m.p.d_i; }},
-      {"zeta", "d_i / d_p (instead of d_i)", [](ModelInput& m, double v) { m.zeta = v; },
+      {"intruder.zeta", "zeta", "d_i / d_p (instead of intruder.diameter)", [](ModelInput& m, double v) { m.zeta = v; },
        [](const ModelInput& m) { return m.zeta; }},
-      {"d_p", "grain diameter, m (for zeta)", [](ModelInput& m, double v) { m.d_p = v; },
+      {"bed.diameter", "d_p", "grain diameter d_p, m (for intruder.zeta)", [](ModelInput& m, double v) { m.d_p = v; },
        [](const ModelInput& m) { return m.d_p; }},
-      {"rho_i", "intruder density, kg/m^3", [](ModelInput& m, double v) { m.p.rho_i = v; },
-       [](const ModelInput& m) { return m.p.rho_i; }},
-      {"rho_p", "grain density, kg/m^3", [](ModelInput& m, double v) { m.p.rho_p = v; },
+      {"intruder.material.rho", "rho_i", "intruder density rho_i, kg/m^3",
+       [](ModelInput& m, double v) { m.p.rho_i = v; }, [](const ModelInput& m) { return m.p.rho_i; }},
+      {"bed.material.rho", "rho_p", "grain density rho_p, kg/m^3", [](ModelInput& m, double v) { m.p.rho_p = v; },
        [](const ModelInput& m) { return m.p.rho_p; }},
-      {"psi", "rho_i / rho_p (instead of rho_p)", [](ModelInput& m, double v) { m.psi = v; },
+      {"intruder.psi", "psi", "rho_i / rho_p (instead of bed.material.rho)", [](ModelInput& m, double v) { m.psi = v; },
        [](const ModelInput& m) { return m.psi; }},
-      {"eps", "porosity of the bed, in (0, 1)", [](ModelInput& m, double v) { m.p.eps = v; },
+      {"bed.width", "D", "container size D, m", [](ModelInput& m, double v) { m.p.D = v; },
+       [](const ModelInput& m) { return m.p.D; }},
+      {"eps", "", "porosity of the bed, in (0, 1)", [](ModelInput& m, double v) { m.p.eps = v; },
        [](const ModelInput& m) { return m.p.eps; }},
-      {"D", "container size, m", [](ModelInput& m, double v) { m.p.D = v; }, [](const ModelInput& m) { return m.p.D; }},
-      {"mu_w", "wall friction coefficient", [](ModelInput& m, double v) { m.p.mu_w = v; },
+      {"mu_w", "", "wall friction coefficient", [](ModelInput& m, double v) { m.p.mu_w = v; },
        [](const ModelInput& m) { return m.p.mu_w; }},
-      {"K", "Janssen stress-transmission ratio", [](ModelInput& m, double v) { m.p.K = v; },
+      {"K", "", "Janssen stress-transmission ratio", [](ModelInput& m, double v) { m.p.K = v; },
        [](const ModelInput& m) { return m.p.K; }},
-      {"C_D", "resistance coefficient of Eq. 2", [](ModelInput& m, double v) { m.p.C_D = v; },
+      {"C_D", "", "resistance coefficient of Eq. 2", [](ModelInput& m, double v) { m.p.C_D = v; },
        [](const ModelInput& m) { return m.p.C_D; }},
-      {"k", "inertial drag coefficient k of k v^2, kg/m", [](ModelInput& m, double v) { m.p.k = v; },
+      {"k", "", "inertial drag coefficient k of k v^2, kg/m", [](ModelInput& m, double v) { m.p.k = v; },
        [](const ModelInput& m) { return m.p.k; }},
-      {"g", "gravity, m/s^2", [](ModelInput& m, double v) { m.p.g = v; }, [](const ModelInput& m) { return m.p.g; }},
-      {"H", "bed depth, m (the floor, for the regime)", [](ModelInput& m, double v) { m.H = v; },
+      {"g", "", "gravity, m/s^2", [](ModelInput& m, double v) { m.p.g = v; },
+       [](const ModelInput& m) { return m.p.g; }},
+      {"H", "", "bed depth, m (the floor, for the regime)", [](ModelInput& m, double v) { m.H = v; },
        [](const ModelInput& m) { return m.H; }},
   };
   return defs;
@@ -69,7 +76,7 @@ const std::vector<KeyDef>& key_defs() {
 
 const KeyDef& find_key(const std::string& key) {
   for (const KeyDef& d : key_defs())
-    if (key == d.key) return d;
+    if (key == d.key || (*d.alias && key == d.alias)) return d;
   std::string allowed;
   for (const KeyDef& d : key_defs()) allowed += (allowed.empty() ? "" : ", ") + std::string(d.key);
   throw ParameterError("model: unknown key '" + key + "'; allowed: " + allowed);
@@ -89,8 +96,9 @@ double parse_number(const std::string& what, const std::string& text) {
 }
 
 void set_key(ModelInput& in, const std::string& key, double v) {
-  find_key(key).set(in, v);
-  in.given.push_back(key);
+  const KeyDef& d = find_key(key);
+  d.set(in, v);
+  in.given.push_back(d.key);  // by its scene name, whichever name was given
 }
 
 bool given(const ModelInput& in, const char* key) {
@@ -103,12 +111,6 @@ void prepare_output(const std::string& path, bool overwrite) {
     throw ParameterError("output file " + path + " exists; refusing to overwrite it (pass --overwrite)");
   const fs::path parent = fs::path(path).parent_path();
   if (!parent.empty()) fs::create_directories(parent);
-}
-
-double run_number(const RunMeta& m, const std::string& file, const std::string& key) {
-  const std::string v = m.parameter(key);
-  if (v.empty()) throw ParameterError(file + ": no parameter '" + key + "' (not a quicksand result file?)");
-  return parse_number(file + ": parameter " + key, v);
 }
 
 /// Samples of a trajectory at n + 1 evenly spaced times up to its stop, as KinematicsSample.
@@ -141,8 +143,8 @@ const std::vector<std::pair<std::string, std::string>>& model_keys() {
     std::vector<std::pair<std::string, std::string>> k;
     const ModelInput def;
     for (const KeyDef& d : key_defs())
-      k.emplace_back(
-          d.key, std::string(d.help) + " (default " + (d.get(def) == 0 ? std::string("unset") : g(d.get(def))) + ")");
+      k.emplace_back(d.key, std::string(d.help) + (*d.alias ? std::string(" (also ") + d.alias + ")" : std::string()) +
+                                " (default " + (d.get(def) == 0 ? std::string("unset") : g(d.get(def))) + ")");
     return k;
   }();
   return keys;
@@ -159,15 +161,17 @@ void apply_model_setting(ModelInput& in, const std::string& assignment) {
 
 Params resolve(const ModelInput& in) {
   Params p = in.p;
-  if (given(in, "zeta") && given(in, "d_i")) throw ParameterError("model: give zeta or d_i, not both");
-  if (given(in, "psi") && given(in, "rho_p")) throw ParameterError("model: give psi or rho_p, not both");
-  if (given(in, "zeta")) {
-    if (!(in.zeta > 0)) refuse_range("zeta", in.zeta, "> 0");
-    if (!(in.d_p > 0)) refuse_range("d_p", in.d_p, "> 0 (m)");
+  if (given(in, "intruder.zeta") && given(in, "intruder.diameter"))
+    throw ParameterError("model: intruder.zeta and intruder.diameter: give zeta or d_i, not both");
+  if (given(in, "intruder.psi") && given(in, "bed.material.rho"))
+    throw ParameterError("model: intruder.psi and bed.material.rho: give psi or rho_p, not both");
+  if (given(in, "intruder.zeta")) {
+    if (!(in.zeta > 0)) refuse_range("intruder.zeta", in.zeta, "> 0");
+    if (!(in.d_p > 0)) refuse_range("bed.diameter", in.d_p, "> 0 (m)");
     p.d_i = in.zeta * in.d_p;
   }
-  if (given(in, "psi")) {
-    if (!(in.psi > 0)) refuse_range("psi", in.psi, "> 0");
+  if (given(in, "intruder.psi")) {
+    if (!(in.psi > 0)) refuse_range("intruder.psi", in.psi, "> 0");
     p.rho_p = p.rho_i / in.psi;
   }
   if (!std::isfinite(in.H) || !(in.H > 0)) refuse_range("H", in.H, "> 0 (m)");
@@ -296,7 +300,8 @@ int cmd_model(const ModelCmdOptions& o) {
   for (const auto& r : reps) arrested += r.arrests;
   std::printf("wrote %s: %d values of %s from %s to %s; Eq. 8 has a root (arrest) for %d of them\n", csv.c_str(), n,
               key.c_str(), g(lo).c_str(), g(hi).c_str(), arrested);
-  if (key != "psi" && key != "rho_p" && key != "rho_i")
+  const std::string swept = find_key(key).key;  // its scene name
+  if (swept != "intruder.psi" && swept != "bed.material.rho" && swept != "intruder.material.rho")
     std::printf("psi_c = %s at %s = %s, %s at %s = %s\n", g(reps.front().psi_c).c_str(), key.c_str(), g(lo).c_str(),
                 g(reps.back().psi_c).c_str(), key.c_str(), g(hi).c_str());
   else
@@ -318,7 +323,7 @@ int cmd_model(const ModelCmdOptions& o) {
   for (Series* s : {&s8, &s10, &sd})
     if (!s->x.empty()) za.series.push_back(*s);
   za.series.push_back({"bed depth H", {lo, hi}, {in.H, in.H}});
-  if (key == "psi" && reps.front().psi_c > lo && reps.front().psi_c < hi)
+  if (swept == "intruder.psi" && reps.front().psi_c > lo && reps.front().psi_c < hi)
     za.series.push_back({"psi_c", {reps.front().psi_c, reps.front().psi_c}, {0, zcap}});
   za.xmin = lo, za.xmax = hi, za.ymin = 0, za.ymax = zcap;
   ta.title = "Model trajectories";
@@ -351,13 +356,15 @@ RunForModel read_run_for_model(const std::string& file, const ModelInput& over) 
     if (k == "regime") r.regime = v;
     if (k == "bed_depth") r.H = parse_number(file + ": result bed_depth", v);
   }
+  // the run's parameters, typed by the scene's key table
+  const Scene s = scene_from_parameters(m.parameters, file);
   Params& p = r.p;
-  p.d_i = run_number(m, file, "resolved.intruder_diameter");
-  p.rho_i = run_number(m, file, "intruder.material.rho");
-  p.rho_p = run_number(m, file, "resolved.bed_density");
-  p.D = run_number(m, file, "bed.width");
-  // wall friction: the simulator mixes particle and wall friction by their geometric mean
-  p.mu_w = std::sqrt(run_number(m, file, "bed.material.friction") * run_number(m, file, "wall.material.friction"));
+  p.d_i = s.intruder_d();
+  p.rho_i = s.intruder_material.rho;
+  p.rho_p = s.bed_density();
+  p.D = s.bed_width;
+  // wall friction: mixed from particle and wall friction as the simulator mixes them
+  p.mu_w = mixed_friction(s.bed_material.friction, s.wall_material.friction);
   // porosity: 1 - the bed's area fraction below the free surface in the first frame
   if (rd.counts().frames < 1) throw ParameterError(file + ": holds no frame to measure the bed's porosity from");
   const Frame f0 = rd.frame(0);
@@ -372,8 +379,8 @@ RunForModel read_run_for_model(const std::string& file, const ModelInput& over) 
   model::validate(p);
   // the run's folder names it (out/<scene name> by default, or what -o said); else the scene name
   r.name = fs::path(file).parent_path().filename().string();
-  if (r.name.empty()) r.name = m.parameter("name");
-  r.zeta = p.d_i / run_number(m, file, "bed.diameter");
+  if (r.name.empty()) r.name = s.name;
+  r.zeta = p.d_i / s.bed_diameter;
   for (const auto& s : r.samples) r.z_max = std::max(r.z_max, s.depth);
   return r;
 }

@@ -21,10 +21,13 @@ struct ModelInput {
   double d_p = 0.005;              // m, grain diameter (for zeta, and the regime classifier's floor margin)
   double zeta = 0;                 // if > 0: d_i = zeta d_p
   double psi = 0;                  // if > 0: rho_p = rho_i / psi
-  std::vector<std::string> given;  // the keys set so far, in order
+  std::vector<std::string> given;  // the keys set so far, in order, by their scene names
 };
 
-/// The keys `--set` accepts, each with its unit and meaning, in the order they are listed.
+/// The keys `--set` accepts, each with its unit and meaning, in the order they are listed. A
+/// quantity the scene also has is named as the scene names it (intruder.diameter, intruder.zeta,
+/// bed.diameter, intruder.material.rho, bed.material.rho, intruder.psi, bed.width); the model's
+/// former names (d_i, zeta, d_p, rho_i, rho_p, psi, D) are accepted as aliases.
 const std::vector<std::pair<std::string, std::string>>& model_keys();
 /// Applies "key=value" (ParameterError naming the key, listing the allowed ones, or the value).
 void apply_model_setting(ModelInput& in, const std::string& assignment);
@@ -69,8 +72,9 @@ struct FitCmdOptions {
 };
 int cmd_fit(const FitCmdOptions& o);
 
-/// What the model needs of one result file: its parameters as the model reads them (d_i, rho_i,
-/// rho_p, the box width as D, mu_w = sqrt(mu_bed mu_wall) as the simulator mixes frictions, the
+/// What the model needs of one result file: its parameters as the model reads them, typed through
+/// the scene's key table (scene_from_parameters: d_i, rho_i, rho_p, the box width as D, mu_w =
+/// mixed_friction(mu_bed, mu_wall) as the simulator mixes frictions), the
 /// porosity from the first frame below the free surface; `over` sets eps, mu_w, K or g), the bed
 /// depth H (m), its samples, regime, deepest point (m), zeta and a name (its folder).
 struct RunForModel {

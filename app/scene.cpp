@@ -106,128 +106,255 @@ std::string as_text(const std::string& key, const KeyValue& v) {
   throw ParameterError("key '" + key + "': expected a string");
 }
 
+/// What `keys` prints for a row: the description, the allowed range (with its unit), notes.
+std::string compose_help(const std::string& what, const std::optional<Range>& r, const std::string& unit,
+                         const std::string& note) {
+  std::string h = what;
+  if (r)
+    h += " [" + r->text() + "]";
+  else if (!unit.empty())
+    h += " [" + unit + "]";
+  if (!note.empty()) h += "; " + note;
+  return h;
+}
+
+/// The optional parts of a row.
+struct Extra {
+  std::string note = {};   // e.g. "paper: 0.005"
+  std::string unset = {};  // see SceneKey::unset
+  std::function<std::string(const Scene&)> rule = nullptr;
+  bool checked_by_sim = false;
+};
+
+std::string range_complaint(const std::string& key, double v, const std::string& allowed) {
+  return "key '" + key + "' = " + num(v) + " is out of range; allowed: " + allowed;
+}
+
 std::vector<SceneKey> build_keys() {
   std::vector<SceneKey> k;
-  auto real = [&](const std::string& key, double Scene::*f, const std::string& help) {
-    k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.*f = as_real(key, v); },
-                 [f](const Scene& s) { return exact(s.*f); }});
+  auto row = [&](const std::string& key, SceneKey::Type type, const std::string& what, std::optional<Range> r,
+                 const std::string& unit, std::function<void(Scene&, const KeyValue&)> set,
+                 std::function<std::string(const Scene&)> get, std::function<double(const Scene&)> number, Extra x) {
+    std::string note = x.note;
+    if (!x.unset.empty()) note += (note.empty() ? "" : "; ") + std::string("unset: ") + x.unset;
+    SceneKey s{key,
+               type,
+               compose_help(what, r, unit, note),
+               std::move(set),
+               std::move(get),
+               r,
+               std::move(number),
+               x.checked_by_sim,
+               x.unset,
+               x.rule};
+    k.push_back(std::move(s));
   };
-  auto boolean = [&](const std::string& key, bool Scene::*f, const std::string& help) {
-    k.push_back({key, SceneKey::boolean, help, [f, key](Scene& s, const KeyValue& v) { s.*f = as_bool(key, v); },
-                 [f](const Scene& s) { return std::string(s.*f ? "true" : "false"); }});
+  auto real = [&](const std::string& key, double Scene::*f, const std::string& what, std::optional<Range> r,
+                  Extra x = {}) {
+    row(
+        key, SceneKey::real, what, r, r ? r->unit : "",
+        [f, key](Scene& s, const KeyValue& v) { s.*f = as_real(key, v); }, [f](const Scene& s) { return exact(s.*f); },
+        [f](const Scene& s) { return s.*f; }, std::move(x));
+  };
+  auto real_unit = [&](const std::string& key, double Scene::*f, const std::string& what, const std::string& unit,
+                       Extra x) {
+    row(
+        key, SceneKey::real, what, std::nullopt, unit,
+        [f, key](Scene& s, const KeyValue& v) { s.*f = as_real(key, v); }, [f](const Scene& s) { return exact(s.*f); },
+        [f](const Scene& s) { return s.*f; }, std::move(x));
+  };
+  auto boolean = [&](const std::string& key, bool Scene::*f, const std::string& what, Extra x = {}) {
+    row(
+        key, SceneKey::boolean, what, std::nullopt, "",
+        [f, key](Scene& s, const KeyValue& v) { s.*f = as_bool(key, v); },
+        [f](const Scene& s) { return std::string(s.*f ? "true" : "false"); }, nullptr, std::move(x));
   };
   auto choice = [&](const std::string& key, std::string Scene::*f, std::vector<std::string> allowed,
-                    const std::string& help) {
-    k.push_back({key, SceneKey::text, help,
-                 [f, key, allowed](Scene& s, const KeyValue& v) {
-                   const std::string t = as_text(key, v);
-                   std::string list;
-                   for (const auto& a : allowed) {
-                     if (t == a) {
-                       s.*f = t;
-                       return;
-                     }
-                     list += (list.empty() ? "" : ", ") + a;
-                   }
-                   throw ParameterError("key '" + key + "' = '" + t + "' is not allowed; allowed: " + list);
-                 },
-                 [f](const Scene& s) { return s.*f; }});
+                    const std::string& what, Extra x = {}) {
+    row(
+        key, SceneKey::text, what, std::nullopt, "",
+        [f, key, allowed](Scene& s, const KeyValue& v) {
+          const std::string t = as_text(key, v);
+          std::string list;
+          for (const auto& a : allowed) {
+            if (t == a) {
+              s.*f = t;
+              return;
+            }
+            list += (list.empty() ? "" : ", ") + a;
+          }
+          throw ParameterError("key '" + key + "' = '" + t + "' is not allowed; allowed: " + list);
+        },
+        [f](const Scene& s) { return s.*f; }, nullptr, std::move(x));
+  };
+  auto text = [&](const std::string& key, std::string Scene::*f, const std::string& what, Extra x = {}) {
+    row(
+        key, SceneKey::text, what, std::nullopt, "", [f, key](Scene& s, const KeyValue& v) { s.*f = as_text(key, v); },
+        [f](const Scene& s) { return s.*f; }, nullptr, std::move(x));
+  };
+  // integers: the range is checked when the key is set
+  auto integer = [&](const std::string& key, auto field, std::int64_t lo, std::int64_t hi, const std::string& what,
+                     Extra x = {}) {
+    const std::string allowed = hi == std::numeric_limits<std::int64_t>::max()
+                                    ? ">= " + std::to_string(lo)
+                                    : std::to_string(lo) + " .. " + std::to_string(hi);
+    const Range r = between(static_cast<double>(lo), true, static_cast<double>(hi), true);
+    SceneKey s{
+        key,
+        SceneKey::integer,
+        what + " [" + allowed + "]" + (x.note.empty() ? "" : "; " + x.note),
+        [field, key, lo, hi, allowed](Scene& sc, const KeyValue& v) {
+          const auto n = as_int(key, v);
+          if (n < lo || n > hi)
+            throw ParameterError("key '" + key + "' = " + std::to_string(n) + " is out of range; allowed: " + allowed);
+          using V = std::remove_reference_t<decltype(sc.*field)>;
+          sc.*field = static_cast<V>(n);
+        },
+        [field](const Scene& sc) { return std::to_string(sc.*field); },
+        r,
+        nullptr,
+        false,
+        {},
+        x.rule};
+    k.push_back(std::move(s));
   };
   auto material = [&](const std::string& prefix, Material Scene::*m, bool density) {
-    auto field = [&](const char* name, double Material::*f, const std::string& help) {
+    auto field = [&](const char* name, double Material::*f, const std::string& what, const Range& r,
+                     std::function<std::string(const Scene&)> rule = nullptr) {
       const std::string key = prefix + "." + name;
-      k.push_back({key, SceneKey::real, help, [m, f, key](Scene& s, const KeyValue& v) { (s.*m).*f = as_real(key, v); },
-                   [m, f](const Scene& s) { return exact((s.*m).*f); }});
+      row(
+          key, SceneKey::real, what, r, r.unit,
+          [m, f, key](Scene& s, const KeyValue& v) { (s.*m).*f = as_real(key, v); },
+          [m, f](const Scene& s) { return exact((s.*m).*f); }, [m, f](const Scene& s) { return (s.*m).*f; },
+          Extra{"", "", std::move(rule), true});
     };
-    field("E", &Material::E, "Young's modulus, Pa (> 0)");
-    field("nu", &Material::nu, "Poisson ratio (-1 < nu < 0.5)");
-    if (density) field("rho", &Material::rho, "density, kg/m^3 (> 0)");
-    field("restitution", &Material::restitution, "coefficient of restitution (0 < e <= 1)");
-    field("friction", &Material::friction, "sliding friction coefficient (>= 0)");
-    field("rolling_friction", &Material::rolling_friction,
-          "rolling resistance coefficient (>= 0; needs contact.rolling)");
+    field("E", &Material::E, "Young's modulus", ranges::E);
+    field("nu", &Material::nu, "Poisson ratio", ranges::nu);
+    if (density) field("rho", &Material::rho, "density", ranges::rho);
+    field("restitution", &Material::restitution, "coefficient of restitution", ranges::restitution);
+    field("friction", &Material::friction, "sliding friction coefficient", ranges::friction);
+    field("rolling_friction", &Material::rolling_friction, "rolling resistance coefficient (needs contact.rolling)",
+          ranges::rolling_friction, [m](const Scene& s) {
+            return !s.rolling && (s.*m).rolling_friction > 0
+                       ? std::string("a rolling_friction > 0 needs contact.rolling = true")
+                       : std::string();
+          });
   };
+  auto both = [](const std::string& a, const std::string& b, const std::string& why) {
+    return [a, b, why](const Scene& s) {
+      return s.explicitly_set.count(a) && s.explicitly_set.count(b)
+                 ? "keys '" + a + "' and '" + b + "' are both given; " + why
+                 : std::string();
+    };
+  };
+  const Range positive_m = above(0, "", "m"), positive_s = above(0, "", "s"), positive_mps = above(0, "", "m/s");
 
-  k.push_back({"name", SceneKey::text, "scene name (used for the output folder)",
-               [](Scene& s, const KeyValue& v) { s.name = as_text("name", v); },
-               [](const Scene& s) { return s.name; }});
-  k.push_back({"bed.count", SceneKey::integer, "number of bed particles (1 .. 10,000,000); paper: 24,000",
-               [](Scene& s, const KeyValue& v) {
-                 const auto n = as_int("bed.count", v);
-                 if (n < 1 || n > 10000000)
-                   throw ParameterError("key 'bed.count' = " + std::to_string(n) +
-                                        " is out of range; allowed: 1 .. 10000000");
-                 s.bed_count = static_cast<int>(n);
-               },
-               [](const Scene& s) { return std::to_string(s.bed_count); }});
-  real("bed.diameter", &Scene::bed_diameter, "mean particle diameter d_p, m (> 0); paper: 0.005");
-  real("bed.spread", &Scene::bed_spread,
-       "relative half-width of the uniform size distribution [0, 0.5); project choice 0.1");
-  real("bed.width", &Scene::bed_width, "inner box width, m; project choice 0.72 (a 0.8 m bed of 24,000 discs)");
-  k.push_back({"bed.seed", SceneKey::integer, "random seed of the bed generation (>= 0)",
-               [](Scene& s, const KeyValue& v) {
-                 const auto n = as_int("bed.seed", v);
-                 if (n < 0)
-                   throw ParameterError("key 'bed.seed' = " + std::to_string(n) + " is out of range; allowed: >= 0");
-                 s.seed = static_cast<std::uint64_t>(n);
-               },
-               [](const Scene& s) { return std::to_string(s.seed); }});
+  text("name", &Scene::name, "scene name (used for the output folder)",
+       Extra{"", "", [](const Scene& s) {
+               return s.name.empty() || s.name.find('/') != std::string::npos
+                          ? "key 'name' = '" + s.name + "': a non-empty name without '/'"
+                          : std::string();
+             }});
+  integer("bed.count", &Scene::bed_count, 1, 10000000, "number of bed particles",
+          Extra{"paper: 24,000", "", [](const Scene& s) {
+                  // the bed must be deeper than the floor zone the regime rule excludes (one d_p): its
+                  // depth at the densest packing of discs (0.9) is a lower bound
+                  const double depth_min = s.bed_count * std::numbers::pi * 0.25 * s.bed_diameter * s.bed_diameter *
+                                           (1 + s.bed_spread * s.bed_spread / 3) / (0.9 * s.bed_width);
+                  if (!(depth_min < 2 * s.bed_diameter)) return std::string();
+                  return "keys 'bed.count' = " + std::to_string(s.bed_count) +
+                         " and 'bed.width' = " + num(s.bed_width) + " make a bed about " + num(depth_min) +
+                         " m deep; allowed: at least 2 bed.diameter (" + num(2 * s.bed_diameter) +
+                         " m; the regime rule excludes the last d_p above the floor)";
+                }});
+  real("bed.diameter", &Scene::bed_diameter, "mean particle diameter d_p", positive_m, Extra{"paper: 0.005"});
+  real("bed.spread", &Scene::bed_spread, "relative half-width of the uniform size distribution",
+       between(0, true, 0.5, false, "spread"), Extra{"project choice 0.1"});
+  real_unit("bed.width", &Scene::bed_width, "inner box width", "m",
+            Extra{"at least 4 largest particle diameters; project choice 0.72 (a 0.8 m bed of 24,000 discs)", "",
+                  [](const Scene& s) {
+                    const double dmax = s.bed_diameter * (1 + s.bed_spread);
+                    return s.bed_width >= 4 * dmax && std::isfinite(s.bed_width)
+                               ? std::string()
+                               : range_complaint("bed.width", s.bed_width,
+                                                 ">= 4 largest particle diameters (" + num(4 * dmax) + " m)");
+                  }});
+  integer("bed.seed", &Scene::seed, 0, std::numeric_limits<std::int64_t>::max(), "random seed of the bed generation");
   material("bed.material", &Scene::bed_material, true);
   material("wall.material", &Scene::wall_material, false);
-  real("intruder.zeta", &Scene::zeta, "d_i / d_p (> 0); paper: 2 and 3.5");
-  real("intruder.diameter", &Scene::intruder_diameter, "intruder diameter, m (> 0); instead of intruder.zeta");
-  real("intruder.psi", &Scene::psi, "density ratio rho_i / rho_p (> 0), sets the bed density; paper: 1 .. 350");
+  real("intruder.zeta", &Scene::zeta, "size ratio d_i / d_p", above(0), Extra{"paper: 2 and 3.5"});
+  real("intruder.diameter", &Scene::intruder_diameter, "intruder diameter d_i, instead of intruder.zeta", positive_m,
+       Extra{"", "intruder.zeta * bed.diameter", [both](const Scene& s) {
+               const std::string b =
+                   both("intruder.zeta", "intruder.diameter", "give the size ratio or the diameter, not both")(s);
+               if (!b.empty()) return b;
+               const double dmax = s.bed_diameter * (1 + s.bed_spread);
+               return s.intruder_d() < s.bed_width - dmax
+                          ? std::string()
+                          : range_complaint(
+                                "intruder diameter", s.intruder_d(),
+                                "smaller than the box width minus one particle (" + num(s.bed_width - dmax) + " m)");
+             }});
+  real("intruder.psi", &Scene::psi, "density ratio rho_i / rho_p, sets the bed density", above(0),
+       Extra{"paper: 1 .. 350", "",
+             both("intruder.psi", "bed.material.rho", "give the density ratio or the bed density, not both")});
   material("intruder.material", &Scene::intruder_material, true);
   choice("contact.law", &Scene::law, {"hertz", "linear"},
          "normal contact law: hertz (Hertz-Mindlin) | linear (Cundall-Strack)");
   boolean("contact.rolling", &Scene::rolling, "rolling resistance piece on/off (default off)");
-  real("contact.skin", &Scene::skin, "Verlet skin, m (> 0)");
-  real("contact.tangential_damping_ratio", &Scene::tangential_damping_ratio, "eta_t / eta_n (>= 0)");
+  real("contact.skin", &Scene::skin, "Verlet skin", ranges::skin);
+  real("contact.tangential_damping_ratio", &Scene::tangential_damping_ratio, "eta_t / eta_n",
+       ranges::tangential_damping_ratio);
   choice("time.rule", &Scene::dt_rule, {"rayleigh", "contact", "fixed"},
-         "time-step rule: rayleigh (fraction of t_R) | contact (fraction of the Hertz contact duration) | fixed");
-  real("time.dt_fraction", &Scene::dt_fraction, "fraction for the rayleigh and contact rules (0 < f <= 1)");
-  real("time.dt", &Scene::dt, "time step, s, for time.rule = fixed (> 0)");
-  real("time.impact_speed", &Scene::impact_speed, "impact speed of the contact rule, m/s (> 0)");
+         "time-step rule: rayleigh (fraction of t_R) | contact (fraction of the Hertz contact duration) | fixed",
+         Extra{"", "", [](const Scene& s) {
+                 return s.dt_rule == "fixed" && !(s.dt > 0) ? std::string("time.rule = \"fixed\" needs time.dt > 0 (s)")
+                                                            : std::string();
+               }});
+  real("time.dt_fraction", &Scene::dt_fraction, "fraction for the rayleigh and contact rules", ranges::dt_fraction);
+  real("time.dt", &Scene::dt, "time step, for time.rule = fixed", ranges::dt,
+       Extra{"", "the rule's step (time.rule)", [](const Scene& s) {
+               return s.explicitly_set.count("time.dt") && s.dt_rule != "fixed"
+                          ? "key 'time.dt' needs time.rule = \"fixed\" (time.rule is '" + s.dt_rule + "')"
+                          : std::string();
+             }});
+  real("time.impact_speed", &Scene::impact_speed, "impact speed of the contact rule", ranges::impact_speed);
   boolean("time.allow_unstable", &Scene::allow_unstable,
           "accept a step above the stability limit (default false; for testing: the run then stops with exit "
           "3 when it fails)");
-  real("settle.speed", &Scene::settle_speed, "settled when every particle is slower, m/s (> 0); paper: 1e-5");
-  real("settle.damping", &Scene::settle_damping, "background viscous damping while settling, 1/s (>= 0)");
-  real("settle.max_time", &Scene::settle_max_time, "simulated-time limit of the sedimentation, s (> 0)");
+  real("settle.speed", &Scene::settle_speed, "settled when every particle is slower", positive_mps,
+       Extra{"paper: 1e-5"});
+  real("settle.damping", &Scene::settle_damping, "background viscous damping while settling",
+       ranges::background_damping);
+  real("settle.max_time", &Scene::settle_max_time, "simulated-time limit of the sedimentation", positive_s);
   real("settle.reequilibrate_time", &Scene::settle_reequilibrate_time,
-       "simulated-time limit of the damped re-equilibration of a cached bed at another rho_p, s (> 0)");
-  real("settle.check_interval", &Scene::settle_check_interval, "simulated time between speed checks, s (> 0)");
-  k.push_back({"settle.cache", SceneKey::text,
-               "folder of settled beds; default: the per-user cache ~/.cache/quicksand/beds ($XDG_CACHE_HOME); "
-               "relative: to the scene file's folder",
-               [](Scene& s, const KeyValue& v) { s.bed_cache = as_text("settle.cache", v); },
-               [](const Scene& s) { return s.bed_cache; }});
+       "simulated-time limit of the damped re-equilibration of a cached bed at another rho_p", positive_s);
+  real("settle.check_interval", &Scene::settle_check_interval, "simulated time between speed checks", positive_s);
+  text("settle.cache", &Scene::bed_cache,
+       "folder of settled beds; default: the per-user cache ~/.cache/quicksand/beds ($XDG_CACHE_HOME); "
+       "relative: to the scene file's folder");
   real("settle.lattice_gap", &Scene::settle_lattice_gap,
-       "initial lattice spacing beyond the largest diameter, as a fraction of it (>= 0.001); smaller = denser start");
+       "initial lattice spacing beyond the largest diameter, as a fraction of it; smaller = denser start",
+       at_least(0.001));
   real("settle.density", &Scene::settle_density,
-       "bed density at which beds are sedimented, kg/m^3 (> 0); runs at another density re-equilibrate it");
-  real("run.max_time", &Scene::max_time, "simulated-time limit after release, s (> 0)");
-  real("run.arrest_speed", &Scene::arrest_speed, "arrested below this speed, m/s (> 0)");
-  real("run.arrest_time", &Scene::arrest_time, "... for this long, s (> 0)");
+       "bed density at which beds are sedimented; runs at another density re-equilibrate it", ranges::rho);
+  real("run.max_time", &Scene::max_time, "simulated-time limit after release", positive_s);
+  real("run.arrest_speed", &Scene::arrest_speed, "arrested below this speed", positive_mps);
+  real("run.arrest_time", &Scene::arrest_time, "... for this long", positive_s);
   boolean("run.stop_at_bottom", &Scene::stop_at_bottom, "stop when the intruder reaches the floor");
-  real("run.bounce_time", &Scene::bounce_time, "keep going this long after reaching the floor, s (>= 0)");
-  real("output.kinematics_interval", &Scene::kinematics_interval, "intruder kinematics sampling interval, s (> 0)");
-  real("output.frame_interval", &Scene::frame_interval, "full-state frame interval, s (> 0)");
+  real("run.bounce_time", &Scene::bounce_time, "keep going this long after reaching the floor", at_least(0, "", "s"),
+       Extra{"", "", [](const Scene& s) {
+               return !s.stop_at_bottom && s.explicitly_set.count("run.bounce_time")
+                          ? std::string("key 'run.bounce_time' needs run.stop_at_bottom = true")
+                          : std::string();
+             }});
+  real("output.kinematics_interval", &Scene::kinematics_interval, "intruder kinematics sampling interval", positive_s);
+  real("output.frame_interval", &Scene::frame_interval, "full-state frame interval", positive_s);
   boolean("output.contacts", &Scene::write_contacts, "write the contacts (pairs, forces) of every frame");
-  real("output.flush_interval", &Scene::flush_interval, "wall-clock seconds between flushes of the HDF5 file (> 0)");
-  real("output.checkpoint_interval", &Scene::checkpoint_interval,
-       "simulated time between checkpoints, s (>= 0; 0 = off)");
-  auto integer = [&](const std::string& key, int Scene::*f, int lo, int hi, const std::string& help) {
-    k.push_back({key, SceneKey::integer, help,
-                 [f, key, lo, hi](Scene& s, const KeyValue& v) {
-                   const auto n = as_int(key, v);
-                   if (n < lo || n > hi)
-                     throw ParameterError("key '" + key + "' = " + std::to_string(n) + " is out of range; allowed: " +
-                                          std::to_string(lo) + " .. " + std::to_string(hi));
-                   s.*f = static_cast<int>(n);
-                 },
-                 [f](const Scene& s) { return std::to_string(s.*f); }});
-  };
+  real("output.flush_interval", &Scene::flush_interval, "wall-clock seconds between flushes of the HDF5 file",
+       positive_s);
+  real("output.checkpoint_interval", &Scene::checkpoint_interval, "simulated time between checkpoints",
+       at_least(0, "", "s"), Extra{"0 = off"});
   boolean("render.enabled", &Scene::render, "draw every output frame to OUTDIR/frames/frame_NNNNNN.png while running");
   integer("render.width", &Scene::render_width, 16, 16384, "image width, pixels");
   integer("render.height", &Scene::render_height, 16, 16384, "image height, pixels");
@@ -239,34 +366,41 @@ std::vector<SceneKey> build_keys() {
   choice("render.color_by", &Scene::render_color_by, {"speed", "vy", "contacts", "layer", "flat"},
          "bed particle colour: speed | vy | contacts | layer (depth of origin, striped) | flat");
   choice("render.camera", &Scene::render_camera, {"bed", "follow"}, "bed (whole box) | follow (the intruder)");
-  real("render.zoom", &Scene::render_zoom, "follow camera: the view spans box width / zoom (> 0)");
+  real("render.zoom", &Scene::render_zoom, "follow camera: the view spans box width / zoom (> 0)", std::nullopt,
+       Extra{"checked by the renderer's options"});
   real("render.chain_threshold", &Scene::render_chain_threshold,
-       "draw contacts with |Fn| / F_ref at least this (>= 0); F_ref = <Fn> of the frame, or render.chain_force");
-  k.push_back({"render.color_range", SceneKey::text,
-               "[lo, hi] in color_by's unit (m/s for speed and vy), or \"auto\": speed 0 .. the intruder's peak "
-               "speed, vy -peak .. peak, fixed for the whole run; contacts and layer: each frame's range",
-               [](Scene& s, const KeyValue& v) {
-                 const auto r = parse_color_range(as_text("render.color_range", v));
-                 s.render_color_lo = r[0], s.render_color_hi = r[1];
-               },
-               [](const Scene& s) {
-                 return std::isnan(s.render_color_lo)
-                            ? std::string("auto")
-                            : "[" + exact(s.render_color_lo) + ", " + exact(s.render_color_hi) + "]";
-               }});
+       "draw contacts with |Fn| / F_ref at least this (>= 0); F_ref = <Fn> of the frame, or render.chain_force",
+       std::nullopt, Extra{"checked by the renderer's options"});
+  row(
+      "render.color_range", SceneKey::text,
+      "[lo, hi] in color_by's unit (m/s for speed and vy), or \"auto\": speed 0 .. the intruder's peak "
+      "speed, vy -peak .. peak, fixed for the whole run; contacts and layer: each frame's range",
+      std::nullopt, "",
+      [](Scene& s, const KeyValue& v) {
+        const auto r = parse_color_range(as_text("render.color_range", v));
+        s.render_color_lo = r[0], s.render_color_hi = r[1];
+      },
+      [](const Scene& s) {
+        return std::isnan(s.render_color_lo) ? std::string("auto")
+                                             : "[" + exact(s.render_color_lo) + ", " + exact(s.render_color_hi) + "]";
+      },
+      nullptr, {});
   real("render.chain_force", &Scene::render_chain_force,
-       "fixed chain force scale F_ref, N (> 0): width and colour from |Fn| / F_ref, comparable across frames; "
-       "0 = <Fn> of each frame");
+       "fixed chain force scale F_ref: width and colour from |Fn| / F_ref, comparable across frames",
+       at_least(0, "", "N"), Extra{"0 = <Fn> of each frame"});
   integer("render.fps", &Scene::render_fps, 1, 240, "frame rate of the MP4 made from the frames");
   boolean("render.mp4", &Scene::render_mp4, "make OUTDIR/run.mp4 with ffmpeg at the end, when ffmpeg is installed");
-  auto rc = [&](const std::string& key, double RegimeCriteria::*f, const std::string& help) {
-    k.push_back({key, SceneKey::real, help, [f, key](Scene& s, const KeyValue& v) { s.regime.*f = as_real(key, v); },
-                 [f](const Scene& s) { return exact(s.regime.*f); }});
+  auto rc = [&](const std::string& key, double RegimeCriteria::*f, const std::string& what, const Range& r) {
+    row(
+        key, SceneKey::real, what, r, r.unit, [f, key](Scene& s, const KeyValue& v) { s.regime.*f = as_real(key, v); },
+        [f](const Scene& s) { return exact(s.regime.*f); }, [f](const Scene& s) { return s.regime.*f; },
+        Extra{"", "", nullptr, true});
   };
-  rc("regime.plateau_tolerance", &RegimeCriteria::plateau_tolerance, "relative velocity band of a plateau (0, 1)");
-  rc("regime.plateau_fraction", &RegimeCriteria::plateau_fraction,
-     "fraction of the bed depth a plateau must span (0, 1]");
-  rc("regime.min_speed", &RegimeCriteria::min_speed, "slowest terminal velocity, m/s (> 0)");
+  rc("regime.plateau_tolerance", &RegimeCriteria::plateau_tolerance, "relative velocity band of a plateau",
+     ranges::plateau_tolerance);
+  rc("regime.plateau_fraction", &RegimeCriteria::plateau_fraction, "fraction of the bed depth a plateau must span",
+     ranges::plateau_fraction);
+  rc("regime.min_speed", &RegimeCriteria::min_speed, "slowest terminal velocity", ranges::min_speed);
   return k;
 }
 
@@ -340,6 +474,10 @@ double Scene::intruder_d() const {
   return explicitly_set.count("intruder.diameter") ? intruder_diameter : zeta * bed_diameter;
 }
 
+std::string SceneKey::shown(const Scene& s) const {
+  return !unset.empty() && !s.explicitly_set.count(key) ? std::string("unset") : get(s);
+}
+
 const std::vector<SceneKey>& scene_keys() {
   static const std::vector<SceneKey> keys = build_keys();
   return keys;
@@ -410,66 +548,16 @@ void apply_setting(Scene& s, const std::string& assignment) {
 }
 
 void validate_scene(const Scene& s, const std::string& source) {
-  auto range = [&](const std::string& key, double v, bool ok, const std::string& allowed) {
-    if (!ok || !std::isfinite(v))
-      bad(source, "key '" + key + "' = " + num(v) + " is out of range; allowed: " + allowed);
-  };
-  auto both = [&](const std::string& a, const std::string& b, const std::string& why) {
-    if (s.explicitly_set.count(a) && s.explicitly_set.count(b))
-      bad(source, "keys '" + a + "' and '" + b + "' are both given; " + why);
-  };
-  both("intruder.psi", "bed.material.rho", "give the density ratio or the bed density, not both");
-  both("intruder.zeta", "intruder.diameter", "give the size ratio or the diameter, not both");
-  if (s.explicitly_set.count("time.dt") && s.dt_rule != "fixed")
-    bad(source, "key 'time.dt' needs time.rule = \"fixed\" (time.rule is '" + s.dt_rule + "')");
-  if (s.dt_rule == "fixed" && !(s.dt > 0)) bad(source, "time.rule = \"fixed\" needs time.dt > 0 (s)");
-  if (!s.stop_at_bottom && s.explicitly_set.count("run.bounce_time"))
-    bad(source, "key 'run.bounce_time' needs run.stop_at_bottom = true");
-  if (s.rolling == false && (s.bed_material.rolling_friction > 0 || s.intruder_material.rolling_friction > 0 ||
-                             s.wall_material.rolling_friction > 0))
-    bad(source, "a rolling_friction > 0 needs contact.rolling = true");
-  if (s.name.empty() || s.name.find('/') != std::string::npos)
-    bad(source, "key 'name' = '" + s.name + "': a non-empty name without '/'");
-
-  range("bed.diameter", s.bed_diameter, s.bed_diameter > 0, "> 0 (m)");
-  range("bed.spread", s.bed_spread, s.bed_spread >= 0 && s.bed_spread < 0.5, "0 <= spread < 0.5");
-  const double dmax = s.bed_diameter * (1 + s.bed_spread);
-  range("bed.width", s.bed_width, s.bed_width >= 4 * dmax, ">= 4 largest particle diameters (" + num(4 * dmax) + " m)");
-  range("intruder.zeta", s.zeta, s.zeta > 0, "> 0");
-  range("intruder.psi", s.psi, s.psi > 0, "> 0");
-  if (s.explicitly_set.count("intruder.diameter"))
-    range("intruder.diameter", s.intruder_diameter, s.intruder_diameter > 0, "> 0 (m)");
-  range("intruder diameter", s.intruder_d(), s.intruder_d() < s.bed_width - dmax,
-        "smaller than the box width minus one particle (" + num(s.bed_width - dmax) + " m)");
-  range("contact.skin", s.skin, s.skin > 0, "> 0 (m)");
-  range("contact.tangential_damping_ratio", s.tangential_damping_ratio, s.tangential_damping_ratio >= 0, ">= 0");
-  range("time.dt_fraction", s.dt_fraction, s.dt_fraction > 0 && s.dt_fraction <= 1, "0 < fraction <= 1");
-  range("time.impact_speed", s.impact_speed, s.impact_speed > 0, "> 0 (m/s)");
-  range("settle.speed", s.settle_speed, s.settle_speed > 0, "> 0 (m/s)");
-  range("settle.density", s.settle_density, s.settle_density > 0, "> 0 (kg/m^3)");
-  range("settle.lattice_gap", s.settle_lattice_gap, s.settle_lattice_gap >= 0.001, ">= 0.001");
-  range("settle.damping", s.settle_damping, s.settle_damping >= 0, ">= 0 (1/s)");
-  range("settle.max_time", s.settle_max_time, s.settle_max_time > 0, "> 0 (s)");
-  range("settle.reequilibrate_time", s.settle_reequilibrate_time, s.settle_reequilibrate_time > 0, "> 0 (s)");
-  range("settle.check_interval", s.settle_check_interval, s.settle_check_interval > 0, "> 0 (s)");
-  range("run.max_time", s.max_time, s.max_time > 0, "> 0 (s)");
-  range("run.arrest_speed", s.arrest_speed, s.arrest_speed > 0, "> 0 (m/s)");
-  range("run.arrest_time", s.arrest_time, s.arrest_time > 0, "> 0 (s)");
-  range("run.bounce_time", s.bounce_time, s.bounce_time >= 0, ">= 0 (s)");
-  range("output.kinematics_interval", s.kinematics_interval, s.kinematics_interval > 0, "> 0 (s)");
-  range("output.frame_interval", s.frame_interval, s.frame_interval > 0, "> 0 (s)");
-  range("output.flush_interval", s.flush_interval, s.flush_interval > 0, "> 0 (s)");
-  range("output.checkpoint_interval", s.checkpoint_interval, s.checkpoint_interval >= 0, ">= 0 (s)");
-  range("render.chain_force", s.render_chain_force, s.render_chain_force >= 0,
-        "> 0 (N, a fixed chain force scale), or 0 (the mean <Fn> of each frame)");
-  // the bed must be deeper than the floor zone the regime rule excludes (one d_p): its depth at
-  // the densest packing of discs (0.9) is a lower bound
-  const double depth_min = s.bed_count * std::numbers::pi * 0.25 * s.bed_diameter * s.bed_diameter *
-                           (1 + s.bed_spread * s.bed_spread / 3) / (0.9 * s.bed_width);
-  if (depth_min < 2 * s.bed_diameter)
-    bad(source, "keys 'bed.count' = " + std::to_string(s.bed_count) + " and 'bed.width' = " + num(s.bed_width) +
-                    " make a bed about " + num(depth_min) + " m deep; allowed: at least 2 bed.diameter (" +
-                    num(2 * s.bed_diameter) + " m; the regime rule excludes the last d_p above the floor)");
+  // every row: its range (unless sim/ checks it below, or the key is unset), then its rule
+  for (const SceneKey& k : scene_keys()) {
+    const bool unset = !k.unset.empty() && !s.explicitly_set.count(k.key);
+    if (k.range && k.number && !k.checked_by_sim && !unset) {
+      const double v = k.number(s);
+      if (!k.range->contains(v)) bad(source, range_complaint(k.key, v, k.range->text()));
+    }
+    if (k.rule)
+      if (const std::string why = k.rule(s); !why.empty()) bad(source, why);
+  }
   try {
     RenderOptions ro = render_options(s);  // checked whether or not pictures are drawn: every key is valid up front
     ro.overlays = false;                   // the font is checked when pictures are made
@@ -509,6 +597,32 @@ std::vector<std::pair<std::string, std::string>> scene_parameters(const Scene& s
   out.emplace_back("resolved.bed_density", exact(s.bed_density()));
   out.emplace_back("resolved.intruder_diameter", exact(s.intruder_d()));
   return out;
+}
+
+Scene scene_from_parameters(const std::vector<std::pair<std::string, std::string>>& params, const std::string& source) {
+  Scene s;
+  const std::string bed_density = "resolved.bed_density", intruder_diameter = "resolved.intruder_diameter";
+  std::string density, diameter;
+  for (const auto& [key, value] : params) {
+    if (key == bed_density) {
+      density = value;
+    } else if (key == intruder_diameter) {
+      diameter = value;
+    } else {
+      try {
+        apply_setting(s, key + "=" + value);
+      } catch (const ParameterError& e) {
+        bad(source, std::string("parameters: ") + e.what());
+      }
+    }
+  }
+  if (density.empty() || diameter.empty())
+    bad(source, "parameters: no " + bed_density + " or " + intruder_diameter + " (not a quicksand result file?)");
+  // the resolved values, as if given: bed_density() and intruder_d() return them
+  apply_setting(s, "bed.material.rho=" + density);
+  apply_setting(s, "intruder.diameter=" + diameter);
+  s.explicitly_set = {"bed.material.rho", "intruder.diameter"};
+  return s;
 }
 
 Scene quick_scene() {

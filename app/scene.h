@@ -1,7 +1,9 @@
 #pragma once
 // Scenes: every parameter of a quicksand experiment, with its default, its unit and its range.
 //
-// Design note: one table of keys (scene_keys()) is the single source of truth. A scene file is
+// Design note: one table of keys (scene_keys()) is the single source of truth: each row holds the
+// key's type, default (a default Scene), unit, allowed range and consistency rule; validate_scene
+// walks the table, and ranges of fields sim/ validates are sim's (sim/ranges.h). A scene file is
 // TOML; each leaf "bed.count = 24000" is looked up in the table, type-checked and stored;
 // unknown keys, wrong types, out-of-range values and inconsistent combinations are refused with
 // the file, the line, the key and what is allowed, before anything runs. `--set key=value` goes
@@ -12,6 +14,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <set>
 #include <string>
 #include <variant>
@@ -19,6 +22,7 @@
 
 #include "app/paths.h"
 #include "sim/material.h"
+#include "sim/ranges.h"
 #include "sim/regime.h"
 #include "sim/world.h"
 
@@ -99,12 +103,26 @@ struct Scene {
 
 using KeyValue = std::variant<std::int64_t, double, bool, std::string>;
 
+/// One row of the key table: everything about a key, written here and nowhere else.
 struct SceneKey {
   std::string key;
   enum Type { integer, real, boolean, text } type;
-  std::string help;  // meaning, unit and allowed range
+  std::string help;  // what `keys` prints: the description, the allowed range and unit, notes
   std::function<void(Scene&, const KeyValue&)> set;
-  std::function<std::string(const Scene&)> get;
+  std::function<std::string(const Scene&)> get;  // the value as text (also what /parameters stores)
+  /// Numbers: the allowed values. Checked by validate_scene, or (checked_by_sim) where sim/
+  /// validates the field it feeds; sim's own ranges (sim/ranges.h) are referred to, not copied.
+  std::optional<Range> range;
+  std::function<double(const Scene&)> number;  // reals: the value checked against range
+  bool checked_by_sim = false;
+  /// Non-empty: the key is unset unless given (its range then is not checked), and this says
+  /// what is used instead (`keys` shows "unset").
+  std::string unset;
+  /// Consistency with other keys: "" if consistent, else the complaint (checked by validate_scene).
+  std::function<std::string(const Scene&)> rule;
+
+  /// get(s), or "unset" for an unset key.
+  std::string shown(const Scene& s) const;
 };
 
 const std::vector<SceneKey>& scene_keys();
@@ -119,6 +137,11 @@ void apply_setting(Scene& s, const std::string& assignment);
 void validate_scene(const Scene& s, const std::string& source);
 /// Every key with its current value, in table order.
 std::vector<std::pair<std::string, std::string>> scene_parameters(const Scene& s);
+
+/// The Scene a run was made with, from its /parameters (scene_parameters' pairs, typed by the
+/// key table): bed_density() and intruder_d() give the run's resolved values. ParameterError
+/// naming `source` for an unknown key or a bad value.
+Scene scene_from_parameters(const std::vector<std::pair<std::string, std::string>>& params, const std::string& source);
 
 /// render.color_range as text: "auto" gives {NaN, NaN}, "[lo, hi]" or "lo,hi" (finite, lo < hi)
 /// gives {lo, hi}; anything else is a ParameterError naming the key.

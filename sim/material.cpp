@@ -4,24 +4,21 @@
 #include <sstream>
 
 #include "sim/core.h"
+#include "sim/ranges.h"
 
 namespace qs {
 
-namespace {
-void refuse(std::string_view where, std::string_view key, double value, const std::string& allowed) {
-  refuse_range(std::string(where) + ": " + std::string(key), value, allowed);
-}
-}  // namespace
-
 void validate_material(const Material& m, std::string_view where, bool needs_density) {
-  if (!(m.E > 0) || !std::isfinite(m.E)) refuse(where, "E", m.E, "E > 0 (Pa)");
-  if (!(m.nu > -1.0 && m.nu < 0.5)) refuse(where, "nu", m.nu, "-1 < nu < 0.5");
-  if (needs_density && (!(m.rho > 0) || !std::isfinite(m.rho))) refuse(where, "rho", m.rho, "rho > 0 (kg/m^3)");
-  if (!(m.restitution > 0 && m.restitution <= 1)) refuse(where, "restitution", m.restitution, "0 < e <= 1");
-  if (!(m.friction >= 0) || !std::isfinite(m.friction)) refuse(where, "friction", m.friction, "mu >= 0");
-  if (!(m.rolling_friction >= 0) || !std::isfinite(m.rolling_friction))
-    refuse(where, "rolling_friction", m.rolling_friction, "mu_r >= 0");
+  const std::string w(where);
+  check_range(w + ": E", m.E, ranges::E);
+  check_range(w + ": nu", m.nu, ranges::nu);
+  if (needs_density) check_range(w + ": rho", m.rho, ranges::rho);
+  check_range(w + ": restitution", m.restitution, ranges::restitution);
+  check_range(w + ": friction", m.friction, ranges::friction);
+  check_range(w + ": rolling_friction", m.rolling_friction, ranges::rolling_friction);
 }
+
+double mixed_friction(double a, double b) { return std::sqrt(a * b); }
 
 double effective_modulus(const Material& a, const Material& b) {
   return 1.0 / ((1 - a.nu * a.nu) / a.E + (1 - b.nu * b.nu) / b.E);

@@ -27,6 +27,10 @@ struct Material {
 void validate_material(const Material& m, std::string_view where, bool needs_density = true);
 
 /// Effective Young's modulus E* = 1 / ((1-nu1^2)/E1 + (1-nu2^2)/E2)  [Johnson 1985, eq. 4.22].
+/// The friction coefficient of a contact between materials of coefficients a and b: their
+/// geometric mean (sliding and rolling alike); the pair coefficients use it, and so does the model's
+/// wall friction mu_w (app/model_cmd.cpp).
+double mixed_friction(double a, double b);
 double effective_modulus(const Material& a, const Material& b);
 /// Effective shear modulus G* = 1 / ((2-nu1)/G1 + (2-nu2)/G2), G = E / (2 (1 + nu))  [Mindlin 1949].
 double effective_shear_modulus(const Material& a, const Material& b);

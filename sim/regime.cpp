@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "sim/core.h"
+#include "sim/ranges.h"
 
 namespace qs {
 
@@ -41,13 +42,10 @@ std::optional<Regime> parse_regime(std::string_view name) {
 }
 
 void validate(const RegimeCriteria& c) {
-  if (!(c.plateau_tolerance > 0 && c.plateau_tolerance < 1))
-    refuse("plateau_tolerance", c.plateau_tolerance, "0 < plateau_tolerance < 1");
-  if (!(c.plateau_fraction > 0 && c.plateau_fraction <= 1))
-    refuse("plateau_fraction", c.plateau_fraction, "0 < plateau_fraction <= 1");
-  if (!(c.bottom_exclusion >= 0) || !std::isfinite(c.bottom_exclusion))
-    refuse("bottom_exclusion", c.bottom_exclusion, "bottom_exclusion >= 0 (m)");
-  if (!(c.min_speed > 0) || !std::isfinite(c.min_speed)) refuse("min_speed", c.min_speed, "min_speed > 0 (m/s)");
+  check_range("regime.plateau_tolerance", c.plateau_tolerance, ranges::plateau_tolerance);
+  check_range("regime.plateau_fraction", c.plateau_fraction, ranges::plateau_fraction);
+  check_range("regime.bottom_exclusion", c.bottom_exclusion, ranges::bottom_exclusion);
+  check_range("regime.min_speed", c.min_speed, ranges::min_speed);
 }
 
 RegimeResult classify(const std::vector<KinematicsSample>& samples, double bed_depth, bool arrested,

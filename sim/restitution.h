@@ -9,6 +9,10 @@
 // closed forms (e.g. alpha = -2 sqrt(5/6) ln e / sqrt(ln^2 e + pi^2) for Hertz, as in LIGGGHTS)
 // only approximate e; here e(alpha) is computed by integrating the scaled equation accurately and
 // inverted by bisection, so a binary collision rebounds with the requested e.
+//
+// Own RK4 and bisection, not the model's Dormand-Prince and bisect (sim/model/penetration.cpp):
+// alpha's last bits set every DEM trajectory, so another integrator would change every golden and
+// pinned state hash; swap them only together with new goldens.
 
 #include "sim/contact_laws.h"
 

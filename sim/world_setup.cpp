@@ -4,6 +4,7 @@
 #include <limits>
 #include <numbers>
 
+#include "sim/ranges.h"
 #include "sim/restitution.h"
 #include "sim/world.h"
 
@@ -30,18 +31,17 @@ void World<D, T>::validate_and_build(const WorldSpec<D>& spec) {
     validate_material(materials_[m], "material '" + materials_[m].name + "'", used_by_particle[m]);
 
   // options
-  if (!(cfg_.skin > 0) || !std::isfinite(cfg_.skin)) refuse("skin", cfg_.skin, "skin > 0 (m)");
-  if (!(cfg_.dt.value > 0) || !std::isfinite(cfg_.dt.value))
-    refuse(cfg_.dt.mode == TimeStepMode::fixed ? "dt" : "dt_fraction", cfg_.dt.value, "> 0");
-  if (cfg_.dt.mode != TimeStepMode::fixed && cfg_.dt.value > 1)
-    refuse("dt_fraction", cfg_.dt.value, "0 < fraction <= 1");
-  if (cfg_.dt.mode == TimeStepMode::contact && !(cfg_.dt.impact_speed > 0))
-    refuse("dt_impact_speed", cfg_.dt.impact_speed, "> 0 (m/s)");
-  if (!(cfg_.tangential_damping_ratio >= 0)) refuse("tangential_damping_ratio", cfg_.tangential_damping_ratio, ">= 0");
+  check_range("skin", cfg_.skin, ranges::skin);
+  if (cfg_.dt.mode == TimeStepMode::fixed)
+    check_range("dt", cfg_.dt.value, ranges::dt);
+  else
+    check_range("dt_fraction", cfg_.dt.value, ranges::dt_fraction);
+  if (cfg_.dt.mode == TimeStepMode::contact) check_range("dt_impact_speed", cfg_.dt.impact_speed, ranges::impact_speed);
+  check_range("tangential_damping_ratio", cfg_.tangential_damping_ratio, ranges::tangential_damping_ratio);
   if (!(cfg_.linear_kt_ratio >= 0)) refuse("linear_kt_ratio", cfg_.linear_kt_ratio, ">= 0");
   if (!(cfg_.linear_kn >= 0)) refuse("linear_kn", cfg_.linear_kn, ">= 0 (N/m; 0 = derived)");
   if (!(cfg_.linear_v_ref > 0)) refuse("linear_v_ref", cfg_.linear_v_ref, "> 0 (m/s)");
-  if (!(cfg_.background_damping >= 0)) refuse("background_damping", cfg_.background_damping, ">= 0 (1/s)");
+  check_range("background_damping", cfg_.background_damping, ranges::background_damping);
   if (!(cfg_.max_overlap_fraction > 0 && cfg_.max_overlap_fraction < 1))
     refuse("max_overlap_fraction", cfg_.max_overlap_fraction, "0 < f < 1");
   if (cfg_.reorder_every < 0) refuse("reorder_every", cfg_.reorder_every, ">= 0");
@@ -132,8 +132,8 @@ void World<D, T>::build_coeffs() {
       const double Eeff = effective_modulus(A, B), Geff = effective_shear_modulus(A, B);
       const double e = std::sqrt(A.restitution * B.restitution);
       c.E_eff = static_cast<T>(Eeff);
-      c.mu = static_cast<T>(std::sqrt(A.friction * B.friction));
-      c.mu_roll = static_cast<T>(std::sqrt(A.rolling_friction * B.rolling_friction));
+      c.mu = static_cast<T>(mixed_friction(A.friction, B.friction));
+      c.mu_roll = static_cast<T>(mixed_friction(A.rolling_friction, B.rolling_friction));
       c.tdr = static_cast<T>(cfg_.tangential_damping_ratio);
       c.alpha = static_cast<T>(alpha_for_restitution(cfg_.normal, e));
       if (cfg_.normal == NormalLaw::hertz) {

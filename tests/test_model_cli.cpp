@@ -71,6 +71,19 @@ TEST_F(ModelCli, TableMatchesTheLibrary) {
   EXPECT_NEAR(value_after("v_t (m/s)"), *qs::model::terminal_velocity(q), 1e-5 * *qs::model::terminal_velocity(q));
 }
 
+TEST_F(ModelCli, KeysAreTheScenesNamesWithTheOldOnesAsAliases) {
+  // issue 16: one name per quantity; the model's short names still work and mean the same
+  ASSERT_EQ(run("model --set intruder.zeta=3.5 --set intruder.psi=300 --set k=0.05 --set bed.width=0.7"), 0)
+      << output();
+  const std::string scene_names = output();
+  ASSERT_EQ(run("model --set zeta=3.5 --set psi=300 --set k=0.05 --set D=0.7"), 0) << output();
+  EXPECT_EQ(output(), scene_names);
+  EXPECT_EQ(run("model --set intruder.psi=100 --set rho_p=49"), 2);
+  EXPECT_NE(output().find("intruder.psi and bed.material.rho"), std::string::npos) << output();
+  EXPECT_EQ(run("model --help"), 0);
+  EXPECT_NE(output().find("intruder.diameter: intruder diameter d_i, m (also d_i)"), std::string::npos) << output();
+}
+
 TEST_F(ModelCli, BadInputIsRefusedByName) {
   EXPECT_EQ(run("model --set eps=1.5"), 2);
   EXPECT_NE(output().find("eps = 1.5 is out of range"), std::string::npos) << output();

@@ -3,10 +3,15 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
+#include <stdexcept>
 
 #include "app/scene.h"
+#include "sim/material.h"
+#include "sim/ranges.h"
 #include "tests/helpers.h"
 
 namespace qs {
@@ -135,6 +140,90 @@ TEST(Validation, CommandLineExitsNonZeroNamingTheParameter) {
     const int code = run_cli(std::string("run -q --no-output --set ") + c.set, err);
     EXPECT_EQ(code, 2) << c.set << ": " << err;
     EXPECT_NE(err.find(c.expect), std::string::npos) << c.set << ": " << err;
+  }
+}
+
+// The key table is the one validator: every numeric row's range is checked from the row, sim's
+// ranges are sim's (sim/ranges.h), and a derived key is "unset" until given.
+TEST(Validation, KeyTableHoldsEveryRangeAndShowsUnsetKeys) {
+  const Scene def;
+  int ranged = 0;
+  for (const SceneKey& k : scene_keys()) {
+    if (k.type == SceneKey::real && k.range) {
+      ++ranged;
+      ASSERT_TRUE(k.number) << k.key;
+      EXPECT_NE(k.help.find(k.range->text()), std::string::npos) << k.key << ": " << k.help;
+      // the default lies in its own range unless the key is unset by default
+      if (k.unset.empty()) EXPECT_TRUE(k.range->contains(k.number(def))) << k.key << " = " << k.get(def);
+    }
+    if (!k.unset.empty()) EXPECT_EQ(k.shown(def), "unset") << k.key;
+  }
+  EXPECT_GE(ranged, 40);
+  auto row = [](const std::string& key) {
+    for (const SceneKey& k : scene_keys())
+      if (k.key == key) return k;
+    throw std::runtime_error("no key " + key);
+  };
+  // sim's ranges are referred to, not copied
+  EXPECT_EQ(row("contact.skin").range->text(), ranges::skin.text());
+  EXPECT_EQ(row("bed.material.nu").range->text(), ranges::nu.text());
+  EXPECT_EQ(row("regime.min_speed").range->text(), ranges::min_speed.text());
+  EXPECT_EQ(row("intruder.diameter").shown(def), "unset");
+  EXPECT_EQ(row("time.dt").shown(def), "unset");
+  Scene given = def;
+  apply_setting(given, "intruder.diameter=0.012");
+  EXPECT_EQ(row("intruder.diameter").shown(given), "0.012");
+  // a row's range refuses out-of-range values, naming the key and the range
+  for (const auto& [set, expect] : std::vector<std::pair<std::string, std::string>>{
+           {"contact.skin=0", "key 'contact.skin' = 0 is out of range; allowed: skin > 0 (m)"},
+           {"settle.lattice_gap=0.0001", "key 'settle.lattice_gap' = 0.0001 is out of range; allowed: >= 0.001"},
+           {"output.checkpoint_interval=-1", "allowed: >= 0 (s)"},
+           {"regime.plateau_fraction=1.5", "allowed: 0 < plateau_fraction <= 1"}}) {
+    Scene s = quick_scene();
+    apply_setting(s, set);
+    try {
+      validate_scene(s, "test");
+      ADD_FAILURE() << "accepted " << set;
+    } catch (const ParameterError& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << set << ": " << e.what();
+    }
+  }
+}
+
+TEST(Validation, RangeTextAndBounds) {
+  EXPECT_EQ(ranges::E.text(), "E > 0 (Pa)");
+  EXPECT_EQ(ranges::nu.text(), "-1 < nu < 0.5");
+  EXPECT_EQ(ranges::restitution.text(), "0 < e <= 1");
+  EXPECT_EQ(ranges::background_damping.text(), ">= 0 (1/s)");
+  EXPECT_TRUE(ranges::restitution.contains(1.0));
+  EXPECT_FALSE(ranges::restitution.contains(0.0));
+  EXPECT_FALSE(ranges::friction.contains(std::numeric_limits<double>::infinity()));
+  EXPECT_FALSE(ranges::friction.contains(std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_TRUE(ranges::friction.contains(0.0));
+}
+
+// A run's parameters come back typed through the same table: scene_parameters, then
+// scene_from_parameters, gives the same values and the resolved density and diameter.
+TEST(Validation, SceneFromParametersRoundTrips) {
+  Scene s = quick_scene();
+  apply_setting(s, "intruder.psi=37.5");
+  apply_setting(s, "intruder.zeta=3.5");
+  apply_setting(s, "bed.material.friction=0.3");
+  const auto params = scene_parameters(s);
+  const Scene back = scene_from_parameters(params, "run.h5");
+  EXPECT_EQ(back.bed_density(), s.bed_density());
+  EXPECT_EQ(back.intruder_d(), s.intruder_d());
+  EXPECT_EQ(back.bed_material.friction, 0.3);
+  EXPECT_EQ(back.name, s.name);
+  EXPECT_EQ(mixed_friction(back.bed_material.friction, back.wall_material.friction), std::sqrt(0.3 * 0.5));
+  auto bad = params;
+  bad.emplace_back("bed.colour", "red");
+  try {
+    scene_from_parameters(bad, "run.h5");
+    ADD_FAILURE() << "accepted an unknown key";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("run.h5: parameters: unknown key 'bed.colour'"), std::string::npos)
+        << e.what();
   }
 }
 

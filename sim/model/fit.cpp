@@ -1,6 +1,7 @@
 // Least-squares fits of the penetration model; see fit.h.
 #include "sim/model/fit.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -62,20 +63,6 @@ std::vector<double> curve_residuals(const std::vector<Curve>& cs, double cd, dou
   return r;
 }
 
-/// Solves the 1x1 or 2x2 system A x = b (A symmetric positive definite); false if singular.
-bool solve(int n, const double A[2][2], const double b[2], double x[2]) {
-  if (n == 1) {
-    if (!(A[0][0] > 0)) return false;
-    x[0] = b[0] / A[0][0];
-    return true;
-  }
-  const double det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
-  if (!(std::abs(det) > 1e-300)) return false;
-  x[0] = (b[0] * A[1][1] - A[0][1] * b[1]) / det;
-  x[1] = (A[0][0] * b[1] - A[1][0] * b[0]) / det;
-  return true;
-}
-
 }  // namespace
 
 FitResult fit_zmax(const std::vector<ZmaxPoint>& points) {
@@ -123,11 +110,9 @@ FitResult fit_zmax(const std::vector<ZmaxPoint>& points) {
   const double h = 1e-6 * fr.C_D;
   const std::vector<double> rp = zmax_residuals(points, fr.C_D + h, nullptr);
   const std::vector<double> rm = zmax_residuals(points, fr.C_D - h, nullptr);
-  double jtj = 0;
-  for (std::size_t i = 0; i < rp.size(); ++i) {
-    const double d = (rp[i] - rm[i]) / (2 * h);
-    jtj += d * d;
-  }
+  Eigen::VectorXd J(static_cast<Eigen::Index>(rp.size()));
+  for (std::size_t i = 0; i < rp.size(); ++i) J[static_cast<Eigen::Index>(i)] = (rp[i] - rm[i]) / (2 * h);
+  const double jtj = J.squaredNorm();
   fr.sigma_C_D = fr.n > 1 && jtj > 0 ? std::sqrt(sum_sq(fr.residuals) / static_cast<double>(fr.n - 1) / jtj) : kNaN;
   return fr;
 }
@@ -174,11 +159,14 @@ FitResult fit_curves(const std::vector<Curve>& curves, bool fit_k) {
   const double k_scale = g0.mass / curves[0].p.d_i;
 
   auto residuals = [&](const double* qq) { return curve_residuals(curves, std::exp(qq[0]), fit_k ? qq[1] : 0.0); };
+  // Levenberg-Marquardt written here rather than Eigen's unsupported LevenbergMarquardt: that one
+  // has no bounds, and ln C_D in [ln 1e-3, ln 1e3], k >= 0 are projections inside this loop.
+  using Vec = Eigen::VectorXd;
   struct Lm {
     double q[2] = {0, 0};
     std::vector<double> r;
     double s = 0;
-    double A[2][2] = {};
+    Eigen::MatrixXd A;  // J^T J at q
     int it = 0;
     bool converged = false;
   };
@@ -189,36 +177,31 @@ FitResult fit_curves(const std::vector<Curve>& curves, bool fit_k) {
     m.r = residuals(m.q);
     m.s = sum_sq(m.r);
     double lambda = 1e-3;
-    std::vector<std::vector<double>> J(np);
+    Eigen::MatrixXd J;
     auto jacobian = [&] {
+      J.resize(static_cast<Eigen::Index>(m.r.size()), np);
       for (int a = 0; a < np; ++a) {
         double qq[2] = {m.q[0], m.q[1]};
         const double h = a == 0 ? 1e-6 : 1e-6 * std::max(m.q[1], k_scale);
         qq[a] += h;
         const std::vector<double> rh = residuals(qq);
-        J[a].resize(m.r.size());
-        for (std::size_t i = 0; i < m.r.size(); ++i) J[a][i] = (rh[i] - m.r[i]) / h;
+        for (std::size_t i = 0; i < m.r.size(); ++i) J(static_cast<Eigen::Index>(i), a) = (rh[i] - m.r[i]) / h;
       }
-      for (int a = 0; a < np; ++a)
-        for (int b = 0; b < np; ++b) {
-          double v = 0;
-          for (std::size_t i = 0; i < m.r.size(); ++i) v += J[a][i] * J[b][i];
-          m.A[a][b] = v;
-        }
+      m.A = J.transpose() * J;
     };
     jacobian();
     for (; m.it < 100; ++m.it) {
-      double g[2] = {};
-      for (int a = 0; a < np; ++a)
-        for (std::size_t i = 0; i < m.r.size(); ++i) g[a] -= J[a][i] * m.r[i];
+      const Vec g = -(J.transpose() * Eigen::Map<const Vec>(m.r.data(), static_cast<Eigen::Index>(m.r.size())));
       bool improved = false;
       for (int tries = 0; tries < 30 && !improved; ++tries) {
-        double M[2][2] = {{m.A[0][0] * (1 + lambda), m.A[0][1]}, {m.A[1][0], m.A[1][1] * (1 + lambda)}};
-        double d[2] = {};
-        if (!solve(np, M, g, d)) {
+        Eigen::MatrixXd M = m.A;
+        M.diagonal() *= 1 + lambda;
+        const Eigen::LDLT<Eigen::MatrixXd> ldlt(M);
+        if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.vectorD().minCoeff() > 0)) {
           lambda *= 10;
           continue;
         }
+        const Vec d = ldlt.solve(g);
         double qn[2] = {std::clamp(m.q[0] + d[0], kLogCdMin, kLogCdMax), fit_k ? std::max(m.q[1] + d[1], 0.0) : 0.0};
         const std::vector<double> rn = residuals(qn);
         const double sn = sum_sq(rn);
@@ -269,14 +252,16 @@ FitResult fit_curves(const std::vector<Curve>& curves, bool fit_k) {
   fr.fitted_k = fit_k;
   fr.n = n;
   fr.rms = std::sqrt(s / static_cast<double>(n));
-  // covariance s^2 (J^T J)^-1 in (ln C_D, k)
+  // covariance s^2 (J^T J)^-1 in (ln C_D, k); undefined (NaN) if J^T J is singular
   const double s2 = s / static_cast<double>(n - static_cast<std::size_t>(np));
-  if (np == 1) {
-    fr.sigma_C_D = A[0][0] > 0 ? fr.C_D * std::sqrt(s2 / A[0][0]) : kNaN;
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
+  if (A.rows() == np && lu.isInvertible() && A.determinant() > 0) {
+    const Eigen::MatrixXd cov = s2 * lu.inverse();
+    fr.sigma_C_D = cov(0, 0) > 0 ? fr.C_D * std::sqrt(cov(0, 0)) : kNaN;
+    if (np == 2) fr.sigma_k = cov(1, 1) > 0 ? std::sqrt(cov(1, 1)) : kNaN;
   } else {
-    const double det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
-    fr.sigma_C_D = det > 0 ? fr.C_D * std::sqrt(s2 * A[1][1] / det) : kNaN;
-    fr.sigma_k = det > 0 ? std::sqrt(s2 * A[0][0] / det) : kNaN;
+    fr.sigma_C_D = kNaN;
+    if (np == 2) fr.sigma_k = kNaN;
   }
   // per-curve rms and final model depth
   std::size_t off = 0;

@@ -16,6 +16,9 @@
 //    started from several (C_D, k) and the lowest sum of squares kept.
 // Uncertainties: the usual linearised estimate, covariance = s^2 (J^T J)^-1 with
 // s^2 = RSS / (n - p), as one standard deviation; undefined (NaN) when n <= p.
+// Linear algebra (J, J^T J, the damped normal equations by LDLT, the covariance by LU) with Eigen;
+// the Levenberg-Marquardt loop is our own because Eigen's (unsupported) has no bounds. fit_zmax's
+// golden section is a one-dimensional minimiser, not a root finder.
 
 #include <string>
 #include <vector>

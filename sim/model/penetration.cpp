@@ -92,27 +92,11 @@ class Rhs {
   Groups gr_;
 };
 
-/// The tau in (0, h] where g(step(y, tau)) crosses 0 (g > 0 at tau = 0, <= 0 at h): Illinois
-/// false position on the stage solution, to |bracket| <= 1e-15 h.
+/// The tau in (0, h] where g(step(y, tau)) crosses 0 (g > 0 at tau = 0, <= 0 at h), on the
+/// stage solution, by the one root finder (bisect).
 template <class G>
 double locate(const Rhs& rhs, State y, double h, G&& g) {
-  double lo = 0, hi = h, glo = g(y), ghi = g(rhs.step(y, h, nullptr));
-  int side = 0;
-  for (int it = 0; it < 200 && hi - lo > 1e-15 * h; ++it) {
-    double tau = (glo * hi - ghi * lo) / (glo - ghi);
-    if (!(tau > lo && tau < hi)) tau = 0.5 * (lo + hi);
-    const double gt = g(rhs.step(y, tau, nullptr));
-    if (gt > 0) {
-      lo = tau, glo = gt;
-      if (side == -1) ghi *= 0.5;
-      side = -1;
-    } else {
-      hi = tau, ghi = gt;
-      if (side == 1) glo *= 0.5;
-      side = 1;
-    }
-  }
-  return hi;
+  return bisect([&](double tau) { return -g(rhs.step(y, tau, nullptr)); }, 0.0, h);
 }
 
 }  // namespace
