@@ -154,9 +154,13 @@ TEST(Validation, KeyTableHoldsEveryRangeAndShowsUnsetKeys) {
       ASSERT_TRUE(k.number) << k.key;
       EXPECT_NE(k.help.find(k.range->text()), std::string::npos) << k.key << ": " << k.help;
       // the default lies in its own range unless the key is unset by default
-      if (k.unset.empty()) EXPECT_TRUE(k.range->contains(k.number(def))) << k.key << " = " << k.get(def);
+      if (k.unset.empty()) {
+        EXPECT_TRUE(k.range->contains(k.number(def))) << k.key << " = " << k.get(def);
+      }
     }
-    if (!k.unset.empty()) EXPECT_EQ(k.shown(def), "unset") << k.key;
+    if (!k.unset.empty()) {
+      EXPECT_EQ(k.shown(def), "unset") << k.key;
+    }
   }
   EXPECT_GE(ranged, 40);
   auto row = [](const std::string& key) {

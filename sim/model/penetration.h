@@ -128,7 +128,8 @@ struct Trajectory {
 /// Dormand-Prince 5(4) scheme (error per step <= rtol (|z| + |v| scale), PI step control) until
 /// the velocity first returns to 0 (the model's friction is not elastic: the intruder stays at
 /// that depth), z reaches depth_limit, or t_max. The stop events are located on the stage solution by
-/// bisection to the last bit (the one root finder of the model and its fits). Throws ParameterError for bad params or options.
+/// bisection to the last bit (the one root finder of the model and its fits). Throws ParameterError for bad params or
+/// options.
 Trajectory integrate(const Params& p, const TrajectoryOptions& o);
 
 }  // namespace qs::model
