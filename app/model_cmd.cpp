@@ -1,4 +1,5 @@
-// The model's commands; see model_cmd.h.
+// The model's commands; see model_cmd.h. Over 500 lines: it holds three commands (model, fit,
+// compare-experiments) and the model's key registry; one file per command is still to do (issue 15).
 #include "app/model_cmd.h"
 
 #include <toml++/toml.h>
