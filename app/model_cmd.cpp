@@ -15,8 +15,8 @@
 
 #include "app/h5md.h"
 #include "app/plot_cmd.h"
-#include "render/bundled.h"
 #include "app/scene.h"
+#include "render/bundled.h"
 #include "render/gl_build.h"
 #include "sim/core.h"
 #include "sim/material.h"
