@@ -253,6 +253,7 @@ WorldSpec<2> scene_world_spec(const Scene& s, std::vector<ParticleSpec<2>> parti
     c.dt.impact_speed = s.impact_speed;
   }
   c.dt.allow_unstable = s.allow_unstable;
+  c.energy_check_every = s.energy_check_every;
   return w;
 }
 
@@ -282,12 +283,25 @@ std::string bed_key(const Scene& s) {
 }
 
 namespace {
+// The run's contacts differ from the preparation's (numerics.stiffness_scale, numerics.law): the
+// bed is re-equilibrated under them (with the preparation's step rule and skin).
+bool run_contacts_differ(const Scene& s) {
+  return s.stiffness_scale != 1 || (s.run_law != "same" && s.run_law != s.law);
+}
+Scene reequilibration_scene(const Scene& s) {
+  Scene r = s;
+  for (Material* m : {&r.bed_material, &r.wall_material, &r.intruder_material}) m->E *= s.stiffness_scale;
+  if (s.run_law != "same") r.law = s.run_law;
+  return r;
+}
 std::string base_path(const Scene& s, const std::string& key) {
   return (std::filesystem::path(s.bed_cache) / (key + ".bed")).string();
 }
 std::string density_path(const Scene& s, const std::string& key) {
   return (std::filesystem::path(s.bed_cache) /
-          (key + "-rho" + fmt("%.6g", s.bed_density()) + "-t" + fmt("%.6g", s.settle_reequilibrate_time) + ".bed"))
+          (key + "-rho" + fmt("%.6g", s.bed_density()) + "-t" + fmt("%.6g", s.settle_reequilibrate_time) +
+           (run_contacts_differ(s) ? "-E" + fmt("%.6g", s.stiffness_scale) + "-" + reequilibration_scene(s).law : "") +
+           ".bed"))
       .string();
 }
 }  // namespace
@@ -297,7 +311,9 @@ BedCacheState bed_cache_state(const Scene& s) {
   BedCacheState c;
   std::error_code ec;
   c.base = std::filesystem::exists(base_path(s, key), ec);
-  c.at_density = s.bed_density() == s.settle_density ? c.base : std::filesystem::exists(density_path(s, key), ec);
+  c.at_density = s.bed_density() == s.settle_density && !run_contacts_differ(s)
+                     ? c.base
+                     : std::filesystem::exists(density_path(s, key), ec);
   return c;
 }
 
@@ -342,7 +358,7 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
     fs::remove(base + ".settling", ec);
   }
   const double rho = s.bed_density();
-  if (rho == settled.density) return settled;
+  if (rho == settled.density && !run_contacts_differ(s)) return settled;
 
   // the same packing at another density: re-equilibrate under the new weight
   const std::string at = density_path(s, key);
@@ -354,7 +370,8 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
     log("bed " + key + " at rho_p = " + fmt("%.4g", rho) + ": loaded from " + at);
   } else {
     log("bed " + key + ": re-equilibrating at rho_p = " + fmt("%.4g", rho) + " kg/m^3 (saved to " + at + ")");
-    b = settle_world(s, settled.particles, rho, &settled, s.settle_reequilibrate_time, key, at, log, stop_after_steps);
+    b = settle_world(reequilibration_scene(s), settled.particles, rho, &settled, s.settle_reequilibrate_time, key, at,
+                     log, stop_after_steps);
     b.key = key;
     b.path = at;
     save(b, at);

@@ -27,9 +27,22 @@ std::vector<ParticleSpec<2>> with_intruder(const Scene& s, const PreparedBed& be
   return p;
 }
 
+// The run's World: the scene's numerics (run_scene) and, with numerics.frozen_far_field, the
+// sleeping of particles far from the intruder (material 1).
+WorldSpec<2> run_world_spec(const Scene& s, std::vector<ParticleSpec<2>> particles) {
+  WorldSpec<2> w = scene_world_spec(run_scene(s), std::move(particles), s.bed_density(), 0.0);
+  if (s.frozen_far_field) {
+    w.config.sleep.enabled = true;
+    w.config.sleep.anchor_material = 1;
+    w.config.sleep.awake_distance = s.freeze_distance * s.intruder_d();
+    w.config.sleep.speed = s.freeze_speed;
+  }
+  return w;
+}
+
 World<2, double> make_world(const Scene& s, const PreparedBed& bed) {
   double y0 = 0;
-  World<2, double> w(scene_world_spec(s, with_intruder(s, bed, y0), s.bed_density(), 0.0));
+  World<2, double> w(run_world_spec(s, with_intruder(s, bed, y0)));
   w.set_pair_histories(bed.pairs);
   w.set_wall_histories(bed.walls);
   w.refresh_forces();  // the release state's forces, with the bed's contact history
@@ -220,6 +233,16 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
     save_checkpoint(o.checkpoint_path);
   }
 
+  if (scene_.frozen_far_field) {
+    const double all = static_cast<double>(world_.particles().size()) * static_cast<double>(world_.step_count());
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "frozen far field: %zu of %zu particles asleep at the end; %.4g of %.4g particle-steps "
+                  "integrated (%.1f %%)",
+                  world_.asleep_count(), world_.particles().size(), world_.awake_particle_steps(), all,
+                  100 * world_.awake_particle_steps() / std::max(all, 1.0));
+    log(b);
+  }
   res.arrested = arrested_;
   res.reached_bottom = bottom_;
   res.steps = world_.step_count();
@@ -250,8 +273,7 @@ Experiment Experiment::from_checkpoint(const Scene& s, const std::string& path) 
   if (r.str() != scene_fingerprint(s))
     throw ParameterError(path + ": the checkpoint was written by a different scene (a physics parameter differs)");
   World<2, double> world = read_world(
-      r,
-      [&](std::vector<ParticleSpec<2>> specs) { return scene_world_spec(s, std::move(specs), s.bed_density(), 0.0); },
+      r, [&](std::vector<ParticleSpec<2>> specs) { return run_world_spec(s, std::move(specs)); },
       static_cast<std::size_t>(s.bed_count) + 1);
   Experiment e(s, std::move(world));
   LoadFields lf{r};

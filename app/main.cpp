@@ -18,6 +18,7 @@
 #include "app/model_cmd.h"
 #include "app/plot_cmd.h"
 #include "app/sweep.h"
+#include "app/trade_cmd.h"
 #include "render/gl_build.h"
 #include "render/imgdiff.h"
 #include "sim/core.h"
@@ -296,6 +297,20 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--mem", swp.mem, "with --slurm: #SBATCH --mem per task (e.g. 2G)");
   sweep_cmd->add_option("--account", swp.account, "with --slurm: #SBATCH --account");
 
+  qs::TradeOptions trd;
+  auto* trade_cmd = app.add_subcommand(
+      "trade", "the speed/accuracy trade: reference and lever cases (resumable sweeps), table and Pareto PNG");
+  trade_cmd->add_option("scene", trd.scene, "base scene (TOML); default: the built-in quick scene");
+  trade_cmd->add_option("-o,--output", trd.outdir, "study folder (default trade/<scene name>)");
+  trade_cmd->add_flag("--quick", trd.quick, "the small study of the CI test: one case, three levers");
+  trade_cmd->add_option("--only", trd.only, "run only these variants (and the reference); repeatable")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  trade_cmd->add_option("-j,--jobs", trd.jobs, "cases at a time")->capture_default_str();
+  trade_cmd->add_flag("--retry-failed", trd.retry_failed, "run failed cases again");
+  trade_cmd->add_flag("--no-plot", trd.no_plot, "the table only (no GL needed)");
+  trade_cmd->add_flag("-q,--quiet", trd.quiet, "no progress lines");
+
   qs::FiguresOptions figs;
   auto* figures_cmd = app.add_subcommand(
       "figures", "the paper's figures from a sweep folder: Fig. 2 family, Z_max/d_i vs psi with the model, regime map");
@@ -356,6 +371,7 @@ int main(int argc, char** argv) {
     if (*cmp_cmd) return qs::cmd_compare_experiments(cmp);
     if (*sweep_cmd) return qs::cmd_sweep(swp);
     if (*figures_cmd) return qs::cmd_figures(figs);
+    if (*trade_cmd) return qs::cmd_trade(trd);
     if (*xs_cmd) return qs::cmd_export_scene(xs);
     if (*im_cmd) return qs::cmd_import_lammps(im);
     if (*diff_cmd) return qs::imgdiff_main(diff_a, diff_b, diff_out, diff_opts, std::cout);

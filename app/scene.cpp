@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "app/scene_text.h"
+#include "app/preset.h"
 #include "render/render_options.h"
 #include "sim/core.h"
 
@@ -265,6 +266,16 @@ Scene scene_from_parameters(const std::vector<std::pair<std::string, std::string
   apply_setting(s, "intruder.diameter=" + diameter);
   s.explicitly_set = {"bed.material.rho", "intruder.diameter"};
   return s;
+}
+
+Scene run_scene(const Scene& s) {
+  Scene r = s;
+  for (Material* m : {&r.bed_material, &r.wall_material, &r.intruder_material}) m->E *= s.stiffness_scale;
+  if (s.run_dt_fraction > 0) r.dt_fraction = s.run_dt_fraction;
+  if (s.run_time_rule != "same") r.dt_rule = s.run_time_rule;
+  if (s.run_skin > 0) r.skin = s.run_skin;
+  if (s.run_law != "same") r.law = s.run_law;
+  return r;
 }
 
 Scene quick_scene() {

@@ -93,6 +93,19 @@ struct Scene {
   bool render_mp4 = true;  // make OUTDIR/run.mp4 at the end if ffmpeg is on the machine
   // regime classification
   RegimeCriteria regime;
+  // numerics of the run: the levers of the speed/accuracy trade (app/preset.h, docs/trade.md).
+  // The bed is sedimented with the keys above; the run, and the re-equilibration of the bed at the
+  // run's stiffness and law before it, use these. The defaults are the reference (accurate).
+  std::string preset = "accurate";     // fast | balanced | accurate: a set of the values below
+  double stiffness_scale = 1.0;        // E of every material x this in the run
+  double run_dt_fraction = 0.0;        // step fraction of the run; 0 = time.dt_fraction
+  std::string run_time_rule = "same";  // same (time.rule) | rayleigh | contact
+  double run_skin = 0.0;               // m; 0 = contact.skin
+  std::string run_law = "same";        // same (contact.law) | hertz | linear
+  bool frozen_far_field = false;       // particles far from the intruder and at rest sleep
+  double freeze_distance = 4.0;        // awake within this many intruder diameters of its centre
+  double freeze_speed = 1e-4;          // m/s: slower than this (and its contacts quiet) may sleep
+  int energy_check_every = 1000;       // steps between energy-growth checks; 0 = off
 
   std::set<std::string> explicitly_set;  // keys given in the file or with --set
 
@@ -151,6 +164,9 @@ struct RenderOptions;
 /// The frame renderer's options as the scene's render.* keys give them; the colour range is
 /// render.color_range's (NaN, NaN when auto).
 RenderOptions render_options(const Scene& s);
+/// The scene the run steps: the numerics keys folded into the ordinary ones (E of every material
+/// x numerics.stiffness_scale, numerics.dt_fraction, time_rule, skin and law where given).
+Scene run_scene(const Scene& s);
 
 /// The built-in default scene: a quick experiment a new user runs in under a minute.
 Scene quick_scene();

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "app/preset.h"
 #include "app/scene.h"
 #include "app/scene_text.h"
 #include "sim/core.h"
@@ -350,6 +351,42 @@ std::vector<SceneKey> build_keys() {
   rc("regime.plateau_fraction", &RegimeCriteria::plateau_fraction, "fraction of the bed depth a plateau must span",
      ranges::plateau_fraction);
   rc("regime.min_speed", &RegimeCriteria::min_speed, "slowest terminal velocity", ranges::min_speed);
+  // the run's numerics (levers of the speed/accuracy trade; app/preset.h, docs/trade.md)
+  row(
+      "preset", SceneKey::text,
+      "fast | balanced | accurate (the reference, default): a set of numerics.* values (app/preset.cpp); keys "
+      "given explicitly override it",
+      std::nullopt, "", [](Scene& s, const KeyValue& v) { apply_preset(s, as_text("preset", v)); },
+      [](const Scene& s) { return s.preset; }, nullptr, Extra{});
+  real("numerics.stiffness_scale", &Scene::stiffness_scale,
+       "E of every material x this in the run (the bed is sedimented at the real E and re-equilibrated at the "
+       "run's)",
+       between(0, false, 1, true),
+       Extra{.note = {}, .unset = {}, .rule = [](const Scene& s) -> std::string {
+               if (s.dt_rule == "fixed" &&
+                   (s.run_time_rule != "same" || s.run_dt_fraction > 0 || s.stiffness_scale != 1))
+                 return "time.rule = \"fixed\" fixes the run's step too: numerics.time_rule, numerics.dt_fraction "
+                        "and numerics.stiffness_scale need time.rule = rayleigh or contact";
+               return "";
+             }});
+  real("numerics.dt_fraction", &Scene::run_dt_fraction,
+       "time-step fraction of the run, of t_R or of the contact duration; 0 = time.dt_fraction",
+       between(0, true, 1, true));
+  choice("numerics.time_rule", &Scene::run_time_rule, {"same", "rayleigh", "contact"},
+         "time-step rule of the run: same (time.rule) | rayleigh | contact");
+  real("numerics.skin", &Scene::run_skin, "Verlet skin of the run; 0 = contact.skin", at_least(0, "", "m"));
+  choice("numerics.law", &Scene::run_law, {"same", "hertz", "linear"},
+         "normal contact law of the run: same (contact.law) | hertz | linear (stiffness matched to the Hertz "
+         "duration at 1 m/s)");
+  boolean("numerics.frozen_far_field", &Scene::frozen_far_field,
+          "particles far from the intruder, at rest, with quiet contacts skip integration until woken");
+  real("numerics.freeze_distance", &Scene::freeze_distance,
+       "frozen far field: particles within this many intruder diameters of its centre stay awake", above(0));
+  real("numerics.freeze_speed", &Scene::freeze_speed,
+       "frozen far field: a particle slower than this may sleep; an awake contact partner faster than it wakes it",
+       above(0, "", "m/s"));
+  integer("numerics.energy_check_interval", &Scene::energy_check_every, 0, 1000000000,
+          "steps between energy-growth checks (0 = off)");
   return k;
 }
 

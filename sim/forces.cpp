@@ -52,8 +52,9 @@ inline bool pair_entry(const KernelParticle<T>& pi, const KernelParticle<T>& pj,
 }
 
 // One thread: row sums on i, immediate updates on j.
-template <class T, class Normal, bool kRolling, bool kRecord>
+template <class T, class Normal, bool kRolling, bool kRecord, bool kSleep>
 bool pair_serial(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>& s) {
+  const std::uint8_t* __restrict Z = in.asleep;
   const KernelParticle<T>* __restrict H = in.hot;
   ForceAcc<T>* __restrict A = in.acc;
   const std::uint32_t* __restrict nbj = cl.partner().data();
@@ -68,6 +69,8 @@ bool pair_serial(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
     T fxi = 0, fyi = 0, tqi = 0;
     for (std::uint32_t k = nbs[i]; k < nbs[i + 1]; ++k) {
       const std::uint32_t j = nbj[k];
+      if constexpr (kSleep)
+        if (Z[i] && Z[j]) continue;
       const KernelParticle<T>& pj = H[j];
       T Fx, Fy, ti, tj, fn, ft;
       if (!pair_entry<T, Normal, kRolling>(pi, pj, crow[pj.type], in.dt_hist, in.ovl_frac, hxi[k],
@@ -94,8 +97,9 @@ bool pair_serial(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
 
 // Several threads: per-entry slots and row sums in parallel, then a gather per particle in the
 // one-thread kernel's order.
-template <class T, class Normal, bool kRolling, bool kRecord>
+template <class T, class Normal, bool kRolling, bool kRecord, bool kSleep>
 bool pair_threaded(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>& s) {
+  const std::uint8_t* __restrict Z = in.asleep;
   const std::size_t n = in.n;
   s.partner.resize(cl.num_pairs());
   s.row.resize(n);
@@ -119,6 +123,11 @@ bool pair_threaded(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<
     for (std::uint32_t k = nbs[i]; k < nbs[i + 1]; ++k) {
       const std::uint32_t j = nbj[k];
       T Fx, Fy, ti, tj, fn, ft;
+      if constexpr (kSleep)
+        if (Z[i] && Z[j]) {
+          P[k] = {T(0), T(0), -T(0), T(0)};
+          continue;
+        }
       if (!pair_entry<T, Normal, kRolling>(pi, H[j], crow[H[j].type], in.dt_hist, in.ovl_frac, hxi[k],
                                            kRolling ? hpsi[k] : psi_dummy, Fx, Fy, ti, tj, fn, ft, ov)) {
         P[k] = {T(0), T(0), -T(0), T(0)};
@@ -195,11 +204,17 @@ bool pair_forces(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
   return dispatch<T>(in.law, in.rolling, [&](auto normal, auto rolling) {
     using Normal = decltype(normal);
     constexpr bool kRolling = decltype(rolling)::value;
+    // a recorded step evaluates every contact (the records are complete; the forces between
+    // sleeping particles do not change, so this changes nothing else)
+    if (in.asleep && !in.record) {
+      if (in.threads > 1) return pair_threaded<T, Normal, kRolling, false, true>(in, cl, s);
+      return pair_serial<T, Normal, kRolling, false, true>(in, cl, s);
+    }
     if (in.threads > 1)
-      return in.record ? pair_threaded<T, Normal, kRolling, true>(in, cl, s)
-                       : pair_threaded<T, Normal, kRolling, false>(in, cl, s);
-    return in.record ? pair_serial<T, Normal, kRolling, true>(in, cl, s)
-                     : pair_serial<T, Normal, kRolling, false>(in, cl, s);
+      return in.record ? pair_threaded<T, Normal, kRolling, true, false>(in, cl, s)
+                       : pair_threaded<T, Normal, kRolling, false, false>(in, cl, s);
+    return in.record ? pair_serial<T, Normal, kRolling, true, false>(in, cl, s)
+                     : pair_serial<T, Normal, kRolling, false, false>(in, cl, s);
   });
 }
 
@@ -220,6 +235,7 @@ bool wall_forces(const ForceInput<T>& in, ContactList<2, T>& cl, const std::vect
     bool over = false;
     for (const std::uint32_t packed : cl.near_wall()) {
       const std::size_t i = packed / nw, k = packed % nw;
+      if (in.asleep && !in.record && in.asleep[i]) continue;  // a sleeping particle's wall contact is static
       const Wall<2>& w = walls[k];
       const T nx = static_cast<T>(w.normal[0]), ny = static_cast<T>(w.normal[1]);
       const KernelParticle<T>& h = in.hot[i];

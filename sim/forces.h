@@ -53,6 +53,9 @@ struct ForceInput {
   T ovl_frac;  // overlap / smaller radius beyond which the run fails
   int threads;
   bool record;  // keep fn, ft per contact in the scratch
+  // frozen far field: [N], non-zero = asleep; pairs of two sleeping particles and walls of a
+  // sleeping particle are skipped (their history kept). nullptr = nothing sleeps.
+  const std::uint8_t* asleep = nullptr;
 };
 
 /// acc = m g - c m v (c: background damping, 1/s).

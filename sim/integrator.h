@@ -10,15 +10,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "sim/particles.h"
 
 namespace qs {
 
 /// First half kick and drift; writes the kernels' view (new position, predicted velocity).
-/// Returns the largest squared displacement since the last neighbour build, m^2.
-template <class T>
-T kick_drift(Particles<2, T>& p, const ForceAcc<T>* acc, KernelParticle<T>* hot, T dt, int threads) {
+/// Returns the largest squared displacement since the last neighbour build, m^2. With kSleep,
+/// particles with asleep[i] != 0 (the frozen far field, World) are skipped: they keep their
+/// position and zero velocity, and so does their kernel view.
+template <class T, bool kSleep = false>
+T kick_drift(Particles<2, T>& p, const ForceAcc<T>* acc, KernelParticle<T>* hot, T dt, int threads,
+             const std::uint8_t* asleep = nullptr) {
   const T half = T(0.5) * dt;
   T* __restrict X = p.x[0].data();
   T* __restrict Y = p.x[1].data();
@@ -35,6 +39,8 @@ T kick_drift(Particles<2, T>& p, const ForceAcc<T>* acc, KernelParticle<T>* hot,
   T md2 = 0;
 #pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) reduction(max : md2)
   for (long i = 0; i < n; ++i) {
+    if constexpr (kSleep)
+      if (asleep[i]) continue;
     const T ax = half * A[i].fx * IM[i], ay = half * A[i].fy * IM[i], aw = half * A[i].tq * II[i];
     VX[i] += ax;
     VY[i] += ay;
@@ -52,9 +58,9 @@ T kick_drift(Particles<2, T>& p, const ForceAcc<T>* acc, KernelParticle<T>* hot,
   return md2;
 }
 
-/// Second half kick. Returns false when a velocity became non-finite (NaN or inf).
-template <class T>
-bool kick(Particles<2, T>& p, const ForceAcc<T>* acc, T dt, int threads) {
+/// Second half kick. Returns false when a velocity became non-finite (NaN or inf). kSleep as above.
+template <class T, bool kSleep = false>
+bool kick(Particles<2, T>& p, const ForceAcc<T>* acc, T dt, int threads, const std::uint8_t* asleep = nullptr) {
   const T half = T(0.5) * dt;
   T* __restrict VX = p.v[0].data();
   T* __restrict VY = p.v[1].data();
@@ -66,6 +72,8 @@ bool kick(Particles<2, T>& p, const ForceAcc<T>* acc, T dt, int threads) {
   T sum = 0;  // a sum of +-0 terms, NaN if any velocity is not finite (in any order)
 #pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) reduction(+ : sum)
   for (long i = 0; i < n; ++i) {
+    if constexpr (kSleep)
+      if (asleep[i]) continue;
     VX[i] += half * A[i].fx * IM[i];
     VY[i] += half * A[i].fy * IM[i];
     W[i] += half * A[i].tq * II[i];

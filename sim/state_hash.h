@@ -1,8 +1,9 @@
 #pragma once
 // The state hash: FNV-1a (64 bit) over the part of a World's state that determines the rest of its
 // trajectory, in slot order: ids, positions, velocities, spins, and every tangential and rolling
-// history of pairs and walls. Two worlds with equal hashes continue identically (up to a hash
-// collision); the resume, output-on/off and pinned-reference tests compare it.
+// history of pairs and walls, and which particles sleep (frozen far field, only when it is on). Two worlds with equal
+// hashes continue identically (up to a hash collision); the resume, output-on/off and pinned-reference tests compare
+// it.
 #include <cstdint>
 
 #include "sim/world.h"
@@ -35,6 +36,7 @@ std::uint64_t state_hash(const World<D, T>& w) {
   detail::fnv1a(h, c.pair_history().rolling);  // rolling histories (empty without rolling)
   detail::fnv1a(h, c.wall_history().tangential);
   detail::fnv1a(h, c.wall_history().rolling);
+  if (!w.asleep().empty()) detail::fnv1a(h, w.asleep());  // the frozen far field (only when on)
   return h;
 }
 

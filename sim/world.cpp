@@ -42,6 +42,10 @@ World<D, T>::World(const WorldSpec<D>& spec) {
   build_coeffs();
   choose_time_step();
   acc_.assign(p_.size(), ForceAcc<T>{});
+  if (cfg_.sleep.enabled) {
+    asleep_.assign(p_.size(), 0);
+    quiet_.assign(p_.size(), 0);
+  }
   refresh_kernel_view();
   neighbour_build(cfg_.reorder_every > 0);
   compute_forces(T(0), false);                      // forces at t = 0 for the first half kick; history untouched
@@ -137,11 +141,84 @@ void World<D, T>::step(bool record) {
 
 template <int D, class T>
 void World<D, T>::stage_integrate() {
-  max_disp2_ = kick_drift(p_, acc_.data(), hot_.data(), static_cast<T>(dt_), active_threads());
+  if (cfg_.sleep.enabled) {
+    max_disp2_ =
+        kick_drift<T, true>(p_, acc_.data(), hot_.data(), static_cast<T>(dt_), active_threads(), asleep_.data());
+    awake_steps_ += static_cast<double>(p_.size() - asleep_count());
+  } else {
+    max_disp2_ = kick_drift(p_, acc_.data(), hot_.data(), static_cast<T>(dt_), active_threads());
+  }
+}
+
+template <int D, class T>
+std::size_t World<D, T>::asleep_count() const {
+  std::size_t c = 0;
+  for (const std::uint8_t a : asleep_) c += a;
+  return c;
+}
+
+template <int D, class T>
+void World<D, T>::update_sleep() {
+  const SleepConfig& c = cfg_.sleep;
+  const std::size_t n = p_.size();
+  const T vs = static_cast<T>(c.speed), vs2 = vs * vs;
+  const T reach2 = static_cast<T>(c.awake_distance * c.awake_distance);
+  // the largest speed change the net force may make over the quiet window
+  const T window = static_cast<T>(dt_ * c.check_every * c.quiet_checks);
+  std::vector<std::size_t> anchors;
+  for (std::size_t i = 0; i < n; ++i)
+    if (p_.type[i] == c.anchor_material) anchors.push_back(i);
+  auto near_anchor = [&](std::size_t i) {
+    for (const std::size_t a : anchors) {
+      const T dx = p_.x[0][i] - p_.x[0][a], dy = p_.x[1][i] - p_.x[1][a];
+      if (dx * dx + dy * dy < reach2) return true;
+    }
+    return false;
+  };
+  auto wake = [&](std::size_t i) {
+    asleep_[i] = 0;
+    quiet_[i] = 0;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p_.type[i] == c.anchor_material || near_anchor(i)) {
+      wake(i);
+      continue;
+    }
+    if (asleep_[i]) continue;
+    const T vx = p_.v[0][i], vy = p_.v[1][i], wr = p_.w[0][i] * p_.radius[i];
+    const T fx = acc_[i].fx, fy = acc_[i].fy;
+    const T dv = window * std::sqrt(fx * fx + fy * fy) * p_.inv_mass[i];
+    if (vx * vx + vy * vy < vs2 && wr * wr < vs2 && dv < vs) {
+      if (++quiet_[i] >= c.quiet_checks) {
+        asleep_[i] = 1;
+        p_.v[0][i] = p_.v[1][i] = p_.w[0][i] = T(0);
+        hot_[i].vx = hot_[i].vy = hot_[i].w = T(0);
+      }
+    } else {
+      quiet_[i] = 0;
+    }
+  }
+  // a touching awake partner that moves wakes a sleeper (in list order; no cascade in one check)
+  const auto& start = contacts_.start();
+  const auto& partner = contacts_.partner();
+  std::vector<std::uint8_t> woken(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+      const std::size_t j = partner[k];
+      if (asleep_[i] == asleep_[j]) continue;
+      const std::size_t a = asleep_[i] ? j : i, z = asleep_[i] ? i : j;  // awake, asleep
+      const T dx = p_.x[0][i] - p_.x[0][j], dy = p_.x[1][i] - p_.x[1][j], rs = p_.radius[i] + p_.radius[j];
+      if (dx * dx + dy * dy >= rs * rs) continue;
+      const T vx = p_.v[0][a], vy = p_.v[1][a], wr = p_.w[0][a] * p_.radius[a];
+      if (vx * vx + vy * vy >= vs2 || wr * wr >= vs2) woken[z] = 1;
+    }
+  for (std::size_t i = 0; i < n; ++i)
+    if (woken[i]) wake(i);
 }
 
 template <int D, class T>
 void World<D, T>::stage_neighbours() {
+  if (cfg_.sleep.enabled && step_ % cfg_.sleep.check_every == 0) update_sleep();
   const T skin = static_cast<T>(cfg_.skin);
   if (T(4) * max_disp2_ > skin * skin) {
     const bool reorder = cfg_.reorder_every > 0 && contacts_.builds() % cfg_.reorder_every == 0;
@@ -161,7 +238,8 @@ ForceInput<T> World<D, T>::force_input() const {
           dt_hist_,
           static_cast<T>(cfg_.max_overlap_fraction),
           active_threads(),
-          record_};
+          record_,
+          cfg_.sleep.enabled ? asleep_.data() : nullptr};
 }
 
 template <int D, class T>
@@ -183,7 +261,10 @@ void World<D, T>::stage_walls() {
 
 template <int D, class T>
 void World<D, T>::stage_integrate2() {
-  if (!kick(p_, acc_.data(), static_cast<T>(dt_), active_threads())) check_finite();
+  const bool finite = cfg_.sleep.enabled
+                          ? kick<T, true>(p_, acc_.data(), static_cast<T>(dt_), active_threads(), asleep_.data())
+                          : kick(p_, acc_.data(), static_cast<T>(dt_), active_threads());
+  if (!finite) check_finite();
 }
 
 template <int D, class T>
@@ -234,6 +315,10 @@ void World<D, T>::permute_slots(const std::vector<std::uint32_t>& old_of_new) {
   };
   apply(hot_);
   apply(acc_);
+  if (cfg_.sleep.enabled) {
+    apply(asleep_);
+    apply(quiet_);
+  }
   contacts_.permute_walls(old_of_new);
 }
 
@@ -298,6 +383,7 @@ void World<D, T>::after_load(const Constants& by_id) {
   for (int r = 0; r < R; ++r)
     if (p_.w[r].size() != n) bad("an angular velocity field's length");
   if (acc_.size() != n) bad("the force field's length");
+  if (cfg_.sleep.enabled && (asleep_.size() != n || quiet_.size() != n)) bad("the frozen far field's length");
   contacts_.after_load(n);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t id = p_.id[i];

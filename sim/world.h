@@ -65,6 +65,26 @@ struct WallSpec {
   int material = 0;
 };
 
+/// The frozen far field (Box2D-style sleeping, as a lever of the speed/accuracy trade). Every
+/// check_every steps, in slot order: a particle farther than awake_distance from every particle of
+/// anchor_material (the intruder), slower than speed (|v| and |w| r), whose net force could not
+/// change its speed by `speed` over the quiet window (its contact forces balance and are quiet),
+/// for quiet_checks checks in a row, falls asleep: velocity and spin zero, no integration, its
+/// contacts with other sleepers and walls not evaluated (they are static; their history is kept).
+/// A sleeper wakes when it comes within awake_distance of an anchor, or when a touching awake
+/// partner moves faster than speed (a moving neighbour, hence a force change, reached it); until it
+/// wakes (at most check_every steps) it acts on its awake partners as a fixed body. Recorded steps
+/// evaluate every contact, so written contacts are complete. The decisions depend on the state
+/// alone, so the trajectory stays bitwise independent of the thread count.
+struct SleepConfig {
+  bool enabled = false;
+  int anchor_material = 1;
+  double awake_distance = 0.04;  // m, centre to centre
+  double speed = 1e-4;           // m/s
+  int check_every = 10;          // steps
+  int quiet_checks = 10;         // checks in a row
+};
+
 template <int D>
 struct SimConfig {
   NormalLaw normal = NormalLaw::hertz;
@@ -88,6 +108,7 @@ struct SimConfig {
   double large_radius_factor = 2.0;       // r > factor * median radius: searched outside the cells
   int threads = 1;                        // stepping threads, >= 1 (the result does not depend on it)
   int parallel_grain = 2000;              // particles per thread at least; fewer threads run otherwise
+  SleepConfig sleep;                      // the frozen far field (off by default)
 };
 
 /// The number of threads "all cores" means here (std::thread::hardware_concurrency, >= 1).
@@ -156,6 +177,11 @@ class World {
   EnergyReport energy() const;
   void reset_energy_reference();
   const StageTimes& stage_times() const { return times_; }
+  /// Frozen far field: [N] in slot order, non-zero = asleep (empty when sleeping is off).
+  const std::vector<std::uint8_t>& asleep() const { return asleep_; }
+  std::size_t asleep_count() const;
+  /// Particle-steps integrated so far (asleep particles not counted), for the cost figures.
+  double awake_particle_steps() const { return awake_steps_; }
   std::int64_t neighbour_builds() const { return contacts_.builds(); }
   std::size_t neighbour_pairs() const { return contacts_.num_pairs(); }
   std::size_t contact_count() const;  // overlapping pairs + wall contacts, now
@@ -229,6 +255,11 @@ class World {
     v("energy.reference", s.energy_ref_);
     v("energy.potential_zero", s.pe_ref_height_);
     v("energy.reference_set", s.energy_ref_set_);
+    if (s.cfg_.sleep.enabled) {  // only then: files of worlds without sleeping are unchanged
+      v("sleep.asleep", s.asleep_);
+      v("sleep.quiet", s.quiet_);
+      v("sleep.awake_steps", s.awake_steps_);
+    }
   }
   struct Constants {
     std::vector<std::uint8_t> type;
@@ -256,6 +287,7 @@ class World {
       &World::stage_walls,     &World::stage_integrate2, &World::stage_record};
 
   void compute_forces(T dt_hist, bool record);  // forces, contacts and walls outside a step
+  void update_sleep();                          // the frozen far field's decisions (SleepConfig)
   ForceInput<T> force_input() const;
   void collect_records();
   void neighbour_build(bool reorder);
@@ -297,6 +329,9 @@ class World {
   bool energy_ref_set_ = false;
 
   StageTimes times_;
+  std::vector<std::uint8_t> asleep_;  // [N] frozen far field: 1 = asleep (empty when off)
+  std::vector<std::uint16_t> quiet_;  // [N] consecutive quiet checks
+  double awake_steps_ = 0;            // particle-steps integrated (frozen far field only)
   std::vector<ContactRecord<T>> records_;
   std::vector<std::array<double, D>> wall_force_;  // force on each wall in the last step, N
 };

@@ -292,5 +292,51 @@ TEST(ContactList, LoadRefusesAStateThatDoesNotFit) {
   }
 }
 
+// The frozen far field (SleepConfig): the sleep and wake decisions are serial and depend on the
+// state alone, so the trajectory stays bitwise the same for any thread count; and with nothing
+// asleep (an awake zone larger than the box) it is bitwise the trajectory without sleeping.
+TEST(Threads, FrozenFarFieldIsBitwiseTheSameForOneToThreeThreads) {
+  std::vector<unsigned char> ref;
+  for (int t : {1, 2, 3}) {
+    WorldSpec<2> s = moving_bed(false);
+    s.config.threads = t;
+    s.config.sleep.enabled = true;
+    s.config.sleep.awake_distance = 0.04;
+    s.config.sleep.speed = 0.05;  // m/s: this cut slice rings for a while; let its slow parts sleep
+    World<2, double> w(s);
+    std::size_t most = 0;
+    for (int k = 0; k < 30; ++k) {
+      w.run(100);
+      most = std::max(most, w.asleep_count());
+    }
+    const double all = static_cast<double>(w.particles().size()) * 3000;
+    if (t == 1) {
+      ref = state_bytes(w);
+      std::printf(
+          "[measured] Threads.FrozenFarField: at most %zu of %zu asleep, %.1f %% of particle-steps integrated\n", most,
+          w.particles().size(), 100 * w.awake_particle_steps() / all);
+      EXPECT_GT(most, w.particles().size() / 2) << "the far bed fell asleep";
+      EXPECT_LT(w.awake_particle_steps(), 0.8 * all);
+      continue;
+    }
+    EXPECT_TRUE(state_bytes(w) == ref) << "threads = " << t;
+  }
+}
+
+TEST(Threads, FrozenFarFieldWithNothingAsleepIsTheTrajectoryWithoutIt) {
+  WorldSpec<2> a = moving_bed(false), b = moving_bed(false);
+  a.config.threads = b.config.threads = 2;
+  b.config.sleep.enabled = true;
+  b.config.sleep.awake_distance = 10.0;  // m: everything is near the intruder
+  World<2, double> wa(a), wb(b);
+  wa.run(1500);
+  wb.run(1500);
+  EXPECT_EQ(wb.asleep_count(), 0u);
+  const auto &pa = wa.particles(), &pb = wb.particles();
+  EXPECT_TRUE(same_bits(pa.x[0], pb.x[0]) && same_bits(pa.x[1], pb.x[1]) && same_bits(pa.v[0], pb.v[0]) &&
+              same_bits(pa.v[1], pb.v[1]) && same_bits(pa.w[0], pb.w[0]));
+  EXPECT_TRUE(same_bits(wa.contacts().pair_history().tangential, wb.contacts().pair_history().tangential));
+}
+
 }  // namespace
 }  // namespace qs

@@ -1,0 +1,151 @@
+// Presets (app/preset.h) and `quicksand trade` (app/trade_cmd.h): what a preset sets, that explicit
+// keys win in any order, that "accurate" is the reference, and the quick study end to end on the
+// tiny bed (its cost ratios are those the step rules imply).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "app/preset.h"
+#include "app/scene.h"
+#include "app/trade_cmd.h"
+#include "sim/core.h"
+
+namespace qs {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(Preset, SetsItsValuesAndExplicitKeysWinInAnyOrder) {
+  Scene s = quick_scene();
+  apply_setting(s, "preset=fast");
+  EXPECT_EQ(s.preset, "fast");
+  EXPECT_EQ(s.stiffness_scale, 0.003);
+  EXPECT_EQ(s.run_dt_fraction, 0.3);
+  EXPECT_TRUE(s.frozen_far_field);
+  apply_setting(s, "numerics.stiffness_scale=0.5");  // after the preset
+  EXPECT_EQ(s.stiffness_scale, 0.5);
+  apply_setting(s, "preset=balanced");  // another preset: the explicit key stays, fast's others reset
+  EXPECT_EQ(s.stiffness_scale, 0.5);
+  EXPECT_FALSE(s.frozen_far_field);
+  EXPECT_EQ(s.run_dt_fraction, 0.0);
+  // in a file, before the preset
+  const Scene f = parse_scene("numerics.stiffness_scale = 0.2\npreset = \"fast\"\n", "t.toml");
+  EXPECT_EQ(f.stiffness_scale, 0.2);
+  EXPECT_TRUE(f.frozen_far_field);
+  EXPECT_FALSE(f.explicitly_set.count("numerics.frozen_far_field")) << "a preset's value is not explicit";
+  try {
+    apply_setting(s, "preset=quick");
+    FAIL() << "an unknown preset was accepted";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("'preset'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("fast, balanced, accurate"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Preset, AccurateIsTheReferenceAndTheParametersSayWhatAPresetUsed) {
+  const Scene ref = quick_scene();
+  Scene acc = quick_scene();
+  apply_setting(acc, "preset=accurate");
+  auto a = scene_parameters(ref), b = scene_parameters(acc);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << a[i].first;  // "accurate" is the default
+  const Scene r = run_scene(acc);
+  EXPECT_EQ(r.bed_material.E, ref.bed_material.E);
+  EXPECT_EQ(r.dt_fraction, ref.dt_fraction);
+  Scene fast = quick_scene();
+  apply_setting(fast, "preset=fast");
+  const auto params = scene_parameters(fast);
+  std::map<std::string, std::string> p(params.begin(), params.end());
+  EXPECT_EQ(p["preset"], "fast");
+  EXPECT_EQ(p["numerics.stiffness_scale"], "0.003");
+  EXPECT_EQ(p["numerics.frozen_far_field"], "true");
+  EXPECT_EQ(run_scene(fast).bed_material.E, 0.003 * ref.bed_material.E);
+  EXPECT_EQ(run_scene(fast).dt_fraction, 0.3);
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(TradeCli, QuickStudyOnTheTinyBedWritesTheTableWithTheCostsTheStepRulesImply) {
+  const fs::path dir = fs::temp_directory_path() / ("qs-trade-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "tiny.toml") << "name = \"tiny\"\n[bed]\ncount = 150\nwidth = 0.04\n"
+                                      "[bed.material]\nE = 3.37e8\n[wall.material]\nE = 3.37e8\n"
+                                      "[settle]\nspeed = 1e-3\nmax_time = 1.0\nreequilibrate_time = 0.05\n"
+                                      "[run]\nmax_time = 0.05\n"
+                                      "[output]\nframe_interval = 1e-2\nkinematics_interval = 5e-4\n"
+                                      "checkpoint_interval = 0.01\n[render]\nenabled = false\n";
+  auto run = [&](const std::string& args) {
+    const std::string cmd = "cd " + dir.string() + " && " + QS_BINARY + " " + args + " > out.txt 2>&1";
+    const int st = std::system(cmd.c_str());
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  };
+  ASSERT_EQ(run("trade tiny.toml --quick -q -o study"), 0) << slurp(dir / "out.txt");
+  // the table: one row per variant (one case), the reference against itself at cost 1, error 0
+  std::ifstream in(dir / "study" / "trade.csv");
+  std::string line;
+  std::getline(in, line);
+  std::map<std::string, std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::string cur;
+    bool q = false;
+    for (char c : line) {
+      if (c == '"')
+        q = !q;
+      else if (c == ',' && !q)
+        f.push_back(cur), cur.clear();
+      else
+        cur += c;
+    }
+    f.push_back(cur);
+    rows[f[0]] = f;
+  }
+  ASSERT_EQ(rows.size(), 4u) << slurp(dir / "study" / "trade.md");
+  EXPECT_EQ(std::stod(rows["reference"][5]), 1.0);
+  EXPECT_EQ(std::stod(rows["reference"][7]), 0.0);
+  // E x 0.01 at the Rayleigh rule: 10x fewer steps; 0.35 t_R instead of 0.2: 0.2 / 0.35
+  EXPECT_NEAR(std::stod(rows["E=0.01"][5]), 0.1, 0.002);
+  EXPECT_NEAR(std::stod(rows["dt=0.35"][5]), 0.2 / 0.35, 0.002);
+  EXPECT_EQ(std::stod(rows["frozen=4"][5]), 1.0);  // the same steps (the saving is in the wall time)
+  EXPECT_TRUE(fs::file_size(dir / "study" / "pareto.png") > 1000);
+  // again: every case is finished, nothing runs, the same table
+  const std::string table = slurp(dir / "study" / "trade.csv");
+  ASSERT_EQ(run("trade tiny.toml --quick -q -o study --no-plot"), 0) << slurp(dir / "out.txt");
+  EXPECT_EQ(slurp(dir / "study" / "trade.csv"), table);
+  // a bad variant name is refused, naming the variants
+  EXPECT_EQ(run("trade tiny.toml --quick -o study --only dt=7"), 2);
+  EXPECT_NE(slurp(dir / "out.txt").find("dt=0.35"), std::string::npos) << slurp(dir / "out.txt");
+  fs::remove_all(dir);
+}
+
+TEST(Trade, RowsCompareEachCaseWithTheReferenceCase) {
+  const std::vector<TradeVariant> v = {{"reference", "reference", "accurate", {}}, {"E=0.1", "E", "0.1", {}}};
+  std::vector<TradeCase> c(3);
+  c[0] = {"reference", "2", "35", "arrested", "finished", 0.10, 0.5, -1, 0.3, 1000, 10, 801};
+  c[1] = {"E=0.1", "2", "35", "arrested", "finished", 0.11, 0.45, -1, 0.33, 316, 4, 801};
+  c[2] = {"E=0.1", "3.5", "35", "arrested", "finished", 0.2, 0.8, -1, 0.6, 300, 3, 801};  // no reference
+  const auto rows = trade_rows(v, c);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].variant, "E=0.1");
+  EXPECT_NEAR(rows[1].cost_steps, 0.316, 1e-12);
+  EXPECT_NEAR(rows[1].cost_wall, 0.4, 1e-12);
+  EXPECT_NEAR(rows[1].err_zmax, 0.1, 1e-12);
+  EXPECT_NEAR(rows[1].err_vpeak, -0.1, 1e-12);
+  EXPECT_NEAR(rows[1].err_stop, 0.1, 1e-12);
+  EXPECT_FALSE(rows[1].has_vt);
+  EXPECT_TRUE(rows[1].same_regime);
+}
+
+}  // namespace
+}  // namespace qs
