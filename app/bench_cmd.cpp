@@ -80,6 +80,12 @@ int cmd_bench(const BenchOptions& o) {
   // our 0.2 t_R(r_min)
   spec.config.dt.value = 0.2 * rayleigh_time(0.0025, 49.0, E_bed, nu_bed);
   spec.config.dt.allow_unstable = true;
+  if (o.frozen) {  // as numerics.frozen_far_field with its defaults
+    spec.config.sleep.enabled = true;
+    spec.config.sleep.anchor_material = 1;
+    spec.config.sleep.awake_distance = 4 * 2 * Ri;
+    spec.config.sleep.speed = 1e-4;
+  }
 
   // the thread counts to measure, each in turn within a repeat (alternating, so drift on a
   // shared machine spreads over all of them)
@@ -103,9 +109,13 @@ int cmd_bench(const BenchOptions& o) {
     const std::size_t ii = world.slot_of(static_cast<std::uint32_t>(n - 1));
     std::printf(
         "run %d threads=%d: %.3f s, particle_steps_per_s=%.4g; neighbour builds %lld, pairs %zu, contacts %zu, "
-        "intruder depth %.6g mm, state bytes/particle %.0f\n",
+        "intruder depth %.6g mm, state bytes/particle %.0f%s\n",
         r + 1, counts[c], wall, rate, static_cast<long long>(world.neighbour_builds()), world.neighbour_pairs(),
-        world.contact_count(), 1e3 * (y0 - p.x[1][ii]), static_cast<double>(world.memory_bytes()) / n);
+        world.contact_count(), 1e3 * (y0 - p.x[1][ii]), static_cast<double>(world.memory_bytes()) / n,
+        o.frozen ? (", asleep at the end " + std::to_string(world.asleep_count()) + ", integrated particle-steps " +
+                    std::to_string(world.awake_particle_steps() / (n * static_cast<double>(o.steps))))
+                       .c_str()
+                 : "");
     if (r == o.repeat - 1) print_stages(world, wall);
   };
   for (int r = 0; r < o.repeat; ++r)

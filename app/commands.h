@@ -45,6 +45,7 @@ struct BenchOptions {
   std::string write_data;  // if set: write the (tiled) bed as a LAMMPS data file, for LAMMPS to step
   std::string threads;     // comma-separated thread counts to measure, e.g. "1,2"; empty = all cores
   bool single = false;     // step World<2, float> instead of World<2, double>
+  bool frozen = false;     // the frozen far field (awake within 4 d_i of the intruder, 1e-4 m/s)
 };
 
 struct RenderCmdOptions {

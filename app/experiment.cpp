@@ -119,7 +119,9 @@ Frame Experiment::frame_now(const KinematicsSample& k) const {
     f.vy[id] = p.v[1][i];
     f.w[id] = p.w[0][i];
   }
-  for (const auto& c : world_.recorded_contacts()) f.contacts.push_back({c.id_i, c.id_j, c.wall, c.fn, c.ft, c.delta});
+  if (scene_.write_contacts || scene_.render)
+    for (const auto& c : world_.recorded_contacts())
+      f.contacts.push_back({c.id_i, c.id_j, c.wall, c.fn, c.ft, c.delta});
   for (const auto& wf : world_.wall_forces()) {
     f.wall_fx.push_back(wf[0]);
     f.wall_fy.push_back(wf[1]);
@@ -161,7 +163,8 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
   while (!stop) {
     const std::int64_t s = world_.step_count() + 1;
     const bool frame_due = s % frame_every_ == 0;
-    world_.step(frame_due && o.sink);
+    // contact records only when a frame writes them or draws its chains
+    world_.step(frame_due && o.sink && (scene_.write_contacts || scene_.render));
     if (s % sample_every_ == 0 || frame_due) {
       const KinematicsSample k = sample_now();
       if (s % sample_every_ == 0) {

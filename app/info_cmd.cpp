@@ -99,7 +99,9 @@ int cmd_info(const FileOptions& o) {
   }
   const char* shown[] = {"name", "intruder.zeta", "intruder.psi", "bed.count", "contact.law"};
   auto is_shown = [&](const std::string& k) {
-    return std::find(std::begin(shown), std::end(shown), k) != std::end(shown);
+    // which preset, and the numerics the run used
+    return std::find(std::begin(shown), std::end(shown), k) != std::end(shown) || k == "preset" ||
+           k.rfind("numerics.", 0) == 0;
   };
 
   if (o.json) {

@@ -172,6 +172,7 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--threads", bench.threads, "thread counts to measure, e.g. 1,2 (default: all cores)");
   bench_cmd->add_flag("--float", bench.single,
                       "step in single precision (World<2, float>), to measure the speed lever");
+  bench_cmd->add_flag("--frozen", bench.frozen, "the frozen far field on (awake within 4 d_i of the intruder)");
 
   qs::RenderCmdOptions rnd;
   auto* render_cmd =

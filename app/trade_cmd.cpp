@@ -142,7 +142,9 @@ std::vector<TradeVariant> trade_variants(bool quick) {
   // in order of priority: the presets and the levers they use first, the expensive ones last
   add("preset=fast", "presets", "fast", {{"preset", "\"fast\""}});
   add("preset=balanced", "presets", "balanced", {{"preset", "\"balanced\""}});
-  // the noise floor: other packings of the same protocol
+  // the noise floors: the same packing with a perturbation far below any lever (the step 0.1 %
+  // longer: the outcome's chaotic scatter), and other packings of the same protocol
+  add("chaos", "noise floor: step x 1.001", "0.2002", {{"numerics.dt_fraction", "0.2002"}});
   for (const char* b : {"2", "3"}) add(std::string("seed=") + b, "packing (bed seed)", b, {{"bed.seed", b}});
   for (const char* e : {"0.1", "0.01", "0.001"})
     add(std::string("E=") + e, "stiffness E x", e, {{"numerics.stiffness_scale", e}});
