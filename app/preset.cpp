@@ -7,14 +7,14 @@ namespace qs {
 
 const std::vector<Preset>& presets() {
   // The Rayleigh step scales as E^-1/2: a stiffness scale s gives s^-1/2 times fewer steps at the
-  // same fraction of t_R (x 5.8 at 0.03, x 18 at 0.003). The overlaps grow as s^-2/5 (Hertz:
-  // delta_max ~ (m* v^2 / (E* sqrt(R*)))^(2/5)): at E x 1e-3 (x 15.8) the zeta = 3.5 intruder
+  // same fraction of t_R (x 5.8 at 0.03, x 10 at 0.01). The overlaps grow as s^-2/5 (Hertz:
+  // delta_max ~ (m* v^2 / (E* sqrt(R*)))^(2/5)): at E x 1e-3 and x 0.003 the zeta = 3.5 intruder
   // pushed bed grains past the 5 % overlap guard (measured, docs/trade.md), so fast stops at
-  // 0.003 (x 10) and takes the rest from a larger step fraction.
+  // 0.01 and takes the rest of its factor from a larger step fraction (0.5 t_R: x 2.5).
   static const std::vector<Preset> p = {
       {"fast",
-       "E x 0.003 at 0.3 t_R (27x fewer steps) and the frozen far field",
-       {{"numerics.stiffness_scale", "0.003"}, {"numerics.dt_fraction", "0.3"}, {"numerics.frozen_far_field", "true"}}},
+       "E x 0.01 at 0.5 t_R (25x fewer steps) and the frozen far field",
+       {{"numerics.stiffness_scale", "0.01"}, {"numerics.dt_fraction", "0.5"}, {"numerics.frozen_far_field", "true"}}},
       {"balanced", "E x 0.03 (5.8x fewer steps at 0.2 t_R)", {{"numerics.stiffness_scale", "0.03"}}},
       {"accurate", "the reference: the real stiffness at 0.2 t_R, nothing frozen", {}},
   };

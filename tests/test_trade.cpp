@@ -24,8 +24,8 @@ TEST(Preset, SetsItsValuesAndExplicitKeysWinInAnyOrder) {
   Scene s = quick_scene();
   apply_setting(s, "preset=fast");
   EXPECT_EQ(s.preset, "fast");
-  EXPECT_EQ(s.stiffness_scale, 0.003);
-  EXPECT_EQ(s.run_dt_fraction, 0.3);
+  EXPECT_EQ(s.stiffness_scale, 0.01);
+  EXPECT_EQ(s.run_dt_fraction, 0.5);
   EXPECT_TRUE(s.frozen_far_field);
   apply_setting(s, "numerics.stiffness_scale=0.5");  // after the preset
   EXPECT_EQ(s.stiffness_scale, 0.5);
@@ -62,10 +62,10 @@ TEST(Preset, AccurateIsTheReferenceAndTheParametersSayWhatAPresetUsed) {
   const auto params = scene_parameters(fast);
   std::map<std::string, std::string> p(params.begin(), params.end());
   EXPECT_EQ(p["preset"], "fast");
-  EXPECT_EQ(p["numerics.stiffness_scale"], "0.003");
+  EXPECT_EQ(p["numerics.stiffness_scale"], "0.01");
   EXPECT_EQ(p["numerics.frozen_far_field"], "true");
-  EXPECT_EQ(run_scene(fast).bed_material.E, 0.003 * ref.bed_material.E);
-  EXPECT_EQ(run_scene(fast).dt_fraction, 0.3);
+  EXPECT_EQ(run_scene(fast).bed_material.E, 0.01 * ref.bed_material.E);
+  EXPECT_EQ(run_scene(fast).dt_fraction, 0.5);
 }
 
 std::string slurp(const fs::path& p) {
