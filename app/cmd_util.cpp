@@ -42,6 +42,7 @@ Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text)
     resolve_scene_file_paths(s, o.scene);  // settle.cache against the file's folder; the name from the file's
     source = o.scene;
   }
+  if (!o.preset.empty()) apply_setting(s, "preset=" + o.preset);  // explicit keys still win over it
   for (const std::string& a : o.sets) apply_setting(s, a);
   if (fs::path(s.bed_cache).is_relative())  // --set settle.cache=DIR: the working directory's
     s.bed_cache = fs::absolute(s.bed_cache).lexically_normal().string();

@@ -21,6 +21,7 @@ struct RunOptions {
   std::string gl;                 // render.gl override (osmesa | egl)
   std::string color_by, camera;   // render.color_by, render.camera overrides ("" = as the scene says)
   int threads = -1;               // run.threads override (>= 0; -1 = as the scene says)
+  std::string preset;             // = --set preset=...: fast | balanced | accurate (app/preset.h)
   bool quiet = false;
   bool force = false;  // run beyond a week of estimated wall time
 };

@@ -119,6 +119,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--color-by", run.color_by, "speed | vy | contacts | layer | flat (= --set render.color_by=...)");
   run_cmd->add_option("--camera", run.camera, "bed | follow (= --set render.camera=...)");
   run_cmd->add_flag("-q,--quiet", run.quiet, "only the summary");
+  run_cmd->add_option("--preset", run.preset,
+                      "fast | balanced | accurate: the run's numerics (= --set preset=...; explicit keys win; "
+                      "docs/trade.md)");
   run_cmd->add_option("--threads", run.threads, "stepping threads (= --set run.threads=N; 0 = all cores)")
       ->check(CLI::Range(0, 1024));
   run_cmd->add_flag("--force", run.force, "run even if the estimate is beyond a week of wall time");
