@@ -123,6 +123,13 @@ TEST(TradeCli, QuickStudyOnTheTinyBedWritesTheTableWithTheCostsTheStepRulesImply
   const std::string table = slurp(dir / "study" / "trade.csv");
   ASSERT_EQ(run("trade tiny.toml --quick -q -o study --no-plot"), 0) << slurp(dir / "out.txt");
   EXPECT_EQ(slurp(dir / "study" / "trade.csv"), table);
+  // run --preset: the run's /parameters say which preset and values it used; a bad name is refused
+  ASSERT_EQ(run("run tiny.toml --preset fast -o fast -q --set run.max_time=0.005"), 0) << slurp(dir / "out.txt");
+  ASSERT_EQ(run("info fast/run.h5"), 0);
+  EXPECT_NE(slurp(dir / "out.txt").find("preset = fast"), std::string::npos) << slurp(dir / "out.txt");
+  EXPECT_NE(slurp(dir / "out.txt").find("numerics.stiffness_scale = 0.01"), std::string::npos);
+  EXPECT_EQ(run("run tiny.toml --preset quick --no-output"), 2);
+  EXPECT_NE(slurp(dir / "out.txt").find("'preset'"), std::string::npos) << slurp(dir / "out.txt");
   // a bad variant name is refused, naming the variants
   EXPECT_EQ(run("trade tiny.toml --quick -o study --only dt=7"), 2);
   EXPECT_NE(slurp(dir / "out.txt").find("dt=0.35"), std::string::npos) << slurp(dir / "out.txt");
