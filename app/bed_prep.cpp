@@ -12,6 +12,7 @@
 
 #include "app/binio.h"
 #include "app/faults.h"
+#include "app/lammps_data.h"
 #include "app/world_state.h"
 
 namespace qs {
@@ -264,13 +265,18 @@ std::string bed_key(const Scene& s) {
   auto mat = [&](const Material& m) {
     os << m.E << ' ' << m.nu << ' ' << m.restitution << ' ' << m.friction << ' ' << m.rolling_friction << ';';
   };
-  os << kMagic << ';' << s.bed_count << ' ' << s.bed_diameter << ' ' << s.bed_spread << ' ' << s.bed_width << ' '
-     << s.seed << ';';
+  if (s.bed_file.empty()) {
+    os << kMagic << ';' << s.bed_count << ' ' << s.bed_diameter << ' ' << s.bed_spread << ' ' << s.bed_width << ' '
+       << s.seed << ';';
+  } else {  // the file's content instead of the generation, and only the re-equilibration's recipe
+    os << "quicksand-bed-file-v1;" << read_lammps_bed(s.bed_file).content_hash << ';';
+  }
   mat(s.bed_material);
   mat(s.wall_material);
   os << s.law << ' ' << s.rolling << ' ' << s.skin << ' ' << s.tangential_damping_ratio << ';' << s.dt_rule << ' '
      << s.dt_fraction << ' ' << s.dt << ' ' << s.impact_speed << ';' << s.settle_speed << ' ' << s.settle_damping << ' '
-     << s.settle_max_time << ' ' << s.settle_check_interval << ' ' << s.settle_density << ' ' << s.settle_lattice_gap;
+     << s.settle_check_interval;
+  if (s.bed_file.empty()) os << ' ' << s.settle_max_time << ' ' << s.settle_density << ' ' << s.settle_lattice_gap;
   // FNV-1a 64
   std::uint64_t h = 1469598103934665603ull;
   for (const char c : os.str()) {
@@ -304,17 +310,73 @@ std::string density_path(const Scene& s, const std::string& key) {
            ".bed"))
       .string();
 }
+
+// bed.file: the file's bed, re-equilibrated at the scene's density (cached per density)
+PreparedBed prepare_file_bed(const Scene& s, const std::string& key, const Log& log, std::int64_t stop_after_steps) {
+  const LammpsBed f = read_lammps_bed(s.bed_file);
+  if (static_cast<int>(f.particles.size()) != s.bed_count || f.width != s.bed_width)
+    throw ParameterError(s.bed_file + ": changed since the scene was read (" + std::to_string(f.particles.size()) +
+                         " atoms, width " + fmt("%.9g", f.width) + " m; the scene has " + std::to_string(s.bed_count) +
+                         ", " + fmt("%.9g", s.bed_width) + " m)");
+  const double rho = s.bed_density(), R = 0.5 * s.intruder_d(), xc = 0.5 * s.bed_width;
+  const std::string at = density_path(s, key);
+  PreparedBed b;
+  if (auto c = load_cached(at, key, s, log)) {
+    b = std::move(*c);
+    log("bed " + key + " (" + s.bed_file + ") at rho_p = " + fmt("%.4g", rho) + ": loaded from " + at);
+  } else {
+    PreparedBed from;  // the file's bed: at rest, no tangential history
+    from.particles = f.particles;
+    from.density = f.density;
+    log("bed " + key + ": " + std::to_string(f.particles.size()) + " particles from " + s.bed_file + " (rho " +
+        fmt("%.4g", f.density) + " kg/m^3); re-equilibrating at rho_p = " + fmt("%.4g", rho) +
+        " kg/m^3 under quicksand's contact law (saved to " + at + ")");
+    b = settle_world(s, f.particles, rho, &from, s.settle_reequilibrate_time, key, at, log, stop_after_steps);
+    b.key = key;
+    b.path = at;
+    double moved = 0;
+    for (std::size_t i = 0; i < f.particles.size(); ++i)
+      moved = std::max(
+          moved, std::hypot(b.particles[i].x[0] - f.particles[i].x[0], b.particles[i].x[1] - f.particles[i].x[1]));
+    log("bed " + key + ": the largest displacement from the file's positions is " + fmt("%.3g", moved) + " m (" +
+        fmt("%.3g", moved / s.bed_diameter) + " d_p)");
+    save(b, at);
+    std::error_code ec;
+    std::filesystem::remove(at + ".settling", ec);
+  }
+  b.surface_shift = intruder_release_height(b.particles, xc, R) - intruder_release_height(f.particles, xc, R);
+  return b;
+}
 }  // namespace
 
 BedCacheState bed_cache_state(const Scene& s) {
   const std::string key = bed_key(s);
   BedCacheState c;
   std::error_code ec;
+  if (!s.bed_file.empty()) {  // no sedimentation; always a re-equilibration, cached per density
+    c.base = true;
+    c.at_density = std::filesystem::exists(density_path(s, key), ec);
+    c.reequilibrate = !c.at_density;
+    return c;
+  }
   c.base = std::filesystem::exists(base_path(s, key), ec);
   c.at_density = s.bed_density() == s.settle_density && !run_contacts_differ(s)
                      ? c.base
                      : std::filesystem::exists(density_path(s, key), ec);
+  c.reequilibrate = !c.at_density && (s.bed_density() != s.settle_density || run_contacts_differ(s));
   return c;
+}
+
+void apply_bed_file(Scene& s) {
+  if (s.bed_file.empty()) return;
+  const LammpsBed b = read_lammps_bed(s.bed_file);
+  if (b.particles.size() > 10000000)
+    throw ParameterError(s.bed_file + ": holds " + std::to_string(b.particles.size()) +
+                         " atoms; allowed: bed.count 1 .. 10000000");
+  s.bed_count = static_cast<int>(b.particles.size());
+  s.bed_diameter = b.mean_diameter;
+  s.bed_spread = b.spread;
+  s.bed_width = b.width;
 }
 
 PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_steps) {
@@ -335,6 +397,7 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
   if (!stale.empty())
     log("bed " + key + ": a stale lock of " + stale + " (killed?) was found in " + s.bed_cache + " and taken over");
 
+  if (!s.bed_file.empty()) return prepare_file_bed(s, key, log, stop_after_steps);
   PreparedBed settled;
   if (auto c = load_cached(base, key, s, log)) {
     settled = std::move(*c);

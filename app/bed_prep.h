@@ -8,6 +8,13 @@
 // and re-equilibrates it under the new weight (damped, until the same speed criterion), saved
 // as <key>-rho<rho>-t<reequilibrate_time>.bed, so every run at a given density starts from bitwise the same bed and
 // the packing is the same for every density, as in the paper.
+//
+// A bed from a LAMMPS / LIGGGHTS data file (bed.file, app/lammps_data.h) takes the place of the
+// sedimented one: the file is checked (read_lammps_bed) and sets the scene's bed.count, diameter,
+// spread and width (apply_bed_file, before the scene is validated); the bed is then re-equilibrated
+// under quicksand's contact law at the run's density, whatever the file's density (the file comes
+// from another code's law), and cached as <key>-rho<rho>-t<time>.bed with the file's content in
+// the key.
 
 #include <functional>
 #include <string>
@@ -38,6 +45,13 @@ WorldSpec<2> scene_world_spec(const Scene& s, std::vector<ParticleSpec<2>> parti
                               double background_damping);
 
 std::string bed_key(const Scene& s);
+
+/// For a scene with bed.file (called by the key's setter): reads and checks the file (every
+/// refusal names the file and line) and sets bed.count, bed.diameter (the mean), bed.spread (the
+/// largest deviation) and bed.width from it. Those keys are not marked as given, so the resolved
+/// scene.toml re-reads the same; validate_scene refuses them (and bed.seed) given with bed.file.
+/// No-op without bed.file.
+void apply_bed_file(Scene& s);
 /// Loads the scene's bed at its density from the cache, or makes (and caches) it. The cache is
 /// locked per bed (settle.cache/<key>.lock): a second process preparing the same bed waits for
 /// the first and then loads its result. Damaged cache files are named and prepared again. A
@@ -50,6 +64,7 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
 /// settle.density, and the bed at the scene's density (the same file when the densities agree).
 struct BedCacheState {
   bool base = false, at_density = false;
+  bool reequilibrate = false;  // a re-equilibration is ahead (not cached at the scene's density)
 };
 BedCacheState bed_cache_state(const Scene& s);
 

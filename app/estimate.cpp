@@ -85,7 +85,7 @@ WorkEstimate estimate_work(const Scene& s, bool run, const std::string& source) 
     return n > 9e18 ? std::int64_t(9e18) : static_cast<std::int64_t>(n);
   };
   if (!c.base) e.settle_steps = steps(s.settle_max_time, e.dt_settle);
-  if (!c.at_density && s.bed_density() != s.settle_density)
+  if (c.reequilibrate)
     e.reequilibrate_steps = steps(s.settle_reequilibrate_time, probe_dt(s, s.bed_density(), s.settle_damping, false));
   if (run) e.run_steps = steps(s.max_time, e.dt_run);
   const double ps = double(s.bed_count) * (double(e.settle_steps) + double(e.reequilibrate_steps)) +

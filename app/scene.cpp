@@ -12,6 +12,7 @@
 
 #include "app/scene_text.h"
 #include "app/preset.h"
+#include "app/bed_prep.h"
 #include "render/render_options.h"
 #include "sim/core.h"
 
@@ -200,6 +201,11 @@ void validate_scene(const Scene& s, const std::string& source) {
     if (k.rule)
       if (const std::string why = k.rule(s); !why.empty()) bad(source, why);
   }
+  if (!s.bed_file.empty())
+    for (const char* k : {"bed.count", "bed.diameter", "bed.spread", "bed.width", "bed.seed"})
+      if (s.explicitly_set.count(k))
+        bad(source, std::string("key '") + k + "' is given with bed.file = '" + s.bed_file +
+                        "'; the file decides the bed (count, sizes, box width): remove it");
   try {
     RenderOptions ro = render_options(s);  // checked whether or not pictures are drawn: every key is valid up front
     ro.overlays = false;                   // the font is checked when pictures are made

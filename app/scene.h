@@ -36,6 +36,7 @@ struct Scene {
   double bed_spread = 0.1;     // uniform +-10 %
   double bed_width = 0.72;     // m: 24,000 discs at 2D solid fraction 0.82 make a 0.8 m bed
   std::uint64_t seed = 1;
+  std::string bed_file;  // LAMMPS data file of a settled bed (app/lammps_data.h); "" = generate and sediment one
   Material bed_material{"bed", 3.37e9, 0.15, 49.0, 0.5, 0.5, 0.0};  // rho from psi by default
   Material wall_material{"wall", 3.37e9, 0.15, 0.0, 0.5, 0.5, 0.0};
   // intruder (paper: rho_i = 4900 kg/m^3, E = 210 GPa, nu = 0.3, zeta = 2, psi = 1..350)

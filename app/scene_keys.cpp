@@ -7,6 +7,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "app/bed_prep.h"
 #include "app/preset.h"
 #include "app/scene.h"
 #include "app/scene_text.h"
@@ -225,6 +226,16 @@ std::vector<SceneKey> build_keys() {
                                                  ">= 4 largest particle diameters (" + num(4 * dmax) + " m)");
                   }});
   integer("bed.seed", &Scene::seed, 0, std::numeric_limits<std::int64_t>::max(), "random seed of the bed generation");
+  row(
+      "bed.file", SceneKey::text,
+      "LAMMPS/LIGGGHTS data file (atom_style sphere) of a settled bed, relative to the working directory; sets "
+      "bed.count, diameter, spread and width; \"\" = generate and sediment a bed",
+      std::nullopt, "",
+      [](Scene& s, const KeyValue& v) {
+        s.bed_file = as_text("bed.file", v);
+        apply_bed_file(s);  // sets bed.count, diameter, spread, width from the file
+      },
+      [](const Scene& s) { return s.bed_file; }, nullptr, Extra{});
   material("bed.material", &Scene::bed_material, true);
   material("wall.material", &Scene::wall_material, false);
   real("intruder.zeta", &Scene::zeta, "size ratio d_i / d_p", above(0), Extra{"paper: 2 and 3.5"});

@@ -464,7 +464,8 @@ TEST_F(Faults, H5mdWithMismatchedPositionShapeExitsTwoNamingTheDatasetAndBothSiz
 TEST_F(Faults, LammpsDataAndPngReadersRefuseInconsistentFiles) {
   std::ofstream(dir / "a.data") << "t\n\n3 atoms\n0 1 xlo xhi\n0 1 ylo yhi\n\nAtoms # sphere\n\n1 1 0.01 1 0.5 0.5 0\n";
   EXPECT_EQ(run("bench --bed a.data --steps 1 --repeat 1"), 2) << output();
-  EXPECT_NE(output().find("header says 3 atoms, found 1"), std::string::npos) << output();
+  EXPECT_NE(output().find("a.data:7: the header says 3 atoms, the Atoms section holds 1"), std::string::npos)
+      << output();
   std::ofstream(dir / "b.data") << "t\n\nlots atoms\n";
   EXPECT_EQ(run("bench --bed b.data --steps 1 --repeat 1"), 2) << output();
   std::ofstream(dir / "c.data") << "t\n\n1 atoms\n0 1 xlo xhi\n0 1 ylo yhi\n\nAtoms # sphere\n\n1 1 inf 1 0.5 0.5 0\n";
