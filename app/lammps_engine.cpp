@@ -15,6 +15,7 @@
 #include "app/commands.h"
 #include "app/experiment.h"
 #include "app/h5md.h"
+#include "app/lammps_dump.h"
 #include "app/scene.h"
 #include "sim/core.h"
 #include "sim/material.h"
@@ -58,84 +59,6 @@ double number(const std::map<std::string, std::string>& m, const std::string& ke
   } catch (const std::exception&) {
     bad(file, "'" + key + "' = '" + it->second + "' is not a finite number");
   }
-}
-
-// One block of a LAMMPS text dump: its timestep, optional time, column names and rows.
-struct DumpBlock {
-  std::int64_t step = 0;
-  double time = -1;
-  std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;
-};
-
-std::vector<DumpBlock> read_dump(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) bad(path, "cannot open the dump");
-  std::vector<DumpBlock> out;
-  std::string line;
-  long ln = 0;
-  DumpBlock cur;
-  double pending_time = -1;
-  long expect = -1;
-  auto next = [&](std::string& l) {
-    if (!std::getline(in, l)) bad(path + ":" + std::to_string(ln), "the dump ends inside a block");
-    ++ln;
-  };
-  auto to_number = [&](const std::string& l) {
-    try {
-      return std::stod(l);
-    } catch (const std::exception&) {
-      bad(path + ":" + std::to_string(ln), "expected a number, found '" + l.substr(0, 40) + "'");
-    }
-  };
-  while (std::getline(in, line)) {
-    ++ln;
-    if (line == "ITEM: TIME") {
-      next(line);
-      pending_time = to_number(line);
-    } else if (line == "ITEM: TIMESTEP") {
-      next(line);
-      cur = {};
-      cur.step = static_cast<std::int64_t>(to_number(line));
-      cur.time = pending_time;
-      pending_time = -1;
-    } else if (line.rfind("ITEM: NUMBER OF", 0) == 0) {
-      next(line);
-      expect = static_cast<long>(to_number(line));
-      if (expect < 0 || expect > 100000000) bad(path + ":" + std::to_string(ln), "a count of " + line);
-    } else if (line.rfind("ITEM: BOX BOUNDS", 0) == 0) {
-      for (int k = 0; k < 3; ++k) next(line);
-    } else if (line.rfind("ITEM: ATOMS", 0) == 0 || line.rfind("ITEM: ENTRIES", 0) == 0) {
-      if (expect < 0) bad(path + ":" + std::to_string(ln), "ITEM: ATOMS/ENTRIES before ITEM: NUMBER OF");
-      std::stringstream ss(line.substr(line.find(':') + 1));
-      std::string w;
-      ss >> w;  // ATOMS / ENTRIES
-      while (ss >> w) cur.columns.push_back(w);
-      for (long r = 0; r < expect; ++r) {
-        next(line);
-        std::stringstream rs(line);
-        std::vector<double> row;
-        double v;
-        while (rs >> v) row.push_back(v);
-        if (row.size() != cur.columns.size())
-          bad(path + ":" + std::to_string(ln), "a row of " + std::to_string(row.size()) + " values under " +
-                                                   std::to_string(cur.columns.size()) + " columns");
-        cur.rows.push_back(std::move(row));
-      }
-      out.push_back(std::move(cur));
-      cur = {};
-      expect = -1;
-    } else if (!line.empty()) {
-      bad(path + ":" + std::to_string(ln), "not a LAMMPS text dump line: '" + line.substr(0, 60) + "'");
-    }
-  }
-  return out;
-}
-
-std::size_t column(const DumpBlock& b, const std::string& name, const std::string& file) {
-  const auto it = std::find(b.columns.begin(), b.columns.end(), name);
-  if (it == b.columns.end()) bad(file, "the dump has no column '" + name + "' (written by an exported deck?)");
-  return static_cast<std::size_t>(it - b.columns.begin());
 }
 
 }  // namespace
@@ -293,28 +216,21 @@ int cmd_export_scene(const ExportSceneOptions& o) {
   return 0;
 }
 
-int cmd_import_lammps(const ImportLammpsOptions& o) {
-  if (o.out.empty()) throw ParameterError("import-lammps: give the file to write with -o run.h5");
-  if (fs::exists(o.out) && !o.overwrite)
-    throw ParameterError("output file " + o.out + " exists; refusing to overwrite it (--overwrite)");
-  const fs::path dir = fs::path(o.dump).parent_path();
-  const Scene s = load_scene((dir / "scene.toml").string());
-  const auto ex = read_pairs(dir / "export.txt");
-  const std::string exf = (dir / "export.txt").string();
-  const double dt = number(ex, "dt", exf), y0 = number(ex, "release_y", exf);
-  const auto nbed = static_cast<std::size_t>(number(ex, "bed_particles", exf));
+LammpsRun convert_lammps_run(const Scene& s, const LammpsExportFacts& ex, const std::string& kin_text,
+                             const std::string& kin_name, const std::vector<DumpBlock>& frames,
+                             const std::string& dump_name, const std::vector<DumpBlock>& cblocks,
+                             const std::string& contacts_name) {
   const double R = 0.5 * s.intruder_d();
   const double m_i = s.intruder_material.rho * 4.0 / 3.0 * std::numbers::pi * R * R * R;
   const double gravity = 9.81;
+  const std::size_t nbed = ex.bed_particles;
+  LammpsRun run;
 
   // kinematics, with quicksand's stop rules applied afterwards (LAMMPS ran to run.max_time)
-  std::vector<KinematicsSample> samples;
-  bool moved = false, arrested = false, bottom = false;
+  bool moved = false;
   double below_since = -1;
   {
-    const fs::path kp = dir / "intruder.txt";
-    std::ifstream in(kp);
-    if (!in) bad(kp.string(), "cannot open (the deck's fix print writes it)");
+    std::istringstream in(kin_text);
     std::string line;
     long ln = 0;
     while (std::getline(in, line)) {
@@ -322,74 +238,63 @@ int cmd_import_lammps(const ImportLammpsOptions& o) {
       if (line.empty() || line[0] == '#') continue;
       std::stringstream ss(line);
       double step, t, y, vy, fy, nc;
-      if (!(ss >> step >> t >> y >> vy >> fy >> nc)) bad(kp.string() + ":" + std::to_string(ln), "expected 6 numbers");
+      const std::string where = kin_name + ":" + std::to_string(ln);
+      if (!(ss >> step >> t >> y >> vy >> fy >> nc)) bad(where, "expected 6 numbers");
+      if (!std::isfinite(t) || !std::isfinite(y) || !std::isfinite(vy) || !std::isfinite(fy))
+        bad(where, "a number that is not finite");
+      if (!(step >= 0 && step <= 9e15 && step == std::floor(step)) || !(nc >= 0 && nc <= 1e6 && nc == std::floor(nc)))
+        bad(where, "the step and the contact count must be whole numbers >= 0");
       KinematicsSample k;
       k.step = static_cast<std::int64_t>(step);
-      k.time = t, k.depth = y0 - y, k.velocity = -vy, k.acceleration = -fy / m_i, k.force = fy + m_i * gravity;
+      k.time = t, k.depth = ex.release_y - y, k.velocity = -vy, k.acceleration = -fy / m_i,
+      k.force = fy + m_i * gravity;
       k.contacts = static_cast<std::int32_t>(nc);
-      if (!samples.empty() && k.time <= samples.back().time) continue;  // a restart repeats its first line
-      samples.push_back(k);
+      if (!run.samples.empty() && k.time <= run.samples.back().time) continue;  // a restart repeats its first line
+      run.samples.push_back(k);
       if (std::abs(k.velocity) >= s.arrest_speed) {
         moved = true, below_since = -1;
       } else if (moved) {
         if (below_since < 0) below_since = k.time;
-        if (k.time - below_since >= s.arrest_time) arrested = true;
+        if (k.time - below_since >= s.arrest_time) run.arrested = true;
       }
-      if (y - R < s.bed_diameter * (1 + s.bed_spread)) bottom = true;
-      if (arrested || (bottom && s.stop_at_bottom)) break;
+      if (y - R < s.bed_diameter * (1 + s.bed_spread)) run.bottom = true;
+      if (run.arrested || (run.bottom && s.stop_at_bottom)) break;
     }
   }
-  if (samples.size() < 2) bad((dir / "intruder.txt").string(), "fewer than 2 kinematics samples");
-  const double t_end = samples.back().time;
+  if (run.samples.size() < 2) bad(kin_name, "fewer than 2 kinematics samples");
+  run.t_end = run.samples.back().time;
 
-  const auto frames = read_dump(o.dump);
-  if (frames.empty()) bad(o.dump, "no frames");
+  if (frames.empty()) bad(dump_name, "no frames");
   std::map<std::int64_t, const DumpBlock*> contact_at;
-  std::vector<DumpBlock> cblocks;
-  if (!o.contacts.empty()) {
-    cblocks = read_dump(o.contacts);
-    for (const auto& b : cblocks) contact_at[b.step] = &b;
-  }
+  for (const auto& b : cblocks) contact_at[b.step] = &b;
   const DumpBlock& f0 = frames.front();
-  const std::size_t c_id = column(f0, "id", o.dump), c_type = column(f0, "type", o.dump),
-                    c_r = column(f0, "radius", o.dump), c_x = column(f0, "x", o.dump), c_y = column(f0, "y", o.dump),
-                    c_vx = column(f0, "vx", o.dump), c_vy = column(f0, "vy", o.dump),
-                    c_w = column(f0, "omegaz", o.dump);
-  double top = 0;
-  for (const auto& b : frames)
-    for (const auto& r : b.rows) top = std::max(top, r[c_y] + r[c_r]);
-
-  RunMeta m;
-  m.parameters = scene_parameters(s);
-  m.scene_text = scene_toml(s);
-  m.code_version = "LAMMPS run imported by " + version_text();
-  m.seed = s.seed;
-  m.box_width = s.bed_width;
-  m.box_height = top;
-  m.material_names = {"bed", "intruder", "wall"};
-  m.intruder_id = static_cast<std::uint32_t>(nbed);
-  m.n_particles = nbed + 1;
-  m.write_contacts = !o.contacts.empty();
-  m.z_surface = y0 - R;
-  m.dt = dt;
-  if (!fs::path(o.out).parent_path().empty()) fs::create_directories(fs::path(o.out).parent_path());
-  if (fs::exists(o.out)) fs::remove(o.out);
-  H5mdWriter w = H5mdWriter::create(o.out, m);
-  for (const auto& k : samples) w.write_sample(k);
-  std::size_t nframes = 0, ncontacts = 0;
+  const std::size_t c_id = dump_column(f0, "id", dump_name), c_type = dump_column(f0, "type", dump_name),
+                    c_r = dump_column(f0, "radius", dump_name), c_x = dump_column(f0, "x", dump_name),
+                    c_y = dump_column(f0, "y", dump_name), c_vx = dump_column(f0, "vx", dump_name),
+                    c_vy = dump_column(f0, "vy", dump_name), c_w = dump_column(f0, "omegaz", dump_name);
   for (const auto& b : frames) {
-    const double t = b.time >= 0 ? b.time : b.step * dt;
-    if (t > t_end + 0.5 * dt) break;
+    if (b.columns != f0.columns) bad(dump_name, "step " + std::to_string(b.step) + " has other columns than the first");
+    for (const auto& r : b.rows) run.top = std::max(run.top, r[c_y] + r[c_r]);
+  }
+  const double dt = ex.dt;
+  for (const auto& b : frames) {
+    const double t = b.time >= 0 ? b.time : static_cast<double>(b.step) * dt;
+    if (t > run.t_end + 0.5 * dt) break;
     if (b.rows.size() != nbed + 1)
-      bad(o.dump, "step " + std::to_string(b.step) + " holds " + std::to_string(b.rows.size()) +
-                      " atoms; the deck has " + std::to_string(nbed + 1));
+      bad(dump_name, "step " + std::to_string(b.step) + " holds " + std::to_string(b.rows.size()) +
+                         " atoms; the deck has " + std::to_string(nbed + 1));
     Frame f;
     f.step = b.step, f.time = t;
     std::vector<const std::vector<double>*> by_id(nbed + 1, nullptr);
     for (const auto& r : b.rows) {
-      const long id = std::lround(r[c_id]);
-      if (id < 1 || id > static_cast<long>(nbed + 1) || by_id[static_cast<std::size_t>(id - 1)])
-        bad(o.dump, "step " + std::to_string(b.step) + ": atom id " + std::to_string(id) + " out of range or twice");
+      const double id = r[c_id], type = r[c_type];
+      if (!(id >= 1 && id <= static_cast<double>(nbed + 1) && id == std::floor(id)) ||
+          by_id[static_cast<std::size_t>(id - 1)])
+        bad(dump_name, "step " + std::to_string(b.step) + ": atom id " + format_number(id) + " out of range or twice");
+      if (type != (id == static_cast<double>(nbed + 1) ? 2.0 : 1.0))
+        bad(dump_name, "step " + std::to_string(b.step) + ": atom " + format_number(id) + " has type " +
+                           format_number(type) + " (the deck's bed is type 1, the intruder type 2)");
+      if (!(r[c_r] > 0)) bad(dump_name, "step " + std::to_string(b.step) + ": atom " + format_number(id) + " radius");
       by_id[static_cast<std::size_t>(id - 1)] = &r;
     }
     for (std::size_t i = 0; i <= nbed; ++i) {
@@ -402,27 +307,77 @@ int cmd_import_lammps(const ImportLammpsOptions& o) {
     if (const auto it = contact_at.find(b.step); it != contact_at.end()) {
       const DumpBlock& cb = *it->second;
       for (const auto& r : cb.rows) {
-        if (r.size() < 4) bad(o.contacts, "step " + std::to_string(b.step) + ": a contact row of fewer than 4 values");
-        const long i = std::lround(r[0]) - 1, j = std::lround(r[1]) - 1;
-        if (i < 0 || j < 0 || i > static_cast<long>(nbed) || j > static_cast<long>(nbed))
-          bad(o.contacts, "step " + std::to_string(b.step) + ": contact of atoms out of range");
-        const double delta = f.radius[static_cast<std::size_t>(i)] + f.radius[static_cast<std::size_t>(j)] - r[2];
+        if (r.size() < 4)
+          bad(contacts_name, "step " + std::to_string(b.step) + ": a contact row of fewer than 4 values");
+        const double ai = r[0], aj = r[1];
+        if (!(ai >= 1 && aj >= 1 && ai <= static_cast<double>(nbed + 1) && aj <= static_cast<double>(nbed + 1) &&
+              ai == std::floor(ai) && aj == std::floor(aj) && ai != aj))
+          bad(contacts_name, "step " + std::to_string(b.step) + ": a contact of atoms " + format_number(ai) + " and " +
+                                 format_number(aj) + ": out of range, not whole or the same atom");
+        const auto i = static_cast<std::size_t>(ai) - 1, j = static_cast<std::size_t>(aj) - 1;
+        const double delta = f.radius[i] + f.radius[j] - r[2];
         if (delta <= 0) continue;  // a neighbour pair, not a contact
         f.contacts.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), false, r[3], 0.0, delta});
       }
     }
     // the intruder sample nearest to the frame
-    const auto it = std::lower_bound(samples.begin(), samples.end(), t,
+    const auto it = std::lower_bound(run.samples.begin(), run.samples.end(), t,
                                      [](const KinematicsSample& k, double v) { return k.time < v; });
-    f.intruder = it == samples.end() ? samples.back() : *it;
+    f.intruder = it == run.samples.end() ? run.samples.back() : *it;
+    run.frames.push_back(std::move(f));
+  }
+  return run;
+}
+
+int cmd_import_lammps(const ImportLammpsOptions& o) {
+  if (o.out.empty()) throw ParameterError("import-lammps: give the file to write with -o run.h5");
+  if (fs::exists(o.out) && !o.overwrite)
+    throw ParameterError("output file " + o.out + " exists; refusing to overwrite it (--overwrite)");
+  const fs::path dir = fs::path(o.dump).parent_path();
+  const Scene s = load_scene((dir / "scene.toml").string());
+  const auto exm = read_pairs(dir / "export.txt");
+  const std::string exf = (dir / "export.txt").string();
+  LammpsExportFacts ex;
+  ex.dt = number(exm, "dt", exf);
+  ex.release_y = number(exm, "release_y", exf);
+  const double nb = number(exm, "bed_particles", exf);
+  if (!(nb >= 1 && nb <= 1e8 && nb == std::floor(nb))) bad(exf, "bed_particles must be a whole number >= 1");
+  ex.bed_particles = static_cast<std::size_t>(nb);
+  const fs::path kp = dir / "intruder.txt";
+  std::ifstream kin(kp);
+  if (!kin) bad(kp.string(), "cannot open (the deck's fix print writes it)");
+  const std::string kin_text((std::istreambuf_iterator<char>(kin)), std::istreambuf_iterator<char>());
+  const auto frames = read_dump(o.dump);
+  const auto cblocks = o.contacts.empty() ? std::vector<DumpBlock>{} : read_dump(o.contacts);
+  const LammpsRun run = convert_lammps_run(s, ex, kin_text, kp.string(), frames, o.dump, cblocks, o.contacts);
+  const double R = 0.5 * s.intruder_d();
+
+  RunMeta m;
+  m.parameters = scene_parameters(s);
+  m.scene_text = scene_toml(s);
+  m.code_version = "LAMMPS run imported by " + version_text();
+  m.seed = s.seed;
+  m.box_width = s.bed_width;
+  m.box_height = run.top;
+  m.material_names = {"bed", "intruder", "wall"};
+  m.intruder_id = static_cast<std::uint32_t>(ex.bed_particles);
+  m.n_particles = ex.bed_particles + 1;
+  m.write_contacts = !o.contacts.empty();
+  m.z_surface = ex.release_y - R;
+  m.dt = ex.dt;
+  if (!fs::path(o.out).parent_path().empty()) fs::create_directories(fs::path(o.out).parent_path());
+  if (fs::exists(o.out)) fs::remove(o.out);
+  H5mdWriter w = H5mdWriter::create(o.out, m);
+  for (const auto& k : run.samples) w.write_sample(k);
+  std::size_t ncontacts = 0;
+  for (const auto& f : run.frames) {
     ncontacts += f.contacts.size();
     w.write_frame(f);
-    ++nframes;
   }
   w.close();
   RegimeCriteria rc = s.regime;
   rc.bottom_exclusion = s.bed_diameter;
-  const RegimeResult r = classify(samples, m.z_surface, arrested, bottom, rc);
+  const RegimeResult r = classify(run.samples, m.z_surface, run.arrested, run.bottom, rc);
   auto g = [](double v) { return format_number(v, 4); };
   H5mdWriter::write_result(
       o.out, std::vector<std::pair<std::string, std::string>>{{"regime", regime_name(r.regime)},
@@ -430,17 +385,17 @@ int cmd_import_lammps(const ImportLammpsOptions& o) {
                                                               {"z_max", g(r.z_max)},
                                                               {"v_peak", g(r.v_peak)},
                                                               {"v_terminal", g(r.v_terminal)},
-                                                              {"arrested", arrested ? "true" : "false"},
-                                                              {"reached_bottom", bottom ? "true" : "false"},
+                                                              {"arrested", run.arrested ? "true" : "false"},
+                                                              {"reached_bottom", run.bottom ? "true" : "false"},
                                                               {"interrupted", "false"},
-                                                              {"steps", std::to_string(samples.back().step)},
-                                                              {"time", g(t_end)},
+                                                              {"steps", std::to_string(run.samples.back().step)},
+                                                              {"time", g(run.t_end)},
                                                               {"bed_depth", g(m.z_surface)},
-                                                              {"dt", g(dt)},
+                                                              {"dt", g(ex.dt)},
                                                               {"engine", "LAMMPS"}});
   std::printf("wrote %s: %zu frames (%zu contacts), %zu kinematics samples to t = %s s; regime %s, Z_max = %s mm\n",
-              o.out.c_str(), nframes, ncontacts, samples.size(), g(t_end).c_str(), regime_name(r.regime),
-              g(1e3 * r.z_max).c_str());
+              o.out.c_str(), run.frames.size(), ncontacts, run.samples.size(), g(run.t_end).c_str(),
+              regime_name(r.regime), g(1e3 * r.z_max).c_str());
   return 0;
 }
 

@@ -25,8 +25,13 @@
 //            tangential history of the cached bed is not carried over (LAMMPS starts with none).
 // Rolling resistance and the linear law have no exact LAMMPS counterpart here and are refused.
 
+#include <cstddef>
 #include <string>
 #include <vector>
+
+#include "app/lammps_dump.h"
+#include "app/scene.h"
+#include "sim/frame.h"
 
 namespace qs {
 
@@ -56,6 +61,28 @@ struct ImportLammpsOptions {
   std::string out;       // run.h5 to write
   bool overwrite = false;
 };
+
+/// What export-scene wrote into export.txt that the import needs.
+struct LammpsExportFacts {
+  double dt = 0, release_y = 0;   // s, m
+  std::size_t bed_particles = 0;  // the intruder is atom bed_particles + 1
+};
+
+/// A LAMMPS run converted to quicksand's frames and samples (no files written).
+struct LammpsRun {
+  std::vector<KinematicsSample> samples;  // up to the stop rules' end
+  std::vector<Frame> frames;              // up to the last sample
+  bool arrested = false, bottom = false;
+  double t_end = 0;  // s, the last sample
+  double top = 0;    // m, the highest particle top of any frame
+};
+
+/// The conversion of import-lammps, on the kinematics text (the deck's intruder.txt) and the
+/// parsed dumps; every id, type, count and number checked (ParameterError naming the file).
+LammpsRun convert_lammps_run(const Scene& s, const LammpsExportFacts& ex, const std::string& kin_text,
+                             const std::string& kin_name, const std::vector<DumpBlock>& frames,
+                             const std::string& dump_name, const std::vector<DumpBlock>& contacts,
+                             const std::string& contacts_name);
 
 /// Reads the dumps and the kinematics (intruder.txt), with scene.toml and export.txt from the
 /// dump's folder, applies quicksand's stop rules (arrest, floor) and regime classifier to the

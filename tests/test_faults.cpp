@@ -546,6 +546,54 @@ TEST_F(Faults, ExitCodeClassesAndOneLineMessages) {
   EXPECT_EQ(run("model --set zeta=1e308"), 3) << output();
 }
 
+TEST_F(Faults, ReadOnlyBedCacheIsRefusedBeforeAnyWorkWithExitFour) {
+  // Found 6: a read-only settle.cache was found after 25 s of sedimentation. Root ignores file
+  // permissions, so the cache is made read-only three ways, each tried when the machine allows
+  // it: quicksand run as the unprivileged user nobody (setpriv) on a root-owned 0755 folder; an
+  // immutable folder (chattr +i, which binds root too); a read-only bind mount in a private mount
+  // namespace (unshare -m). Each time: exit 4 at once, one line naming the folder, no settling.
+  fs::permissions(dir, fs::perms::all, fs::perm_options::add);  // nobody reads the scene and writes out.txt
+  const fs::path cache = dir / "ro";
+  fs::create_directories(cache);
+  fs::permissions(cache, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                             fs::perms::others_exec);
+  std::ofstream(dir / "s.toml") << tiny_scene(cache);
+  fs::permissions(dir / "s.toml", fs::perms::others_read, fs::perm_options::add);
+  std::ofstream(dir / "out.txt");
+  fs::permissions(dir / "out.txt", fs::perms::all, fs::perm_options::add);
+  auto check = [&](const std::string& how, int code) {
+    SCOPED_TRACE(how);
+    const std::string out = output();
+    EXPECT_EQ(code, 4) << out;
+    EXPECT_NE(out.find("quicksand: I/O error: settle.cache " + cache.string()), std::string::npos) << out;
+    EXPECT_EQ(out.find("sediment"), std::string::npos) << "no work before the refusal: " << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  };
+  int tried = 0;
+  if (std::system("setpriv --reuid=65534 --regid=65534 --clear-groups true 2>/dev/null") == 0 && getuid() == 0) {
+    const int code = run("bed s.toml", "setpriv --reuid=65534 --regid=65534 --clear-groups ");
+    check("setpriv as nobody", code);
+    ++tried;
+  }
+  if (std::system(("chattr +i " + cache.string() + " 2>/dev/null").c_str()) == 0) {
+    const int code = run("bed s.toml");
+    std::system(("chattr -i " + cache.string()).c_str());
+    check("chattr +i", code);
+    ++tried;
+  }
+  const std::string ro = "unshare -m sh -c 'mount --bind -o ro " + cache.string() + " " + cache.string() + " && ";
+  if (std::system(("unshare -m sh -c 'mount --bind -o ro " + cache.string() + " " + cache.string() + "' 2>/dev/null")
+                      .c_str()) == 0) {
+    const std::string cmd = "cd " + dir.string() + " && " + ro + std::string(QS_BINARY) + " bed s.toml' > " +
+                            (dir / "out.txt").string() + " 2>&1";
+    const int st = std::system(cmd.c_str());
+    check("read-only bind mount", WIFEXITED(st) ? WEXITSTATUS(st) : -1);
+    ++tried;
+  }
+  if (tried == 0) GTEST_SKIP() << "none of setpriv (as root), chattr +i, unshare -m works here";
+  EXPECT_TRUE(fs::is_empty(cache)) << "nothing written into the cache";
+}
+
 TEST_F(Faults, DiskFullIsOneLineNamingThePathWithExitFour) {
   // Found 8: 1,771 lines of HDF5 diagnostics, "infinite loop closing library", exit 2. A file-size
   // limit (ulimit -f, SIGXFSZ ignored) is the full disk: writes fail with EFBIG.

@@ -1,23 +1,43 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (clang, -fsanitize=fuzzer,address,undefined) in build-fuzz and runs
-# each for FUZZ_SECONDS (default 45) from seed corpora: the example scenes, PNGs and the LAMMPS data
-# file of the repository, and a real run's checkpoint, cached bed and run.h5 (made here with the
-# Release binary QUICKSAND, default build/bin/quicksand). Prints each target's executions; exits
-# non-zero on the first crash (the reproducer is left in build-fuzz/crash-*).
+# Runs the libFuzzer targets (tests/fuzz, clang, -fsanitize=fuzzer,address,undefined) from seed
+# corpora: the example scenes and sweeps, the benchmark LAMMPS data file (a prefix), the
+# repository's PNGs, LAMMPS dumps and a kinematics file in the layout export-scene's deck writes,
+# and a real run's cached bed and checkpoint (made here with the Release binary QUICKSAND, default
+# build/bin/quicksand). Each target runs FUZZ_RUNS inputs (default 20000), or at most FUZZ_SECONDS
+# (default 120) if that comes first; the counts go to FUZZ_BUILD/fuzz-summary.txt. Exits non-zero on
+# the first crash (the reproducer is left as FUZZ_BUILD/crash-*).
+#   FUZZ_BUILD  the build tree (default build-fuzz; configured and built here unless FUZZ_NO_BUILD=1)
+#   FUZZ_TARGETS  which targets (default: all seven)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-secs=${FUZZ_SECONDS:-45}
+runs=${FUZZ_RUNS:-20000}
+secs=${FUZZ_SECONDS:-120}
 qs=${QUICKSAND:-build/bin/quicksand}
-CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQS_FUZZ=ON \
-  -DQS_BUILD_TESTS=OFF -DQS_WITH_GL=OFF > build-fuzz.log
-cmake --build build-fuzz -j2 --target fuzz_scene fuzz_state fuzz_png fuzz_lammps fuzz_h5md >> build-fuzz.log
-seeds=build-fuzz/seeds
-rm -rf "$seeds" && mkdir -p "$seeds"/{scene,state,png,lammps,h5md}
+bt=${FUZZ_BUILD:-build-fuzz}
+targets=${FUZZ_TARGETS:-scene sweep state lammps dump h5md png}
+if [ "${FUZZ_NO_BUILD:-0}" != 1 ]; then
+  CC=clang CXX=clang++ cmake -S . -B "$bt" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQS_FUZZ=ON \
+    -DQS_BUILD_TESTS=OFF -DQS_WITH_GL=OFF > "$bt.log"
+  cmake --build "$bt" -j2 --target $(for t in $targets; do printf 'fuzz_%s ' "$t"; done) >> "$bt.log"
+fi
+seeds=$bt/seeds
+rm -rf "$seeds" && mkdir -p "$seeds"/{scene,sweep,state,png,lammps,dump,h5md}
 cp examples/*.toml assets/experiments/*.toml "$seeds/scene/"
+cp examples/sweep*.toml "$seeds/sweep/"
 printf 'name = "x"\n\n--set\nbed.count=100\nintruder.psi=3\n' > "$seeds/scene/with-set"
-find . -path ./build-fuzz -prune -o -name '*.png' -size -200k -print | head -20 | xargs -r -I{} cp {} "$seeds/png/" || true
+printf '[vary]\nintruder.psi = { from = 1, to = 100, n = 3, scale = "log" }\n[set]\nrun.max_time = 0.1\n' > "$seeds/sweep/range"
+find . -path "./$bt" -prune -o -path ./build -prune -o -name '*.png' -size -200k -print | head -20 |
+  xargs -r -I{} cp {} "$seeds/png/" || true
 head -c 20000 examples/beds/bed8k_settled.data > "$seeds/lammps/bed8k_head.data"
 printf 't\n\n1 atoms\n0 1 xlo xhi\n0 1 ylo yhi\n\nAtoms # sphere\n\n1 1 0.01 1 0.5 0.5 0\n' > "$seeds/lammps/one.data"
+# a two-grain deck's files, as fuzz_dump splits them: intruder.txt 0x01 particles.dump 0x01 contacts.dump
+{
+  printf '0 0 0.01 0 -0.0001 0\n10 0.0001 0.00999 -0.1 -0.0002 1\n20 0.0002 0.00998 -0.1 -0.0002 2\n\001'
+  printf 'ITEM: TIME\n0\nITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n3\nITEM: BOX BOUNDS ff fm pp\n0 0.08\n0 0.02\n-0.5 0.5\n'
+  printf 'ITEM: ATOMS id type radius x y vx vy omegaz\n1 1 0.0025 0.01 0.0025 0 0 0\n2 1 0.0025 0.015 0.0025 0 0 0\n3 2 0.005 0.0125 0.01 0 0 0\n\001'
+  printf 'ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS ff fm pp\n0 0.08\n0 0.02\n-0.5 0.5\n'
+  printf 'ITEM: ENTRIES c_pi[1] c_pi[2] c_pl[1] c_pl[2]\n1 3 0.0074 0.01\n'
+} > "$seeds/dump/deck"
 printf '\x01\x00\x02\x03\x02\x02\x01' > "$seeds/h5md/patch"
 # a real run: a small bed, a checkpoint (the state readers take "kind byte, fix byte, file")
 work=$(mktemp -d)
@@ -44,14 +64,18 @@ TOML
 { printf '\x02\x01'; cat "$work/out/checkpoint.bin"; } > "$seeds/state/checkpoint"
 rm -rf "$work"
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
-for t in scene state png lammps h5md; do
-  mkdir -p "build-fuzz/corpus/$t"
-  log="build-fuzz/fuzz_$t.log"
-  if ! build-fuzz/bin/fuzz_$t -max_total_time="$secs" -timeout=20 -rss_limit_mb=3072 -max_len=65536 \
-      -print_final_stats=1 -artifact_prefix=build-fuzz/ "build-fuzz/corpus/$t" "$seeds/$t" > "$log" 2>&1; then
-    tail -40 "$log"
-    echo "fuzz_$t: CRASH (reproducer in build-fuzz/)" >&2
+summary=$bt/fuzz-summary.txt
+: > "$summary"
+for t in $targets; do
+  mkdir -p "$bt/corpus/$t"
+  log="$bt/fuzz_$t.log"
+  t0=$(date +%s)
+  if ! "$bt/bin/fuzz_$t" -runs="$runs" -max_total_time="$secs" -timeout=20 -rss_limit_mb=3072 -max_len=65536 \
+      -close_fd_mask=1 -print_final_stats=1 -artifact_prefix="$bt/" "$bt/corpus/$t" "$seeds/$t" > "$log" 2>&1; then
+    tail -60 "$log"
+    echo "fuzz_$t: CRASH (reproducer in $bt/)" >&2
     exit 1
   fi
-  echo "fuzz_$t: $(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$') executions in ${secs} s, no crash"
+  n=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$')
+  echo "fuzz_$t: $n executions in $(($(date +%s) - t0)) s, no crash" | tee -a "$summary"
 done
