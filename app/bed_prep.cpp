@@ -274,9 +274,12 @@ std::string bed_key(const Scene& s) {
   mat(s.bed_material);
   mat(s.wall_material);
   os << s.law << ' ' << s.rolling << ' ' << s.skin << ' ' << s.tangential_damping_ratio << ';' << s.dt_rule << ' '
-     << s.dt_fraction << ' ' << s.dt << ' ' << s.impact_speed << ';' << s.settle_speed << ' ' << s.settle_damping << ' '
-     << s.settle_check_interval;
-  if (s.bed_file.empty()) os << ' ' << s.settle_max_time << ' ' << s.settle_density << ' ' << s.settle_lattice_gap;
+     << s.dt_fraction << ' ' << s.dt << ' ' << s.impact_speed << ';' << s.settle_speed << ' ' << s.settle_damping
+     << ' ';
+  if (s.bed_file.empty())  // the text of every sedimented bed's key, unchanged since bed.file came
+    os << s.settle_max_time << ' ' << s.settle_check_interval << ' ' << s.settle_density << ' ' << s.settle_lattice_gap;
+  else
+    os << s.settle_check_interval;
   // FNV-1a 64
   std::uint64_t h = 1469598103934665603ull;
   for (const char c : os.str()) {

@@ -10,7 +10,9 @@
 #include <fstream>
 
 #include "app/h5md.h"
+#include "app/lammps_dump.h"
 #include "app/lammps_engine.h"
+#include "app/scene.h"
 #include "sim/core.h"
 #include "sim/restitution.h"
 
@@ -18,6 +20,53 @@ namespace qs {
 namespace {
 
 namespace fs = std::filesystem;
+
+// What writing the dump fuzz target found in the importer (docs/faults.md, "Fuzzing"): each is
+// refused naming the file and line, where it was undefined behaviour or silently accepted.
+TEST(LammpsDump, BadStepsCountsNumbersIdsAndTypesAreRefusedNamingFileAndLine) {
+  const std::string head = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n3\nITEM: ATOMS id type radius x y vx vy omegaz\n";
+  const std::string rows = "1 1 0.0025 0.01 0.0025 0 0 0\n2 1 0.0025 0.015 0.0025 0 0 0\n3 2 0.005 0.0125 0.01 0 0 0\n";
+  auto refused = [](const std::string& text, const std::string& expect) {
+    try {
+      (void)parse_dump(text, "p.dump");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const ParameterError& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+  };
+  EXPECT_EQ(parse_dump(head + rows, "p.dump").size(), 1u);
+  refused("ITEM: TIMESTEP\n1e300\n", "p.dump:2: the step 1e300 is not an integer >= 0");  // was a cast of 1e300
+  refused("ITEM: TIMESTEP\n-3\n", "p.dump:2: the step -3");
+  refused("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1e12\n", "p.dump:4: a count of '1e12'");
+  refused("ITEM: TIME\nnan\n", "p.dump:2: expected a finite time");  // stod took nan and inf
+  refused(head + "1 1 0.0025 inf 0.0025 0 0 0\n", "p.dump:6: expected a finite number, found 'inf'");
+  refused(head + rows.substr(0, 20), "p.dump:6: a row of");
+
+  Scene s = quick_scene();
+  s.bed_count = 2;
+  LammpsExportFacts ex;
+  ex.dt = 1e-5, ex.release_y = 0.01, ex.bed_particles = 2;
+  const std::string kin = "0 0 0.01 0 -0.0001 0\n10 0.0001 0.00999 -0.1 -0.0002 1\n";
+  auto convert = [&](const std::string& k, const std::string& dump, const std::string& contacts,
+                     const std::string& expect) {
+    try {
+      (void)convert_lammps_run(s, ex, k, "intruder.txt", parse_dump(dump, "p.dump"), "p.dump",
+                               parse_dump(contacts, "c.dump"), "c.dump");
+      if (!expect.empty()) ADD_FAILURE() << "accepted, expected: " << expect;
+    } catch (const ParameterError& e) {
+      EXPECT_FALSE(expect.empty()) << e.what();
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+  };
+  const std::string c0 = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: ENTRIES a b c d\n";
+  convert(kin, head + rows, c0 + "1 3 0.0074 0.01\n", "");
+  convert(kin, head + "1 7 0.0025 0.01 0.0025 0 0 0\n" + rows.substr(rows.find('\n') + 1), "",
+          "p.dump: step 0: atom 1 has type 7");  // was species 6, then 255 for type 0
+  convert(kin, head + rows, c0 + "2 2 0.0 1\n", "c.dump: step 0: a contact of atoms 2 and 2");
+  convert(kin, head + rows, c0 + "1.5 3 0.0 1\n", "not whole");
+  convert("0 0 0.01 0 -0.0001 1e300\n10 0.0001 0.00999 -0.1 -0.0002 1\n", head + rows, "",
+          "intruder.txt:1: the step and the contact count must be whole numbers");  // a cast of 1e300
+}
 
 TEST(LammpsEngine, TsujiInverseAndTheMatchedDamping) {
   // Tsuji's polynomial as LAMMPS evaluates it, at e = 0.5: 1.2728 - 4.2783/2 + 11.087/4 - 22.348/8

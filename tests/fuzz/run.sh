@@ -23,6 +23,7 @@ fi
 seeds=$bt/seeds
 rm -rf "$seeds" && mkdir -p "$seeds"/{scene,sweep,state,png,lammps,dump,h5md}
 cp examples/*.toml assets/experiments/*.toml "$seeds/scene/"
+rm -f "$seeds/scene/bed8k.toml"  # reads the 8,000-atom file at every input: the LAMMPS reader has its own target
 cp examples/sweep*.toml "$seeds/sweep/"
 printf 'name = "x"\n\n--set\nbed.count=100\nintruder.psi=3\n' > "$seeds/scene/with-set"
 printf '[vary]\nintruder.psi = { from = 1, to = 100, n = 3, scale = "log" }\n[set]\nrun.max_time = 0.1\n' > "$seeds/sweep/range"
@@ -44,7 +45,7 @@ work=$(mktemp -d)
 cat > "$work/s.toml" <<TOML
 name = "seed"
 [bed]
-count = 8
+count = 30
 width = 0.03
 [settle]
 speed = 1e-2
