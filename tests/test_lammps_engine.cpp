@@ -45,8 +45,8 @@ TEST(LammpsDump, BadStepsCountsNumbersIdsAndTypesAreRefusedNamingFileAndLine) {
   Scene s = quick_scene();
   s.bed_count = 2;
   LammpsExportFacts ex;
-  ex.dt = 1e-5, ex.release_y = 0.01, ex.bed_particles = 2;
-  const std::string kin = "0 0 0.01 0 -0.0001 0\n10 0.0001 0.00999 -0.1 -0.0002 1\n";
+  ex.dt = 1e-5, ex.release_y = 0.05, ex.bed_particles = 2;
+  const std::string kin = "0 0 0.05 0 -0.0001 0\n10 0.0001 0.04999 -0.1 -0.0002 1\n";
   auto convert = [&](const std::string& k, const std::string& dump, const std::string& contacts,
                      const std::string& expect) {
     try {
@@ -64,7 +64,7 @@ TEST(LammpsDump, BadStepsCountsNumbersIdsAndTypesAreRefusedNamingFileAndLine) {
           "p.dump: step 0: atom 1 has type 7");  // was species 6, then 255 for type 0
   convert(kin, head + rows, c0 + "2 2 0.0 1\n", "c.dump: step 0: a contact of atoms 2 and 2");
   convert(kin, head + rows, c0 + "1.5 3 0.0 1\n", "not whole");
-  convert("0 0 0.01 0 -0.0001 1e300\n10 0.0001 0.00999 -0.1 -0.0002 1\n", head + rows, "",
+  convert("0 0 0.05 0 -0.0001 1e300\n10 0.0001 0.04999 -0.1 -0.0002 1\n", head + rows, "",
           "intruder.txt:1: the step and the contact count must be whole numbers");  // a cast of 1e300
 }
 

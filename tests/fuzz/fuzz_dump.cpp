@@ -28,7 +28,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   qs::LammpsExportFacts ex;
   ex.dt = 1e-5;
-  ex.release_y = 0.01;
+  ex.release_y = 0.05;  // the intruder (R = 5 mm) well above the floor zone
   ex.bed_particles = 2;
   try {
     const auto frames = qs::parse_dump(part[1], "particles.dump");

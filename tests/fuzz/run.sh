@@ -33,7 +33,7 @@ head -c 20000 examples/beds/bed8k_settled.data > "$seeds/lammps/bed8k_head.data"
 printf 't\n\n1 atoms\n0 1 xlo xhi\n0 1 ylo yhi\n\nAtoms # sphere\n\n1 1 0.01 1 0.5 0.5 0\n' > "$seeds/lammps/one.data"
 # a two-grain deck's files, as fuzz_dump splits them: intruder.txt 0x01 particles.dump 0x01 contacts.dump
 {
-  printf '0 0 0.01 0 -0.0001 0\n10 0.0001 0.00999 -0.1 -0.0002 1\n20 0.0002 0.00998 -0.1 -0.0002 2\n\001'
+  printf '0 0 0.05 0 -0.0001 0\n10 0.0001 0.04999 -0.1 -0.0002 1\n20 0.0002 0.04998 -0.1 -0.0002 2\n\001'
   printf 'ITEM: TIME\n0\nITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n3\nITEM: BOX BOUNDS ff fm pp\n0 0.08\n0 0.02\n-0.5 0.5\n'
   printf 'ITEM: ATOMS id type radius x y vx vy omegaz\n1 1 0.0025 0.01 0.0025 0 0 0\n2 1 0.0025 0.015 0.0025 0 0 0\n3 2 0.005 0.0125 0.01 0 0 0\n\001'
   printf 'ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS ff fm pp\n0 0.08\n0 0.02\n-0.5 0.5\n'
