@@ -10,9 +10,9 @@
 #include <numbers>
 #include <sstream>
 
-#include "app/scene_text.h"
-#include "app/preset.h"
 #include "app/bed_prep.h"
+#include "app/preset.h"
+#include "app/scene_text.h"
 #include "render/render_options.h"
 #include "sim/core.h"
 
