@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "sim/core.h"
 #include "sim/stage.h"
 
 namespace qs {
@@ -21,11 +22,7 @@ using Clock = std::chrono::steady_clock;
 inline double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 /// Shortest round-trip text: a number stored in /result keeps every bit.
-inline std::string full(double v) {
-  char b[32];
-  auto r = std::to_chars(b, b + sizeof b, v);
-  return std::string(b, r.ptr);
-}
+inline std::string full(double v) { return exact_number(v); }
 
 /// "%.4g", for messages.
 inline std::string g4(double v) {

@@ -46,21 +46,6 @@ CLI::Option* add_gl(CLI::App* c, std::string& v, const std::string& what = "off-
   return c->add_option("--gl", v, what)->check(CLI::IsMember({"osmesa", "egl"}));
 }
 
-// the subcommand nearest to `word` (edit distance), for "did you mean"
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> d(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) d[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t prev = d[0];
-    d[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t cur = d[j];
-      d[j] = std::min({d[j] + 1, d[j - 1] + 1, prev + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      prev = cur;
-    }
-  }
-  return d[b.size()];
-}
 bool is_command(const CLI::App& app, const std::string& word) {
   for (const CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; }))
     if (c->get_name() == word) return true;
@@ -71,7 +56,7 @@ std::string unknown_command(const CLI::App& app, const std::string& word) {
   std::size_t bd = 1000;
   for (const CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; })) {
     const std::string& n = c->get_name();
-    std::size_t d = edit_distance(word, n);
+    std::size_t d = qs::edit_distance(word, n);
     if (n.rfind(word, 0) == 0) d = std::min<std::size_t>(d, 1);  // a prefix: "exp" -> "export"
     if (d < bd) bd = d, best = n;
   }

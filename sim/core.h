@@ -38,6 +38,9 @@ std::string format_number(double v, int digits = 4);
 /// (scene keys, /parameters, sweep values, exported decks) without losing a bit.
 std::string exact_number(double v);
 
+/// Levenshtein distance between two words, for "did you mean" (scene keys, commands).
+std::size_t edit_distance(const std::string& a, const std::string& b);
+
 /// Throws ParameterError "KEY = VALUE is out of range; allowed: ALLOWED", the one wording every
 /// range check uses.
 [[noreturn]] void refuse_range(const std::string& key, double value, const std::string& allowed);
