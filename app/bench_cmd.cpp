@@ -95,16 +95,21 @@ int cmd_bench(const BenchOptions& o) {
               n, bed.c_str(), o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(),
               o.rolling ? "+rolling" : "", o.single ? "float" : "double", o.threads.empty() ? "all" : o.threads.c_str(),
               o.repeat);
-  std::vector<std::vector<double>> rates(counts.size());
+  std::vector<std::vector<double>> rates(counts.size()), cpu_rates(counts.size());
   auto one = [&](auto tag, int r, std::size_t c) {
     using Real = decltype(tag);
     spec.config.threads = counts[c];
     World<2, Real> world(spec);
     const auto t0 = Clock::now();
+    const double cpu0 = process_cpu_seconds();
     world.run(o.steps);
     const double wall = seconds_since(t0);
+    const double cpu = process_cpu_seconds() - cpu0;
     const double rate = n * static_cast<double>(o.steps) / wall;
     rates[c].push_back(rate);
+    // per CPU-second of all threads: on a shared machine it leaves out the time other processes
+    // held the cores (with 1 thread it is the rate an idle core would give, cache sharing aside)
+    cpu_rates[c].push_back(n * static_cast<double>(o.steps) / cpu);
     const auto& p = world.particles();
     const std::size_t ii = world.slot_of(static_cast<std::uint32_t>(n - 1));
     std::printf(
@@ -128,14 +133,16 @@ int cmd_bench(const BenchOptions& o) {
   double base = 0;
   for (std::size_t c = 0; c < counts.size(); ++c) {
     auto& v = rates[c];
+    auto& u = cpu_rates[c];
     std::sort(v.begin(), v.end());
+    std::sort(u.begin(), u.end());
     const double med = v[v.size() / 2];
     if (c == 0) base = med;
     std::printf(
         "quicksand threads=%d particles=%zu steps=%lld %s median particle_steps_per_s=%.4g (min %.4g, max %.4g) "
-        "speedup_vs_threads_%d=%.3f\n",
+        "speedup_vs_threads_%d=%.3f per_cpu_second=%.4g\n",
         counts[c], n, static_cast<long long>(o.steps), o.single ? "float" : "double", med, v.front(), v.back(),
-        counts[0], med / base);
+        counts[0], med / base, u[u.size() / 2]);
   }
   std::printf("peak_memory_MiB=%.1f\n", peak_rss_bytes() / 1048576.0);
   return 0;

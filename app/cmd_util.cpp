@@ -2,6 +2,7 @@
 // (file or built-in, --set, --gl, --threads) with its TOML form.
 #include "app/cmd_util.h"
 
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -14,6 +15,12 @@
 #include "sim/core.h"
 
 namespace qs {
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 std::int64_t peak_rss_bytes() {
   std::ifstream in("/proc/self/status");

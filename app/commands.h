@@ -86,4 +86,7 @@ std::string version_text();
 /// Peak resident memory of this process (VmHWM), bytes; 0 if unknown.
 std::int64_t peak_rss_bytes();
 
+/// CPU time of this process so far, all threads, s (CLOCK_PROCESS_CPUTIME_ID).
+double process_cpu_seconds();
+
 }  // namespace qs
