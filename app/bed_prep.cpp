@@ -382,8 +382,23 @@ void apply_bed_file(Scene& s) {
   s.bed_width = b.width;
 }
 
+BedGenSpec bed_gen_spec(const Scene& s) {
+  BedGenSpec g;
+  g.count = s.bed_count;
+  g.diameter = s.bed_diameter;
+  g.spread = s.bed_spread;
+  g.width = s.bed_width;
+  g.seed = s.seed;
+  g.lattice_gap = s.settle_lattice_gap;
+  g.material = 0;
+  return g;
+}
+
 PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_steps) {
   namespace fs = std::filesystem;
+  if (s.bed_dimension != 2)  // resolve_scene refuses it first; a library refuses it too
+    throw ParameterError("bed.dimension = " + std::to_string(s.bed_dimension) +
+                         ": quicksand prepares quasi-2D beds only (a 3D bed: export-scene --format lammps)");
   const std::string key = bed_key(s);
   std::error_code ec;
   fs::create_directories(s.bed_cache, ec);
@@ -408,15 +423,7 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
   } else {
     log("bed " + key + ": sedimenting " + std::to_string(s.bed_count) +
         " particles at rho_p = " + fmt("%.4g", s.settle_density) + " kg/m^3 (saved to " + base + ")");
-    BedGenSpec g;
-    g.count = s.bed_count;
-    g.diameter = s.bed_diameter;
-    g.spread = s.bed_spread;
-    g.width = s.bed_width;
-    g.seed = s.seed;
-    g.lattice_gap = s.settle_lattice_gap;
-    g.material = 0;
-    settled = settle_world(s, generate_bed(g), s.settle_density, nullptr, s.settle_max_time, key, base, log,
+    settled = settle_world(s, generate_bed(bed_gen_spec(s)), s.settle_density, nullptr, s.settle_max_time, key, base, log,
                            stop_after_steps);
     settled.key = key;
     settled.path = base;

@@ -58,6 +58,9 @@ void apply_bed_file(Scene& s);
 /// SIGINT / SIGTERM saves the settling in progress (<bed file>.settling) and throws Interrupted;
 /// the next call with the same scene continues it, ending in bitwise the same bed.
 /// `stop_after_steps` (tests): each settling is interrupted, as by a signal, at that step.
+/// The lattice a scene's bed is generated on (bed.count, diameter, spread, width, seed,
+/// settle.lattice_gap; material 0).
+BedGenSpec bed_gen_spec(const Scene& s);
 PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_steps = -1);
 
 /// Which of the scene's cache files exist (not whether they are valid): the bed sedimented at

@@ -37,7 +37,7 @@ std::int64_t peak_rss_bytes() {
 
 std::string version_text() { return std::string("quicksand ") + kVersion + " (" + gl_build_summary() + ")"; }
 
-Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text) {
+Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text, bool quasi2d) {
   namespace fs = std::filesystem;
   Scene s;
   if (o.scene.empty()) {
@@ -58,6 +58,11 @@ Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text)
   if (!o.camera.empty()) apply_setting(s, "render.camera=" + o.camera);
   if (o.threads >= 0) apply_setting(s, "run.threads=" + std::to_string(o.threads));
   validate_scene(s, source);
+  if (quasi2d && s.bed_dimension == 3)
+    throw ParameterError(source +
+                         ": bed.dimension = 3: quicksand steps quasi-2D beds only; a 3D bed is prepared and run "
+                         "by LAMMPS: quicksand export-scene " +
+                         (o.scene.empty() ? std::string("SCENE") : o.scene) + " --format lammps -o DIR");
   return s;
 }
 

@@ -66,8 +66,9 @@ struct RenderCmdOptions {
 
 /// The scene of `run`/`bed`: the file (or the built-in quick scene), the --set keys and --gl
 /// applied, validated; `source` names it in messages, `text` is the file verbatim ("" if none).
+/// With quasi2d, a 3D scene (bed.dimension = 3: LAMMPS' job, export-scene) is refused.
 struct Scene;
-Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text);
+Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text, bool quasi2d = true);
 /// The scene as TOML: every key set explicitly (so re-reading it gives the same scene).
 std::string scene_toml(const Scene& s);
 

@@ -68,7 +68,7 @@ int cmd_keys(const RunOptions& o) {
         "values; keys a file leaves out take the paper's defaults";
   } else {
     std::string source, text;
-    d = resolve_scene(o, source, text);
+    d = resolve_scene(o, source, text, false);
     title = "the values of " + source + "; * = set by it (the file or --set), the rest are defaults";
   }
   const int columns = terminal_columns();

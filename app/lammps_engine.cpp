@@ -81,33 +81,7 @@ double tsuji_restitution_for(double alpha) {
   return 0.5 * (lo + hi);
 }
 
-int cmd_export_scene(const ExportSceneOptions& o) {
-  if (o.format != "lammps") throw ParameterError("export-scene --format " + o.format + ": allowed: lammps");
-  if (o.outdir.empty()) throw ParameterError("export-scene: give the folder to write with -o DIR");
-  RunOptions ro;
-  ro.scene = o.scene;
-  ro.sets = o.sets;
-  std::string source, text;
-  const Scene s = resolve_scene(ro, source, text);
-  if (s.law != "hertz")
-    throw ParameterError(source + ": contact.law = " + s.law +
-                         " has no exact LAMMPS counterpart in export-scene (its damping form differs); use hertz");
-  if (s.rolling)
-    throw ParameterError(source +
-                         ": contact.rolling = true: quicksand's rolling spring k_r = k_t varies with the "
-                         "contact radius, LAMMPS' rolling sds has a constant k_r; not exported");
-  const fs::path dir = o.outdir;
-  if (fs::exists(dir) && !fs::is_empty(dir) && !o.overwrite)
-    throw ParameterError("output folder " + dir.string() + " exists; refusing to overwrite it (--overwrite)");
-
-  const PreparedBed bed = prepare_bed(s, [](const std::string& m) {
-    std::printf("%s\n", m.c_str());
-    std::fflush(stdout);
-  });
-  const Experiment exp(s, bed);  // the release and the time step exactly as `quicksand run` has them
-  const double dt = exp.world().dt(), y0 = exp.release_y(), R = 0.5 * s.intruder_d(), W = s.bed_width;
-  const std::size_t nbed = bed.particles.size();
-
+DeckLaw deck_law(const Scene& s, const std::string& source) {
   // damping: each type's e for LAMMPS, with alpha_T(e_T) = sqrt(3/2) alpha(e) (see the header)
   const Material& mb = s.bed_material;
   const Material& mi = s.intruder_material;
@@ -115,31 +89,10 @@ int cmd_export_scene(const ExportSceneOptions& o) {
   auto e_lammps = [](double e) {
     return tsuji_restitution_for(std::sqrt(1.5) * alpha_for_restitution(NormalLaw::hertz, e));
   };
-  const double e_bed = e_lammps(mb.restitution), e_int = e_lammps(mi.restitution);
-  const double e_wall = e_lammps(std::sqrt(mb.restitution * mw.restitution));
+  DeckLaw out;
+  out.e_bed = e_lammps(mb.restitution), out.e_int = e_lammps(mi.restitution);
+  out.e_wall = e_lammps(std::sqrt(mb.restitution * mw.restitution));
   const double mu_wall = std::sqrt(mb.friction * mw.friction);
-  const double rho_b = s.bed_density();
-  const std::int64_t nsteps = std::llround(s.max_time / dt);
-  const std::int64_t every_k = std::max<std::int64_t>(1, std::llround(s.kinematics_interval / dt));
-  const std::int64_t every_f = std::max<std::int64_t>(1, std::llround(s.frame_interval / dt));
-
-  fs::create_directories(dir);
-  double top = y0 + R;
-  {
-    std::ofstream d(dir / "bed.data");
-    d << "LAMMPS data file: quicksand export-scene of '" << s.name << "' (bed key " << bed.key
-      << "), the settled bed and the intruder at its release, at rest\n\n"
-      << nbed + 1 << " atoms\n2 atom types\n\n0 " << num(W) << " xlo xhi\n0 " << num(2 * top) << " ylo yhi\n"
-      << num(-s.bed_diameter) << " " << num(s.bed_diameter) << " zlo zhi\n\nAtoms # sphere\n\n";
-    for (std::size_t k = 0; k < nbed; ++k) {
-      const auto& p = bed.particles[k];
-      top = std::max(top, p.x[1] + p.radius);
-      d << k + 1 << " 1 " << num(2 * p.radius) << " " << num(rho_b) << " " << num(p.x[0]) << " " << num(p.x[1])
-        << " 0\n";
-    }
-    d << nbed + 1 << " 2 " << num(2 * R) << " " << num(mi.rho) << " " << num(0.5 * W) << " " << num(y0) << " 0\n";
-    if (!d) throw std::runtime_error("cannot write " + (dir / "bed.data").string());
-  }
   const std::string tdr = num(s.tangential_damping_ratio);
   // limit_damping: F_n >= 0, as quicksand clamps it
   auto law = [&](double E, double nu, double e, double mu) {
@@ -164,26 +117,86 @@ int cmd_export_scene(const ExportSceneOptions& o) {
   if (!(nuw > -1 && nuw < 0.5))
     throw ParameterError(source + ": the bed-wall G*/E* = " + format_number(rw) + " has no (E, nu) for fix wall/gran");
   const double mu12 = std::sqrt(mb.friction * mi.friction);
+  out.pairs = "pair_coeff 1 1 " + law(mb.E, mb.nu, out.e_bed, mb.friction) + "\npair_coeff 2 2 " +
+              law(mi.E, mi.nu, out.e_int, mi.friction) + "\npair_coeff 1 2 " + law(E12, nu12, e12, mu12) + "\n";
+  out.wall = law(Ew, nuw, out.e_wall, mu_wall);
+  return out;
+}
+
+std::string deck_number(double v) { return num(v); }
+
+int cmd_export_scene(const ExportSceneOptions& o) {
+  if (o.format != "lammps") throw ParameterError("export-scene --format " + o.format + ": allowed: lammps");
+  if (o.outdir.empty()) throw ParameterError("export-scene: give the folder to write with -o DIR");
+  RunOptions ro;
+  ro.scene = o.scene;
+  ro.sets = o.sets;
+  std::string source, text;
+  const Scene s = resolve_scene(ro, source, text, false);
+  if (s.law != "hertz")
+    throw ParameterError(source + ": contact.law = " + s.law +
+                         " has no exact LAMMPS counterpart in export-scene (its damping form differs); use hertz");
+  if (s.rolling)
+    throw ParameterError(source +
+                         ": contact.rolling = true: quicksand's rolling spring k_r = k_t varies with the "
+                         "contact radius, LAMMPS' rolling sds has a constant k_r; not exported");
+  const fs::path dir = o.outdir;
+  if (fs::exists(dir) && !fs::is_empty(dir) && !o.overwrite)
+    throw ParameterError("output folder " + dir.string() + " exists; refusing to overwrite it (--overwrite)");
+
+  if (s.bed_dimension == 3) return export_scene_3d(s, source, dir, deck_law(s, source));
+
+  const PreparedBed bed = prepare_bed(s, [](const std::string& m) {
+    std::printf("%s\n", m.c_str());
+    std::fflush(stdout);
+  });
+  const Experiment exp(s, bed);  // the release and the time step exactly as `quicksand run` has them
+  const double dt = exp.world().dt(), y0 = exp.release_y(), R = 0.5 * s.intruder_d(), W = s.bed_width;
+  const std::size_t nbed = bed.particles.size();
+  const Material& mb = s.bed_material;
+  const Material& mi = s.intruder_material;
+
+  const double rho_b = s.bed_density();
+  const std::int64_t nsteps = std::llround(s.max_time / dt);
+  const std::int64_t every_k = std::max<std::int64_t>(1, std::llround(s.kinematics_interval / dt));
+  const std::int64_t every_f = std::max<std::int64_t>(1, std::llround(s.frame_interval / dt));
+
+  fs::create_directories(dir);
+  double top = y0 + R;
+  {
+    std::ofstream d(dir / "bed.data");
+    d << "LAMMPS data file: quicksand export-scene of '" << s.name << "' (bed key " << bed.key
+      << "), the settled bed and the intruder at its release, at rest\n\n"
+      << nbed + 1 << " atoms\n2 atom types\n\n0 " << num(W) << " xlo xhi\n0 " << num(2 * top) << " ylo yhi\n"
+      << num(-s.bed_diameter) << " " << num(s.bed_diameter) << " zlo zhi\n\nAtoms # sphere\n\n";
+    for (std::size_t k = 0; k < nbed; ++k) {
+      const auto& p = bed.particles[k];
+      top = std::max(top, p.x[1] + p.radius);
+      d << k + 1 << " 1 " << num(2 * p.radius) << " " << num(rho_b) << " " << num(p.x[0]) << " " << num(p.x[1])
+        << " 0\n";
+    }
+    d << nbed + 1 << " 2 " << num(2 * R) << " " << num(mi.rho) << " " << num(0.5 * W) << " " << num(y0) << " 0\n";
+    if (!d) throw std::runtime_error("cannot write " + (dir / "bed.data").string());
+  }
+  const DeckLaw law = deck_law(s, source);
   {
     std::ofstream l(dir / "in.quicksand.lmp");
     l << "# LAMMPS input written by `quicksand export-scene` from " << source << " (scene '" << s.name << "').\n"
       << "# Run: lmp -in in.quicksand.lmp   or   mpirun -np N lmp -in in.quicksand.lmp\n"
       << "# Then: quicksand import-lammps particles.dump contacts.dump -o run.h5\n"
       << "# Contact law as quicksand's (docs/lammps-engine.md): Hertz + Mindlin, viscous damping matched to\n"
-      << "# quicksand's calibrated alpha through Tsuji's e (bed e " << num(mb.restitution) << " -> " << num(e_bed)
-      << ", intruder " << num(mi.restitution) << " -> " << num(e_int) << ", wall " << num(e_wall) << ").\n"
+      << "# quicksand's calibrated alpha through Tsuji's e (bed e " << num(mb.restitution) << " -> " << num(law.e_bed)
+      << ", intruder " << num(mi.restitution) << " -> " << num(law.e_int) << ", wall " << num(law.e_wall) << ").\n"
       << "units si\ndimension 2\natom_style sphere\natom_modify map array\nboundary f fm p\ncomm_modify vel yes\n"
       << "processors * 1 1\n"
       << "read_data bed.data\n"
       << "pair_style granular\n"
-      << "pair_coeff 1 1 " << law(mb.E, mb.nu, e_bed, mb.friction) << "\n"
-      << "pair_coeff 2 2 " << law(mi.E, mi.nu, e_int, mi.friction) << "\n"
-      << "pair_coeff 1 2 " << law(E12, nu12, e12, mu12) << "\n"
+      << law.pairs
       << "neighbor " << num(s.skin) << " multi\nneigh_modify delay 0 every 1 check yes\n"
       << "timestep " << num(dt) << "\n"
       << "fix integ all nve/sphere\nfix grav all gravity 9.81 vector 0 -1 0\n"
-      << "fix walls all wall/gran granular " << law(Ew, nuw, e_wall, mu_wall) << " xplane 0.0 " << num(W) << "\n"
-      << "fix floor all wall/gran granular " << law(Ew, nuw, e_wall, mu_wall) << " yplane 0.0 NULL\n"
+      << "fix walls all wall/gran granular " << law.wall << " xplane 0.0 " << num(W) << "\n"
+      << "fix floor all wall/gran granular " << law.wall << " yplane 0.0 NULL\n"
       << "fix 2d all enforce2d\n"
       << "compute cn all contact/atom\n"
       << "variable yi equal y[" << nbed + 1 << "]\nvariable vyi equal vy[" << nbed + 1 << "]\n"
@@ -339,7 +352,14 @@ int cmd_import_lammps(const ImportLammpsOptions& o) {
   const std::string exf = (dir / "export.txt").string();
   LammpsExportFacts ex;
   ex.dt = number(exm, "dt", exf);
-  ex.release_y = number(exm, "release_y", exf);
+  const bool three_d = exm.count("dimension") && exm.at("dimension") == "3";
+  if (three_d) {  // the 3D deck places the intruder itself and says where (release.txt)
+    const fs::path rp = dir / "release.txt";
+    if (!fs::exists(rp)) bad(rp.string(), "missing: the 3D deck writes it when LAMMPS releases the intruder");
+    ex.release_y = number(read_pairs(rp), "release_y", rp.string());
+  } else {
+    ex.release_y = number(exm, "release_y", exf);
+  }
   const double nb = number(exm, "bed_particles", exf);
   if (!(nb >= 1 && nb <= 1e8 && nb == std::floor(nb))) bad(exf, "bed_particles must be a whole number >= 1");
   ex.bed_particles = static_cast<std::size_t>(nb);
@@ -392,7 +412,8 @@ int cmd_import_lammps(const ImportLammpsOptions& o) {
                                                               {"time", g(run.t_end)},
                                                               {"bed_depth", g(m.z_surface)},
                                                               {"dt", g(ex.dt)},
-                                                              {"engine", "LAMMPS"}});
+                                                              {"engine", "LAMMPS"},
+                                                              {"bed_dimension", three_d ? "3" : "2"}});
   std::printf("wrote %s: %zu frames (%zu contacts), %zu kinematics samples to t = %s s; regime %s, Z_max = %s mm\n",
               o.out.c_str(), run.frames.size(), ncontacts, run.samples.size(), g(run.t_end).c_str(),
               regime_name(r.regime), g(1e3 * r.z_max).c_str());

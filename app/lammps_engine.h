@@ -26,6 +26,7 @@
 // Rolling resistance and the linear law have no exact LAMMPS counterpart here and are refused.
 
 #include <cstddef>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,23 @@ struct ExportSceneOptions {
 /// scene.toml, export.txt}. Refuses (ParameterError) a 3D scene, rolling resistance, the linear
 /// law, or an existing OUTDIR without overwrite. Prints how to run and import.
 int cmd_export_scene(const ExportSceneOptions& o);
+
+/// The contact law as LAMMPS deck lines, matched to quicksand's (the table in
+/// docs/lammps-engine.md): the three pair_coeff lines and the fix wall/gran law; the e each type
+/// is given for Tsuji's damping. ParameterError (naming source) when no (E, nu) reproduces the
+/// mixed moduli.
+struct DeckLaw {
+  std::string pairs;  // "pair_coeff 1 1 ...\npair_coeff 2 2 ...\npair_coeff 1 2 ...\n"
+  std::string wall;   // the law after "fix ID all wall/gran granular"
+  double e_bed = 0, e_int = 0, e_wall = 0;
+};
+DeckLaw deck_law(const Scene& s, const std::string& source);
+/// Round-trip text of a number for a deck (%.17g).
+std::string deck_number(double v);
+
+/// export-scene of a 3D scene (bed.dimension = 3, app/lammps_deck3d.cpp): quicksand generates
+/// the loose 3D lattice (bed.data); the deck sediments it in LAMMPS, places the intruder and runs.
+int export_scene_3d(const Scene& s, const std::string& source, const std::filesystem::path& dir, const DeckLaw& law);
 
 struct ImportLammpsOptions {
   std::string dump;      // particles.dump of an exported deck's run

@@ -35,6 +35,8 @@ struct Scene {
   double bed_diameter = 5e-3;  // m
   double bed_spread = 0.1;     // uniform +-10 %
   double bed_width = 0.72;     // m: 24,000 discs at 2D solid fraction 0.82 make a 0.8 m bed
+  int bed_dimension = 2;       // 2: quasi-2D (quicksand steps it); 3: a 3D box, prepared and run by LAMMPS
+  double bed_depth = 0;        // m, the box depth along z of a 3D bed (0: unset, a 2D bed has none)
   std::uint64_t seed = 1;
   std::string bed_file;  // LAMMPS data file of a settled bed (app/lammps_data.h); "" = generate and sediment one
   Material bed_material{"bed", 3.37e9, 0.15, 49.0, 0.5, 0.5, 0.0};  // rho from psi by default

@@ -205,8 +205,12 @@ std::vector<SceneKey> build_keys() {
           Extra{"paper: 24,000", "", [](const Scene& s) {
                   // the bed must be deeper than the floor zone the regime rule excludes (one d_p): its
                   // depth at the densest packing of discs (0.9) is a lower bound
-                  const double depth_min = s.bed_count * std::numbers::pi * 0.25 * s.bed_diameter * s.bed_diameter *
-                                           (1 + s.bed_spread * s.bed_spread / 3) / (0.9 * s.bed_width);
+                  // (0.74 for spheres in a 3D box)
+                  const double d = s.bed_diameter, spread2 = s.bed_spread * s.bed_spread;
+                  const double depth_min =
+                      s.bed_dimension == 3 && s.bed_depth > 0
+                          ? s.bed_count * std::numbers::pi / 6 * d * d * d * (1 + spread2) / (0.74 * s.bed_width * s.bed_depth)
+                          : s.bed_count * std::numbers::pi * 0.25 * d * d * (1 + spread2 / 3) / (0.9 * s.bed_width);
                   if (!(depth_min < 2 * s.bed_diameter)) return std::string();
                   return "keys 'bed.count' = " + std::to_string(s.bed_count) +
                          " and 'bed.width' = " + num(s.bed_width) + " make a bed about " + num(depth_min) +
@@ -224,6 +228,28 @@ std::vector<SceneKey> build_keys() {
                                ? std::string()
                                : range_complaint("bed.width", s.bed_width,
                                                  ">= 4 largest particle diameters (" + num(4 * dmax) + " m)");
+                  }});
+  integer("bed.dimension", &Scene::bed_dimension, 2, 3,
+          "2: quasi-2D, the paper's set-up (quicksand steps it); 3: a 3D box bed.width x bed.depth, prepared "
+          "and run by LAMMPS (quicksand export-scene SCENE --format lammps; run and bed refuse it)",
+          Extra{.note = {}, .unset = {}, .rule = [](const Scene& s) -> std::string {
+                  if (s.bed_dimension == 3 && !s.bed_file.empty())
+                    return "keys 'bed.dimension' = 3 and 'bed.file' = '" + s.bed_file +
+                           "': a bed file holds a quasi-2D bed; allowed: one of them";
+                  return {};
+                }});
+  real_unit("bed.depth", &Scene::bed_depth, "box depth along z of a 3D bed (bed.dimension = 3)", "m",
+            Extra{"", "a 2D bed has none", [](const Scene& s) -> std::string {
+                    const bool given = s.explicitly_set.count("bed.depth") > 0;
+                    if (s.bed_dimension != 3)
+                      return given ? "key 'bed.depth' is for a 3D bed; allowed: only with bed.dimension = 3"
+                                   : std::string();
+                    const double dmax = s.bed_diameter * (1 + s.bed_spread);
+                    if (!given) return "bed.dimension = 3 needs 'bed.depth' (m), at least 2 largest particle diameters";
+                    return s.bed_depth >= 2 * dmax && std::isfinite(s.bed_depth)
+                               ? std::string()
+                               : range_complaint("bed.depth", s.bed_depth,
+                                                 ">= 2 largest particle diameters (" + num(2 * dmax) + " m)");
                   }});
   integer("bed.seed", &Scene::seed, 0, std::numeric_limits<std::int64_t>::max(), "random seed of the bed generation");
   row(

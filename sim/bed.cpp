@@ -47,6 +47,34 @@ std::vector<ParticleSpec<2>> generate_bed(const BedGenSpec& b) {
   return out;
 }
 
+std::vector<ParticleSpec<3>> generate_bed_3d(const BedGenSpec& b, double depth) {
+  validate_bed(b);
+  const double dmax = b.diameter * (1 + b.spread);
+  const double pitch = dmax * (1 + b.lattice_gap);
+  if (!(depth >= pitch) || !std::isfinite(depth))
+    throw ParameterError("bed.depth = " + std::to_string(depth) +
+                         " is out of range; allowed: >= one largest particle diameter plus gap (" +
+                         std::to_string(pitch) + " m)");
+  Rng rng(b.seed);
+  const int nx = static_cast<int>(std::floor(b.width / pitch)), nz = static_cast<int>(std::floor(depth / pitch));
+  const double x0 = 0.5 * (b.width - nx * pitch) + 0.5 * pitch, z0 = 0.5 * (depth - nz * pitch) + 0.5 * pitch;
+  std::vector<ParticleSpec<3>> out;
+  out.reserve(b.count);
+  for (int k = 0; k < b.count; ++k) {
+    const int layer = k / (nx * nz), col = k % nx, row = (k / nx) % nz;
+    ParticleSpec<3> p;
+    p.radius = 0.5 * b.diameter * (1 + b.spread * rng.uniform(-1, 1));
+    const double slack = 0.5 * pitch - p.radius;  // >= 0 by construction
+    p.x[0] = x0 + col * pitch + slack * rng.uniform(-1, 1);
+    p.x[1] = b.floor + 0.5 * pitch + layer * pitch + slack * rng.uniform(-1, 1);
+    p.x[2] = z0 + row * pitch + slack * rng.uniform(-1, 1);
+    for (int d = 0; d < 3; ++d) p.v[d] = b.speed * rng.uniform(-1, 1);
+    p.material = b.material;
+    out.push_back(p);
+  }
+  return out;
+}
+
 std::vector<WallSpec<2>> box_walls(double width, double floor, int material) {
   return {WallSpec<2>{"floor", {0.0, floor}, {0.0, 1.0}, material},
           WallSpec<2>{"left", {0.0, 0.0}, {1.0, 0.0}, material},

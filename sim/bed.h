@@ -29,6 +29,10 @@ struct BedGenSpec {
 /// Throws ParameterError naming the key if out of range.
 void validate_bed(const BedGenSpec& b);
 std::vector<ParticleSpec<2>> generate_bed(const BedGenSpec& b);
+/// A 3D bed for another engine to sediment (LAMMPS, through export-scene): the same jittered lattice
+/// in x and in z, in the box [0, width] x [floor, inf) x [0, depth], layers stacked in y (vertical).
+/// Throws ParameterError when depth holds no lattice column.
+std::vector<ParticleSpec<3>> generate_bed_3d(const BedGenSpec& b, double depth);
 /// Floor and two side walls of the box [0, width] x [floor, inf).
 std::vector<WallSpec<2>> box_walls(double width, double floor, int material);
 

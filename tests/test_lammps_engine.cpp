@@ -8,6 +8,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <array>
 
 #include "app/h5md.h"
 #include "app/lammps_dump.h"
@@ -178,6 +180,91 @@ TEST_F(LammpsCli, ExportedSceneRunsInLammpsAndAgreesAtFirstContact) {
               v_2, 100 * (v_2 / v_q - 1));
   EXPECT_NEAR(f_2, f_q, 0.02 * f_q);
   EXPECT_NEAR(v_2, v_q, 0.01 * v_q);
+}
+
+// A 3D scene (bed.dimension = 3) is LAMMPS' job: run and bed refuse it, export-scene writes the
+// loose 3D lattice and a deck that sediments it, releases the intruder and runs; import-lammps
+// brings it back as a projection on x-y. Physics check: the sedimented bed's solid fraction,
+// from the particle centres in a slab away from the floor and the surface, lies between the
+// lattice's (0.30, nothing settled) and random close packing of spheres (0.64, Scott & Kilgour
+// 1969): measured 0.53 (the side walls, 8 d_p apart, loosen it below the bulk 0.58-0.60).
+TEST_F(LammpsCli, A3DSceneIsSedimentedAndRunByLammpsAndComesBackAsAProjection) {
+  const std::string Q = QS_BINARY;
+  std::ofstream(dir / "s3.toml") << "name = \"tiny3d\"\n[bed]\ndimension = 3\ncount = 300\nwidth = 0.04\n"
+                                    "depth = 0.04\n[bed.material]\nE = 3.37e7\n[intruder.material]\nE = 2.1e9\n"
+                                    "[settle]\ndamping = 20.0\nspeed = 5e-3\nmax_time = 1.0\n"
+                                    "[run]\nmax_time = 0.03\n[output]\nframe_interval = 0.01\n"
+                                    "kinematics_interval = 0.001\n[render]\nenabled = false\n";
+  // quicksand itself refuses it, up front, naming the way out; the depth key belongs to 3D only
+  EXPECT_EQ(sh(Q + " run s3.toml -o x"), 2) << output();
+  EXPECT_NE(output().find("export-scene s3.toml --format lammps"), std::string::npos) << output();
+  EXPECT_FALSE(fs::exists(dir / "x"));
+  EXPECT_EQ(sh(Q + " bed s3.toml"), 2) << output();
+  EXPECT_EQ(sh(Q + " export-scene tiny.toml -s bed.depth=0.04 -o d0"), 2) << output();
+  EXPECT_NE(output().find("bed.depth"), std::string::npos) << output();
+  EXPECT_EQ(sh(Q + " export-scene tiny.toml -s bed.dimension=3 -o d0"), 2) << output();
+  EXPECT_NE(output().find("needs 'bed.depth'"), std::string::npos) << output();
+
+  ASSERT_EQ(sh(Q + " export-scene s3.toml -o deck"), 0) << output();
+  const double W = 0.04, D = 0.04;
+  {  // the lattice: 300 spheres inside the 3D box, none overlapping
+    std::ifstream in(dir / "deck" / "bed.data");
+    std::string line;
+    std::vector<std::array<double, 4>> p;  // x y z r
+    bool atoms = false;
+    while (std::getline(in, line)) {
+      if (line.rfind("Atoms", 0) == 0) atoms = true;
+      std::istringstream ls(line);
+      double id, type, d, rho, x, y, z;
+      if (atoms && (ls >> id >> type >> d >> rho >> x >> y >> z)) p.push_back({x, y, z, 0.5 * d});
+    }
+    ASSERT_EQ(p.size(), 300u);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      EXPECT_TRUE(p[i][0] >= p[i][3] && p[i][0] <= W - p[i][3] && p[i][2] >= p[i][3] && p[i][2] <= D - p[i][3]) << i;
+      for (std::size_t j = 0; j < i; ++j) {
+        const double dx = p[i][0] - p[j][0], dy = p[i][1] - p[j][1], dz = p[i][2] - p[j][2];
+        EXPECT_GE(std::sqrt(dx * dx + dy * dy + dz * dz), p[i][3] + p[j][3]) << i << " " << j;
+      }
+    }
+  }
+  const bool mpi = std::system("command -v mpirun > /dev/null 2>&1") == 0;
+  ASSERT_EQ(sh(std::string("cd deck && ") +
+               (mpi ? "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun -np 2 " : "") +
+               "lmp -in in.quicksand.lmp -log log.lammps -screen none"),
+            0)
+      << output();
+  for (const char* f : {"settled.data", "release.txt", "intruder.txt", "particles.dump"})
+    EXPECT_TRUE(fs::exists(dir / "deck" / f)) << f;
+  ASSERT_EQ(sh(Q + " import-lammps deck/particles.dump deck/contacts.dump -o lammps3d.h5"), 0) << output();
+  const H5mdReader rd((dir / "lammps3d.h5").string());
+  EXPECT_EQ(rd.meta().n_particles, 301u);
+  EXPECT_GE(rd.counts().frames, 3);
+  const auto k = rd.samples();
+  ASSERT_GE(k.size(), 20u);
+  EXPECT_NEAR(k.front().depth, 0.0, 1e-9);  // released touching the surface, at rest
+  EXPECT_LT(std::abs(k.front().velocity), 0.05);
+  EXPECT_GT(k.back().depth, 0.0) << "the intruder sank";
+
+  // the solid fraction of the sedimented bed at the release (frame 0 of the dump, with z)
+  const auto frames = read_dump((dir / "deck" / "particles.dump").string());
+  ASSERT_FALSE(frames.empty());
+  const DumpBlock& f0 = frames.front();
+  const auto col = [&](const char* c) { return dump_column(f0, c, "particles.dump"); };
+  const std::size_t cr = col("radius"), cy = col("y"), cz = col("z"), ct = col("type"), cx = col("x");
+  double top = 0;
+  for (const auto& r : f0.rows)
+    if (r[ct] == 1) top = std::max(top, r[cy] + r[cr]);
+  const double lo = 0.01, hi = top - 0.01;  // 2 d_p from the floor and from the surface
+  ASSERT_GT(hi - lo, 0.005) << "the bed is " << top << " m deep";
+  double vol = 0;
+  for (const auto& r : f0.rows) {
+    EXPECT_TRUE(r[cz] > 0 && r[cz] < D && r[cx] > 0 && r[cx] < W) << "a particle outside the 3D box";
+    if (r[ct] == 1 && r[cy] >= lo && r[cy] < hi) vol += 4.0 / 3.0 * M_PI * r[cr] * r[cr] * r[cr];
+  }
+  const double phi = vol / (W * D * (hi - lo));
+  std::printf("3D bed: %.4g m deep, solid fraction %.3f between y = %.3g and %.3g m\n", top, phi, lo, hi);
+  EXPECT_GT(phi, 0.45);
+  EXPECT_LT(phi, 0.64);
 }
 
 }  // namespace
