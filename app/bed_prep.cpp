@@ -423,8 +423,8 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
   } else {
     log("bed " + key + ": sedimenting " + std::to_string(s.bed_count) +
         " particles at rho_p = " + fmt("%.4g", s.settle_density) + " kg/m^3 (saved to " + base + ")");
-    settled = settle_world(s, generate_bed(bed_gen_spec(s)), s.settle_density, nullptr, s.settle_max_time, key, base, log,
-                           stop_after_steps);
+    settled = settle_world(s, generate_bed(bed_gen_spec(s)), s.settle_density, nullptr, s.settle_max_time, key, base,
+                           log, stop_after_steps);
     settled.key = key;
     settled.path = base;
     save(settled, base);

@@ -73,14 +73,14 @@ int export_scene_3d(const Scene& s, const std::string& source, const fs::path& d
   fs::create_directories(dir);
   {
     std::ofstream d(dir / "bed.data");
-    d << "LAMMPS data file: quicksand export-scene of '" << s.name << "' (3D), the loose lattice to sediment ("
-      << nbed << " particles, seed " << s.seed << ")\n\n"
+    d << "LAMMPS data file: quicksand export-scene of '" << s.name << "' (3D), the loose lattice to sediment (" << nbed
+      << " particles, seed " << s.seed << ")\n\n"
       << nbed << " atoms\n2 atom types\n\n0 " << deck_number(W) << " xlo xhi\n0 " << deck_number(2 * top)
       << " ylo yhi\n0 " << deck_number(D) << " zlo zhi\n\nAtoms # sphere\n\n";
     for (std::size_t k = 0; k < nbed; ++k) {
       const auto& p = bed[k];
-      d << k + 1 << " 1 " << deck_number(2 * p.radius) << " " << deck_number(rho_b) << " " << deck_number(p.x[0])
-        << " " << deck_number(p.x[1]) << " " << deck_number(p.x[2]) << "\n";
+      d << k + 1 << " 1 " << deck_number(2 * p.radius) << " " << deck_number(rho_b) << " " << deck_number(p.x[0]) << " "
+        << deck_number(p.x[1]) << " " << deck_number(p.x[2]) << "\n";
     }
     if (!d) throw IoError("cannot write " + (dir / "bed.data").string());
   }
@@ -133,11 +133,11 @@ int export_scene_3d(const Scene& s, const std::string& source, const fs::path& d
       << "print \"release_y = ${y0}\" file release.txt screen no\n"
       << "reset_timestep 0\n"
       << "compute cn all contact/atom\n"
-      << "variable yi equal y[" << N << "]\nvariable vyi equal vy[" << N << "]\nvariable fyi equal fy[" << N
-      << "]\n"
+      << "variable yi equal y[" << N << "]\nvariable vyi equal vy[" << N << "]\nvariable fyi equal fy[" << N << "]\n"
       << "# the intruder: step, time since the release, y, vy, total force fy (gravity included), contacts\n"
-      << "fix kin all print " << every_k << " \"$(step) $(step*dt:%.17g) $(v_yi:%.17g) $(v_vyi:%.17g) $(v_fyi:%.17g) $(c_cn["
-      << N << "]:%.0f)\" file intruder.txt screen no\n"
+      << "fix kin all print " << every_k
+      << " \"$(step) $(step*dt:%.17g) $(v_yi:%.17g) $(v_vyi:%.17g) $(v_fyi:%.17g) $(c_cn[" << N
+      << "]:%.0f)\" file intruder.txt screen no\n"
       << "dump parts all custom " << every_f << " particles.dump id type radius x y vx vy omegaz z vz\n"
       << "dump_modify parts sort id format float %.17g\n"
       << "compute pl all pair/local dist force\ncompute pi all property/local patom1 patom2\n"

@@ -191,8 +191,7 @@ int cmd_export_scene(const ExportSceneOptions& o) {
       << "processors * 1 1\n"
       << "read_data bed.data\n"
       << "pair_style granular\n"
-      << law.pairs
-      << "neighbor " << num(s.skin) << " multi\nneigh_modify delay 0 every 1 check yes\n"
+      << law.pairs << "neighbor " << num(s.skin) << " multi\nneigh_modify delay 0 every 1 check yes\n"
       << "timestep " << num(dt) << "\n"
       << "fix integ all nve/sphere\nfix grav all gravity 9.81 vector 0 -1 0\n"
       << "fix walls all wall/gran granular " << law.wall << " xplane 0.0 " << num(W) << "\n"

@@ -209,7 +209,8 @@ std::vector<SceneKey> build_keys() {
                   const double d = s.bed_diameter, spread2 = s.bed_spread * s.bed_spread;
                   const double depth_min =
                       s.bed_dimension == 3 && s.bed_depth > 0
-                          ? s.bed_count * std::numbers::pi / 6 * d * d * d * (1 + spread2) / (0.74 * s.bed_width * s.bed_depth)
+                          ? s.bed_count * std::numbers::pi / 6 * d * d * d * (1 + spread2) /
+                                (0.74 * s.bed_width * s.bed_depth)
                           : s.bed_count * std::numbers::pi * 0.25 * d * d * (1 + spread2 / 3) / (0.9 * s.bed_width);
                   if (!(depth_min < 2 * s.bed_diameter)) return std::string();
                   return "keys 'bed.count' = " + std::to_string(s.bed_count) +

@@ -5,11 +5,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <array>
 
 #include "app/h5md.h"
 #include "app/lammps_dump.h"
