@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <unordered_map>
 
@@ -191,8 +192,10 @@ double FrameScene::fit_range(const Indexed& p, const std::vector<double>& field)
     rsum += f.radius[k], ++nbed;
   }
   if (nbed == 0) fmin = 0, fmax = 1;
+  if (opt_.color_by == "contacts") fmin = 0, fmax = kContactsRangeMax;  // one range for every frame
   lo_ = std::isnan(opt_.range_min) ? fmin : opt_.range_min;
   hi_ = std::isnan(opt_.range_max) ? fmax : opt_.range_max;
+  if (opt_.color_by == "layer") lo_ = 0, hi_ = 1;  // two categories, always the map's two ends
   return nbed > 0 ? rsum / static_cast<double>(nbed) : (n > 0 ? f.radius[0] : 1e-3);
 }
 
@@ -214,7 +217,8 @@ void FrameScene::add_discs(const Indexed& p, const std::vector<double>& field, s
       if (!visible(px, py, r + 1)) continue;
       Disc d{px, py, r, 0.0, {}, {}};
       Rgb fill = kWallColor, rim = kWallColor;
-      if (m == 1) {
+      if (m == 1) {  // a white halo, then the disc with its dark rim: it stands out on any colouring
+        discs.push_back({px, py, r + 2.0, 0.0, rgba(kIntruderHalo), rgba(kIntruderHalo)});
         fill = kIntruderFill, rim = kIntruderRim, d.rim = 2.0;
       } else if (m == 0) {
         if (opt_.color_by == "flat") {
@@ -231,6 +235,48 @@ void FrameScene::add_discs(const Indexed& p, const std::vector<double>& field, s
   }
 }
 
+// chain_scale = lithostatic: F_lith(z) = sigma_b g max(z, d_p) d_p for every contact of the frame
+// (render_options.h), z the depth of the contact's midpoint (as drawn: halfway to the floor for a
+// floor contact, the particle's centre for a side-wall one) below the bed's surface. The surface is
+// the median, over columns one d_p wide, of the highest bed particle's top (one splashed grain
+// does not move it); sigma_b the mass of the bed particles below it per unit area of the plane.
+std::vector<double> FrameScene::lithostatic_forces(const Indexed& p, double r_mean) const {
+  const Frame& f = p.f;
+  const std::size_t n = p.n;
+  const double dp = 2 * r_mean;
+  const std::size_t ncol = static_cast<std::size_t>(std::max(1.0, std::ceil(box_w_ / dp)));
+  std::vector<double> col_top(ncol, -std::numeric_limits<double>::infinity());
+  for (std::size_t k = 0; k < n; ++k) {
+    if (p.material(k) != 0) continue;
+    const double c = std::clamp(std::floor(f.x[k] / dp), 0.0, static_cast<double>(ncol - 1));
+    double& t = col_top[static_cast<std::size_t>(c)];
+    t = std::max(t, f.y[k] + f.radius[k]);
+  }
+  std::vector<double> tops;
+  for (double t : col_top)
+    if (std::isfinite(t)) tops.push_back(t);
+  double surface = 0;
+  if (!tops.empty()) {
+    std::nth_element(tops.begin(), tops.begin() + static_cast<std::ptrdiff_t>(tops.size() / 2), tops.end());
+    surface = tops[tops.size() / 2];
+  }
+  double mass = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    if (p.material(k) == 0 && f.y[k] <= surface)
+      mass += opt_.bed_density * 4.0 / 3.0 * std::numbers::pi * std::pow(f.radius[k], 3);
+  const double sigma_b = surface > 0 ? mass / (box_w_ * surface) : 0.0;  // kg/m^2
+  std::vector<double> out;
+  out.reserve(f.contacts.size());
+  for (const FrameContact& c : f.contacts) {
+    const std::size_t i = p.find(c.i), j = c.wall ? n : p.find(c.j);
+    double y = i < n ? f.y[i] : surface;
+    if (i < n && c.wall && c.j == 0) y = f.y[i] / 2;  // halfway to the floor, as drawn
+    if (i < n && j < n) y = (f.y[i] + f.y[j]) / 2;
+    out.push_back(sigma_b * kLithostaticGravity * std::max(surface - y, dp) * dp);
+  }
+  return out;
+}
+
 // The force chains (select_chains), centre to centre or to the wall; those out of view skipped.
 void FrameScene::add_chains(const Indexed& p, double r_mean, std::vector<Segment>& chains) const {
   const Frame& f = p.f;
@@ -238,7 +284,9 @@ void FrameScene::add_chains(const Indexed& p, double r_mean, std::vector<Segment
   const double s = scale_;
   const double vx0 = sx0_, vy0 = sy0_, vx1 = sx0_ + sw_, vy1 = sy0_ + sh_;
   {
-    const std::vector<ChainPick> picks = select_chains(f.contacts, opt_);
+    std::vector<double> lith;  // chain_scale = lithostatic: F_lith(z) of each contact, N
+    if (opt_.chain_scale == "lithostatic") lith = lithostatic_forces(p, r_mean);
+    const std::vector<ChainPick> picks = select_chains(f.contacts, opt_, &lith);
     chains.reserve(picks.size());
     for (const ChainPick& pick : picks) {
       const FrameContact& c = f.contacts[pick.contact];
@@ -311,15 +359,38 @@ void FrameScene::add_overlays(const Frame& f, double r_mean, DrawBatch& ov) {
     const double mid = (font.ascent() + font.descent()) / 2;  // baseline offset that centres digits
     // time stamp, top left; field name, top right
     const double top_base = sy0_ / 2.0 + mid;
-    text(fmt("t = %.4f s", f.time), sx0_ + fh * 0.3, top_base);
+    std::string stamp = fmt("t = %.4f s", f.time);
+    if (opt_.camera == "follow") stamp += ", depth " + fmt("%.1f mm", f.intruder.depth * 1000.0);
+    text(stamp, sx0_ + fh * 0.3, top_base);
+    const double stamp_end = std::round(sx0_ + fh * 0.3) + font.text_width(stamp);
     std::string field_name;
     if (opt_.color_by == "speed") field_name = "speed (m/s)";
     if (opt_.color_by == "vy") field_name = "vy (m/s)";
     if (opt_.color_by == "contacts") field_name = "contacts";
     if (opt_.color_by == "layer") field_name = "origin layer";
-    if (!field_name.empty()) text(field_name, W - fh * 0.5 - font.text_width(field_name), top_base);
+    const double name_x = W - fh * 0.5 - font.text_width(field_name);
+    if (!field_name.empty()) text(field_name, name_x, top_base);
+    // the caption, centred in the top band between the time stamp and the field name if it fits
+    if (!opt_.caption.empty()) {
+      const double cw = font.text_width(opt_.caption);
+      const double right = field_name.empty() ? W - fh * 0.5 : name_x;
+      const double x = std::max(stamp_end + fh, std::min((W - cw) / 2, right - fh - cw));
+      if (x + cw <= right - fh) text(opt_.caption, x, top_base);
+    }
+    // layer colouring: a categorical legend (two swatches) instead of a bar
+    if (opt_.color_by == "layer") {
+      const int sx0 = sx0_ + sw_ + static_cast<int>(std::lround(fh * 0.6));
+      const int side = static_cast<int>(std::lround(fh * 0.9));
+      const std::array<const char*, 2> names{"odd", "even"};  // layers counted from the top, 4 d thick
+      for (int k = 0; k < 2; ++k) {
+        const int y0 = sy0_ + static_cast<int>(std::lround(fh * (0.4 + 1.6 * k)));
+        rect(sx0 - 1, y0 - 1, sx0 + side + 1, y0 + side + 1, kTextColor);
+        rect(sx0, y0, sx0 + side, y0 + side, cmap_.map(k));
+        text(names[static_cast<std::size_t>(k)], sx0 + side + fh * 0.4, y0 + side / 2.0 + mid);
+      }
+    }
     // colour bar, right band
-    if (!field_name.empty()) {
+    if (!field_name.empty() && opt_.color_by != "layer") {
       const int bx0 = sx0_ + sw_ + static_cast<int>(std::lround(fh * 0.6));
       const int bx1 = bx0 + static_cast<int>(std::lround(fh * 0.9));
       const int by0 = sy0_ + static_cast<int>(std::lround(fh * 0.4));
@@ -347,7 +418,7 @@ void FrameScene::add_overlays(const Frame& f, double r_mean, DrawBatch& ov) {
     // chain legend, bottom band, right-aligned, at least fh right of the scale bar's label: the
     // full form if it fits, else the compact one, else none
     if (opt_.force_chains) {
-      const ChainLegend lg = chain_legend(opt_.chain_force, mean_fn);
+      const ChainLegend lg = chain_legend(opt_.chain_force, mean_fn, opt_.chain_scale == "lithostatic");
       struct Piece {
         std::string text;  // empty: a sample segment at ratio
         double ratio, gap;

@@ -9,8 +9,9 @@
 //   1. background kBackground;
 //   2. discs: bed particles (material 0) at their true radius coloured
 //      by RenderOptions::color_by through the colour map (colours computed on the CPU, one per
-//      instance); wall-material particles (2) in kWallColor; the intruder (1) last, kIntruderFill
-//      with a 2 px kIntruderRim rim;
+//      instance; the range: the options', else the bed's min and max; contacts 0 .. 6 and layer
+//      0 .. 1 in every frame); wall-material particles (2) in kWallColor; the intruder (1) last: a
+//      2 px kIntruderHalo halo, then kIntruderFill with a 2 px kIntruderRim rim;
 //   3. force chains (above the discs): one quad per contact with ratio = |Fn| / F_ref >=
 //      chain_threshold (select_chains, render_options.h). F_ref is RenderOptions::chain_force when
 //      it is > 0 (a fixed scale in N: the same force gives the same width and colour in every frame,
@@ -22,15 +23,16 @@
 //   4. the container: floor y = 0 and side walls x = 0, x = W as kWallColor bars outside the box
 //      (the top is open);
 //   5. overlays (optional), in bands around the scene that the scene never covers: the time stamp
-//      "t = 0.1234 s" (top left), the field name (top right), a colour bar with its min and max
-//      (right), a scale bar of 1, 2 or 5 x 10^k m closest to 1/5 of the view width, labelled ("1 cm")
-//      (bottom left), and with force chains the chain legend (bottom band, right-aligned, at least
-//      one text height right of the scale bar's label; chain_legend, render_options.h): sample
-//      segments at ratios 0.5, 1, 2, 3 in their chain colour and the width those chains have in this
-//      view (all narrowed by one factor if the widest would not fit the band), each labelled with
-//      what it means: "|Fn|/<Fn>  -0.5 -1 -2 -3  (<Fn> = 1.39 N)" per frame, or with a fixed scale
-//      the forces "|Fn| (N)  -1 -2 -4 -6  (<Fn> = 1.39 N)" (chain_force = 2 N; forces carry the SI
-//      prefix that keeps them in [1, 1000): mN, uN, ...); the frame's <Fn> in both. A compact form without the title
+//      "t = 0.1234 s" (top left; with the follow camera ", depth 12.3 mm", the intruder's depth),
+//      RenderOptions::caption (top, centred, if it fits), the field name (top right), a colour bar
+//      with its min and max (right; for layer two swatches "odd", "even" instead), a scale bar of 1, 2 or 5 x 10^k m
+//      closest to 1/5 of the view width, labelled ("1 cm") (bottom left), and with force chains the chain legend
+//      (bottom band, right-aligned, at least one text height right of the scale bar's label; chain_legend,
+//      render_options.h): sample segments at ratios 0.5, 1, 2, 3 in their chain colour and the width those chains have
+//      in this view (all narrowed by one factor if the widest would not fit the band), each labelled with what it
+//      means: "|Fn|/<Fn>  -0.5 -1 -2 -3  (<Fn> = 1.39 N)" per frame, or with a fixed scale the forces "|Fn| (N)  -1 -2
+//      -4 -6  (<Fn> = 1.39 N)" (chain_force = 2 N; forces carry the SI prefix that keeps them in [1, 1000): mN, uN,
+//      ...); the frame's <Fn> in both. A compact form without the title
 //      ("-0.5 -1 -2 -3 x <Fn> (1.39 N)", "-1 -2 -4 -6 N
 //      (<Fn> = 1.39 N)") when the full one does not fit, none when neither does (last_chain_legend()
 //      says where it went). Text is DejaVu Sans baked by Font.
@@ -58,8 +60,14 @@ class Font;
 
 inline constexpr Rgb kBackground{246, 246, 246};
 inline constexpr Rgb kFlatColor{90, 130, 190};  // bed discs with color_by = "flat"
-inline constexpr Rgb kIntruderFill{240, 90, 30};
-inline constexpr Rgb kIntruderRim{140, 40, 10};
+// The intruder: magenta (in no colour map here and not in the chains' red-yellow ramp), a dark
+// rim and a white halo 2 px wide outside it.
+inline constexpr Rgb kIntruderFill{225, 40, 200};
+inline constexpr Rgb kIntruderRim{70, 0, 60};
+inline constexpr Rgb kIntruderHalo{255, 255, 255};
+/// color_by = contacts: the range 0 .. 6 (the most near-equal discs one disc touches in a plane),
+/// the same in every frame, unless the options give one.
+inline constexpr double kContactsRangeMax = 6.0;
 inline constexpr Rgb kWallColor{128, 128, 128};
 inline constexpr Rgb kTextColor{25, 25, 25};
 
@@ -107,6 +115,7 @@ class FrameScene {
   std::vector<double> color_field(const Indexed& p) const;
   double fit_range(const Indexed& p, const std::vector<double>& field);
   void add_discs(const Indexed& p, const std::vector<double>& field, std::vector<Disc>& discs) const;
+  std::vector<double> lithostatic_forces(const Indexed& p, double r_mean) const;
   void add_chains(const Indexed& p, double r_mean, std::vector<Segment>& chains) const;
   void add_walls(std::vector<Segment>& walls) const;
   void add_overlays(const Frame& f, double r_mean, DrawBatch& ov);

@@ -69,6 +69,18 @@ void check_render_options(const RenderOptions& o) {
   if (!(o.chain_force >= 0) || !std::isfinite(o.chain_force)) {
     bad("chain_force", format_number(o.chain_force), "> 0 (N, a fixed scale), or 0 (the mean <Fn> of each frame)");
   }
+  if (o.chain_scale != "mean" && o.chain_scale != "fixed" && o.chain_scale != "lithostatic")
+    bad("chain_scale", "'" + o.chain_scale + "'", "mean, fixed, lithostatic");
+  if (o.chain_scale == "fixed" && !(o.chain_force > 0))
+    bad("chain_scale", "'fixed' with chain_force = 0", "fixed with chain_force > 0 (N), or mean, lithostatic");
+  if (o.chain_scale == "lithostatic" && o.chain_force > 0)
+    bad("chain_scale", "'lithostatic' with chain_force = " + format_number(o.chain_force),
+        "lithostatic with chain_force = 0, or fixed");
+  if (!(o.bed_density >= 0) || !std::isfinite(o.bed_density))
+    bad("bed_density", format_number(o.bed_density), ">= 0 (kg/m^3; 0 = unknown)");
+  if (o.chain_scale == "lithostatic" && !(o.bed_density > 0))
+    bad("chain_scale", "'lithostatic' without the bed particles' density",
+        "lithostatic with bed_density > 0 (kg/m^3), or mean, fixed");
   if (!(o.chain_width > 0) || !std::isfinite(o.chain_width)) {
     bad("chain_width", format_number(o.chain_width), "> 0 (finite)");
   }
@@ -96,21 +108,37 @@ double chain_reference_force(const std::vector<FrameContact>& contacts, double c
   return chain_force > 0 ? chain_force : mean_normal_force(contacts);
 }
 
-std::vector<ChainPick> select_chains(const std::vector<FrameContact>& contacts, const RenderOptions& opt) {
+std::vector<ChainPick> select_chains(const std::vector<FrameContact>& contacts, const RenderOptions& opt,
+                                     const std::vector<double>* lith_force) {
   std::vector<ChainPick> picks;
   if (!opt.force_chains || contacts.empty()) return picks;
-  const double ref = chain_reference_force(contacts, opt.chain_force);
+  const bool lith = opt.chain_scale == "lithostatic";
+  double ref = 1;
+  if (lith) {
+    if (lith_force == nullptr || lith_force->size() != contacts.size())
+      throw ParameterError("select_chains: chain_scale = lithostatic needs F_lith(z) for every contact");
+  } else {
+    ref = chain_reference_force(contacts, opt.chain_force);
+  }
   if (!(ref > 0)) return picks;
   picks.reserve(contacts.size());
   for (std::size_t k = 0; k < contacts.size(); ++k) {
-    const double ratio = std::abs(contacts[k].fn) / ref;
+    const double f_ref = lith ? (*lith_force)[k] : ref;
+    if (!(f_ref > 0)) continue;
+    const double ratio = std::abs(contacts[k].fn) / f_ref;
     if (!(ratio >= opt.chain_threshold) || ratio == 0) continue;
     picks.push_back({k, ratio});
   }
   return picks;
 }
 
-ChainLegend chain_legend(double chain_force, double mean_fn) {
+ChainLegend chain_legend(double chain_force, double mean_fn, bool lithostatic) {
+  if (lithostatic) {
+    const std::string mean = force_text(mean_fn);
+    ChainLegend lg{"|Fn|/F_lith(z)", {}, "<Fn> = " + mean, "x F_lith(z)"};
+    for (std::size_t k = 0; k < kChainLegendRatios.size(); ++k) lg.labels[k] = fmt3(kChainLegendRatios[k]);
+    return lg;
+  }
   const bool fixed = chain_force > 0;
   // constructed, not assigned (GCC 12 -O3 gives a false -Wrestrict on `s = cond ? "a" : "b"`)
   const std::string mean = force_text(mean_fn);

@@ -25,12 +25,23 @@ struct RenderOptions {
   bool force_chains = true;
   double chain_threshold = 0.0;  // draw contacts with |Fn| / F_ref >= threshold (>= 0)
   double chain_force = 0.0;      // F_ref, N: > 0 a fixed scale (the same in every frame); 0: <Fn> of each frame
-  double chain_width = 0.35;     // width at |Fn| = F_ref, in mean bed radii (> 0)
-  std::string camera = "bed";    // bed | follow
-  double zoom = 4.0;             // follow: the view spans box width / zoom (> 0)
-  bool overlays = true;          // time stamp, scale bar, colour bar, chain legend
+  // mean: F_ref = <Fn> of the frame (or chain_force when > 0); fixed: F_ref = chain_force (> 0 needed);
+  // lithostatic: F_ref = F_lith(z) = sigma_b g max(z, d_p) d_p, the weight a contact at depth z
+  // below the bed's surface bears (sigma_b: the bed's mass per unit area of the plane, kg/m^2,
+  // from the frame's bed particles and bed_density; g = 9.81 m/s^2; d_p the mean bed diameter),
+  // so the excess around the intruder stands out over the static load
+  std::string chain_scale = "mean";
+  double bed_density = 0;      // kg/m^3, the bed particles' material density rho_p (lithostatic needs it); 0 = unknown
+  double chain_width = 0.35;   // width at |Fn| = F_ref, in mean bed radii (> 0)
+  std::string camera = "bed";  // bed | follow
+  double zoom = 4.0;           // follow: the view spans box width / zoom (> 0)
+  bool overlays = true;        // time stamp, scale bar, colour bar, chain legend
+  std::string caption;         // overlays: a line in the top band, e.g. "quick, psi = 10, zeta = 2"
   std::string font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";  // read only with overlays
 };
+
+/// g of the lithostatic chain scale, m/s^2: the simulation's gravity (sim/world.h, World's default).
+inline constexpr double kLithostaticGravity = 9.81;
 
 using Rgb = std::array<std::uint8_t, 3>;
 
@@ -55,9 +66,12 @@ struct ChainPick {
 };
 
 /// The contacts drawn as chains (if opt.force_chains), in order: ratio >= opt.chain_threshold and
-/// ratio > 0, with F_ref = chain_reference_force(contacts, opt.chain_force). None when F_ref is 0.
-/// (The renderer then skips those whose particles or wall it cannot find, and those out of view.)
-std::vector<ChainPick> select_chains(const std::vector<FrameContact>& contacts, const RenderOptions& opt);
+/// ratio > 0, with F_ref = chain_reference_force(contacts, opt.chain_force), or with chain_scale =
+/// lithostatic the per-contact F_lith(z) from lith_force (N, one per contact; ParameterError if missing).
+/// None when F_ref is 0. (The renderer then skips those whose particles or wall it cannot find,
+/// and those out of view.)
+std::vector<ChainPick> select_chains(const std::vector<FrameContact>& contacts, const RenderOptions& opt,
+                                     const std::vector<double>* lith_force = nullptr);
 
 /// The sample ratios the chain legend shows.
 inline constexpr std::array<double, 4> kChainLegendRatios{0.5, 1.0, 2.0, 3.0};
@@ -75,6 +89,7 @@ struct ChainLegend {
   std::string mean;
   std::string compact_tail;
 };
-ChainLegend chain_legend(double chain_force, double mean_fn);
+/// With lithostatic: title "|Fn|/F_lith(z)", labels 0.5 .. 3, compact_tail "x F_lith(z)".
+ChainLegend chain_legend(double chain_force, double mean_fn, bool lithostatic = false);
 
 }  // namespace qs

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -68,24 +69,36 @@ TEST(FrameScene, DiscsAreTheParticlesInPixelsColouredByTheField) {
   ASSERT_NE(s, nullptr);
   ASSERT_TRUE(s->clip.has_value());
   EXPECT_EQ(*s->clip, scene.scene_area());
-  ASSERT_EQ(s->discs.size(), 4u);
-  // speed range 0 .. 0.1 from the bed discs: colours map(0), map(0.5), map(1); the intruder last
+  ASSERT_EQ(s->discs.size(), 5u);
+  // speed range 0 .. 0.1 from the bed discs: colours map(0), map(0.5), map(1); then the
+  // intruder's white halo (2 px wider) and the intruder itself, last
   const qs::Colormap v = qs::Colormap::load("viridis");
   const double t[3] = {0.0, 0.5, 1.0};
-  for (std::size_t k = 0; k < 4; ++k) {
+  for (std::size_t k = 0; k < 5; ++k) {
     const qs::Disc& d = s->discs[k];
-    const auto p = scene.to_pixel(f.x[k], f.y[k]);
+    const std::size_t i = std::min<std::size_t>(k, 3);
+    const auto p = scene.to_pixel(f.x[i], f.y[i]);
     EXPECT_DOUBLE_EQ(d.cx, p[0]) << k;
     EXPECT_DOUBLE_EQ(d.cy, p[1]) << k;
-    EXPECT_DOUBLE_EQ(d.r, f.radius[k] * scene.scale()) << k;
+    EXPECT_DOUBLE_EQ(d.r, f.radius[i] * scene.scale() + (k == 3 ? 2.0 : 0.0)) << k;
     if (k < 3) {
       EXPECT_EQ(d.fill, qs::rgba(v.map(t[k]))) << k;
       EXPECT_EQ(d.rim, 0.0);
+    } else if (k == 3) {
+      EXPECT_EQ(d.fill, qs::rgba(qs::kIntruderHalo));
     } else {
       EXPECT_EQ(d.fill, qs::rgba(qs::kIntruderFill));
       EXPECT_EQ(d.rim_color, qs::rgba(qs::kIntruderRim));
       EXPECT_EQ(d.rim, 2.0);
     }
+  }
+  // the intruder's colours are in neither the colour map nor the chain ramp (distance > 60 levels)
+  const auto far = [](const Rgb& a, const Rgb& b) {
+    return std::abs(a[0] - b[0]) + std::abs(a[1] - b[1]) + std::abs(a[2] - b[2]) > 60;
+  };
+  for (int k = 0; k <= 100; ++k) {
+    EXPECT_TRUE(far(qs::kIntruderFill, v.map(k / 100.0))) << k;
+    EXPECT_TRUE(far(qs::kIntruderFill, qs::chain_color(3.0 * k / 100.0))) << k;
   }
   EXPECT_EQ(scene.last_range(), (std::array<double, 2>{0.0, 0.1}));
   // the bed camera: the box fits the scene area, centred, at one scale in x and y
@@ -196,7 +209,102 @@ TEST(FrameScene, FollowCameraCentresTheIntruderAndCullsWhatIsOutOfView) {
   EXPECT_DOUBLE_EQ(c[1], a[1] + (a[3] - a[1]) / 2.0);
   const auto& discs = dl.batch("scene")->discs;
   for (const qs::Disc& d : discs) EXPECT_NE(d.cx, scene.to_pixel(0.040, 0.002)[0]);
-  EXPECT_EQ(discs.size(), 3u);
+  EXPECT_EQ(discs.size(), 4u) << "two bed discs in view, the intruder's halo and the intruder";
+}
+
+TEST(FrameScene, LayerColouringHasACategoricalLegendAndContactsAFixedRange) {
+  qs::RenderOptions o = options(true);
+  o.color_by = "layer";
+  qs::FrameScene scene(o, kBoxW, kBoxH);
+  scene.set_origin_heights({0.002, 0.002, 0.002, 0.008});  // one layer: still the two categories
+  const DrawList dl = scene.build(three_discs());
+  const DrawBatch& ov = *dl.batch("overlays");
+  EXPECT_TRUE(ov.bars.empty()) << "no continuous bar for two categories";
+  EXPECT_TRUE(has_text(ov, "origin layer"));
+  EXPECT_TRUE(has_text(ov, "odd"));
+  EXPECT_TRUE(has_text(ov, "even"));
+  EXPECT_EQ(scene.last_range(), (std::array<double, 2>{0.0, 1.0}));
+  const qs::Colormap v = qs::Colormap::load("viridis");
+  int swatches = 0;
+  for (const qs::Segment& sg : ov.segments)
+    swatches += sg.color == qs::rgba(v.map(0)) || sg.color == qs::rgba(v.map(1));
+  EXPECT_EQ(swatches, 2);
+  // contacts: 0 .. 6 in every frame unless given
+  o.color_by = "contacts";
+  qs::FrameScene cs(o, kBoxW, kBoxH);
+  cs.build(three_discs());
+  EXPECT_EQ(cs.last_range(), (std::array<double, 2>{0.0, qs::kContactsRangeMax}));
+  o.range_min = 1, o.range_max = 3;
+  qs::FrameScene given(o, kBoxW, kBoxH);
+  given.build(three_discs());
+  EXPECT_EQ(given.last_range(), (std::array<double, 2>{1.0, 3.0}));
+}
+
+TEST(FrameScene, FollowViewShowsTheDepthAndTheCaption) {
+  qs::RenderOptions o = options(true);
+  o.width = 640, o.height = 360;
+  o.camera = "follow", o.caption = "quick, psi = 10, zeta = 2";
+  qs::FrameScene scene(o, kBoxW, kBoxH);
+  qs::Frame f = three_discs();
+  f.intruder.depth = 0.0123;
+  const DrawList dl = scene.build(f);
+  const DrawBatch& ov = *dl.batch("overlays");
+  EXPECT_TRUE(has_text(ov, "t = 0.2500 s, depth 12.3 mm"));
+  EXPECT_TRUE(has_text(ov, "quick, psi = 10, zeta = 2"));
+  o.camera = "bed";
+  qs::FrameScene bed(o, kBoxW, kBoxH);
+  EXPECT_TRUE(has_text(*bed.build(f).batch("overlays"), "t = 0.2500 s"));
+}
+
+TEST(FrameScene, LithostaticScaleShowsTheExcessOverTheStaticLoad) {
+  // a column of 8 bed discs (d_p = 4 mm, rho_p = 2500 kg/m^3) in the 5 cm box: the surface is the
+  // top disc's top, 32 mm; the bed's mass per unit area sigma_b = 8 rho_p (4/3) pi r^3 / (W 32 mm).
+  // Each contact carries F_lith(z) = sigma_b g max(z, d_p) d_p at its midpoint's depth z, except
+  // contact 5, which carries three times that.
+  qs::Frame f;
+  const double r = 0.002, dp = 2 * r, rho = 2500;
+  for (int i = 0; i < 8; ++i) {
+    f.id.push_back(static_cast<std::uint32_t>(i));
+    f.material.push_back(0), f.radius.push_back(r), f.x.push_back(0.025), f.y.push_back(r + 2 * r * i);
+    f.vx.push_back(0), f.vy.push_back(0), f.w.push_back(0);
+  }
+  const double surface = 2 * r * 8;
+  const double sigma_b = 8 * rho * 4.0 / 3.0 * std::numbers::pi * r * r * r / (kBoxW * surface);
+  const auto f_lith = [&](double y) { return sigma_b * 9.81 * std::max(surface - y, dp) * dp; };
+  for (std::uint32_t i = 0; i + 1 < 8; ++i) {
+    const double y = (f.y[i] + f.y[i + 1]) / 2;
+    f.contacts.push_back({i, i + 1, false, (i == 5 ? 3.0 : 1.0) * f_lith(y), 0, 1e-6});
+  }
+  qs::RenderOptions o = options(false);
+  o.chain_scale = "lithostatic", o.chain_threshold = 1.5, o.bed_density = rho;
+  qs::FrameScene scene(o, kBoxW, kBoxH);
+  const DrawList dl = scene.build(f);
+  const auto& ch = dl.batch("scene")->segments;
+  ASSERT_EQ(ch.size(), 1u) << "only the overloaded contact is at least 1.5 F_lith(z)";
+  EXPECT_DOUBLE_EQ(ch[0].y0, scene.to_pixel(0, f.y[5])[1]);
+  const Rgb c3 = qs::chain_color(3.0);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(ch[0].color[k], c3[k], 1) << "ratio 3: the chain colour at 3";
+  // at threshold 0 every contact is drawn, the static ones at ratio 1 (width and colour of 1)
+  o.chain_threshold = 0;
+  qs::FrameScene all(o, kBoxW, kBoxH);
+  const DrawList dla = all.build(f);
+  const auto& ca = dla.batch("scene")->segments;
+  ASSERT_EQ(ca.size(), 7u);
+  EXPECT_NEAR(ca[0].hw, ca[6].hw, 1e-9) << "the deepest and the shallowest static contact alike";
+  EXPECT_GT(ca[5].hw, 2.5 * ca[0].hw);
+  // per-frame mean: the deepest static chain (about 1.9 <Fn>) is the one above 1.5 <Fn> instead
+  o.chain_threshold = 1.5, o.chain_scale = "mean";
+  qs::FrameScene mean(o, kBoxW, kBoxH);
+  const DrawList dlm = mean.build(f);
+  const auto& mc = dlm.batch("scene")->segments;
+  ASSERT_FALSE(mc.empty());
+  EXPECT_DOUBLE_EQ(mc[0].y0, mean.to_pixel(0, f.y[0])[1]);
+  o.chain_scale = "fixed";
+  EXPECT_THROW(qs::FrameScene(o, kBoxW, kBoxH), qs::ParameterError) << "fixed needs chain_force";
+  o.chain_scale = "lithostatic", o.bed_density = 0;
+  EXPECT_THROW(qs::FrameScene(o, kBoxW, kBoxH), qs::ParameterError) << "lithostatic needs the bed density";
+  o.chain_scale = "sideways";
+  EXPECT_THROW(qs::FrameScene(o, kBoxW, kBoxH), qs::ParameterError);
 }
 
 TEST(FrameScene, RefusesAnInconsistentFrame) {
