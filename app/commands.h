@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "render/render_options.h"
+
 namespace qs {
 
 struct RunOptions {
@@ -50,18 +52,22 @@ struct BenchOptions {
 };
 
 struct RenderCmdOptions {
-  std::string file;           // run.h5
-  std::string outdir;         // default: <file's folder>/frames
-  std::string gl = "osmesa";  // osmesa | egl
-  int width = 1280, height = 720;
+  std::string file;             // run.h5
+  std::string outdir;           // default: <file's folder>/frames
+  std::string gl = "osmesa";    // osmesa | egl
+  int width = 0, height = 720;  // width 0: the bed's aspect (fitted_size)
   std::string color_by = "speed";
   std::string camera = "bed";
   double zoom = 4.0;
-  double chain_threshold = 0.0;
+  double chain_threshold = kDefaultChainThreshold;
   double chain_force = 0.0;          // N; 0: chain ratios relative to each frame's <Fn>
+  std::string chain_scale = "mean";  // mean | fixed | lithostatic (render.chain_scale)
   std::string color_range = "auto";  // "[lo, hi]" | "auto" (render.color_range)
   bool no_chains = false, no_overlays = false, overwrite = false;
   std::int64_t first = 0, last = -1, every = 1;  // frames to render
+  bool mp4 = false;                              // also encode the frames into an MP4 (ffmpeg)
+  std::string mp4_file;                          // default: <outdir>/movie.mp4
+  int fps = 30;                                  // MP4 frame rate
 };
 
 /// The scene of `run`/`bed`: the file (or the built-in quick scene), the --set keys and --gl

@@ -190,6 +190,13 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--first", rnd.first, "first frame")->capture_default_str();
   render_cmd->add_option("--last", rnd.last, "last frame (-1: the last one)")->capture_default_str();
   render_cmd->add_option("--every", rnd.every, "every n-th frame")->capture_default_str();
+  render_cmd->add_option("--chain-scale", rnd.chain_scale, "mean | fixed (--chain-force) | lithostatic")
+      ->capture_default_str();
+  render_cmd
+      ->add_option("--mp4", rnd.mp4_file,
+                   "also encode the frames into an MP4 with ffmpeg (default file: movie.mp4 in the output folder)")
+      ->expected(0, 1);
+  render_cmd->add_option("--fps", rnd.fps, "frame rate of the MP4")->capture_default_str()->check(CLI::Range(1, 240));
 
   std::string diff_a, diff_b, diff_out;
   qs::DiffOptions diff_opts;
@@ -353,7 +360,10 @@ int main(int argc, char** argv) {
     if (*export_cmd) return qs::cmd_export(exp);
     if (*bench_cmd) return qs::cmd_bench(bench);
     if (*keys_cmd) return qs::cmd_keys(keys);
-    if (*render_cmd) return qs::cmd_render(rnd);
+    if (*render_cmd) {
+      rnd.mp4 = render_cmd->count("--mp4") > 0;
+      return qs::cmd_render(rnd);
+    }
     if (*plot_cmd) return qs::cmd_plot(plt);
     if (*model_cmd) return qs::cmd_model(mdl);
     if (*fit_cmd) return qs::cmd_fit(fit);

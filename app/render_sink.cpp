@@ -6,6 +6,7 @@
 
 #include "app/h5md.h"
 #include "render/frame_renderer.h"
+#include "render/frame_scene.h"
 #include "render/gl_context.h"
 #include "render/png.h"
 
@@ -19,8 +20,9 @@ RenderSink::RenderSink(const RenderOptions& opt, const std::string& gl_backend, 
       next_index_(first_index),
       origin_y_(std::move(origin_y)),
       box_top_(box_height) {
-  check_render_options(opt);
-  thread_ = std::thread(&RenderSink::loop, this, opt, gl_backend, box_width, box_height);
+  const RenderOptions fitted = fitted_size(opt, box_width, box_height);  // width 0: the bed's aspect
+  check_render_options(fitted);
+  thread_ = std::thread(&RenderSink::loop, this, fitted, gl_backend, box_width, box_height);
   // wait until the context exists (or failed), so a missing backend is reported before the run
   std::unique_lock<std::mutex> lk(m_);
   cv_.wait(lk, [&] { return ready_; });

@@ -306,7 +306,7 @@ void redraw_frames_with_one_range(const RunJob& j, const ExperimentResult& r) {
   ro.range_min = range[0];
   ro.range_max = range[1];
   const auto t0 = Clock::now();
-  const std::int64_t nf = render_frames(rd, ro, s.render_gl, j.frames_dir(), 0, rd.counts().frames - 1, 1, 0, nullptr);
+  const std::int64_t nf = render_frames(rd, ro, s.render_gl, j.frames_dir(), 0, rd.counts().frames - 1, 1, nullptr);
   j.say("redrew " + std::to_string(nf) + " frames with one colour range for the run, " + s.render_color_by + " " +
         full(range[0]) + " .. " + full(range[1]) + " m/s (render.color_range = auto), in " + g4(seconds_since(t0)) +
         " s");
@@ -323,15 +323,15 @@ void plot_and_movie(const RunJob& j, const ExperimentResult& r) {
   fs::remove(plot);
   cmd_plot({j.h5}, plot, s.render_gl, 1600, 700);
   if (!s.render_mp4) return;
-  if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) {
+  if (!have_ffmpeg()) {
     j.say("no MP4: ffmpeg is not installed (apt-get install ffmpeg); the PNG frames are in " + j.frames_dir());
     return;
   }
   const std::string mp4 = (fs::path(j.outdir) / "run.mp4").string();
-  const std::string cmd = "ffmpeg -y -loglevel error -framerate " + std::to_string(s.render_fps) + " -i '" +
-                          (fs::path(j.frames_dir()) / "frame_%06d.png").string() +
-                          "' -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -pix_fmt yuv420p -movflags +faststart '" + mp4 + "'";
-  j.say(std::system(cmd.c_str()) == 0 ? "wrote " + mp4 : "ffmpeg failed; no MP4 (the PNG frames are complete)");
+  std::vector<std::int64_t> frames;  // every frame of the file, each PNG named by its index
+  for (std::int64_t k = 0; k < H5mdReader(j.h5).counts().frames; ++k) frames.push_back(k);
+  j.say(encode_mp4(j.frames_dir(), frames, s.render_fps, mp4) ? "wrote " + mp4
+                                                              : "ffmpeg failed; no MP4 (the PNG frames are complete)");
 }
 
 // The summary: how it ended, the regime and figures, where the output is, the stage timings.

@@ -221,6 +221,9 @@ RenderOptions render_options(const Scene& s) {
   ro.chain_force = s.render_chain_force;
   ro.range_min = s.render_color_lo;
   ro.range_max = s.render_color_hi;
+  ro.chain_scale = s.render_chain_scale;
+  ro.bed_density = s.bed_density();
+  ro.caption = picture_caption(s.name, s.intruder_material.rho / s.bed_density(), s.intruder_d() / s.bed_diameter);
   return ro;
 }
 

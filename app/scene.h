@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "app/paths.h"
+#include "render/render_options.h"
 #include "sim/material.h"
 #include "sim/ranges.h"
 #include "sim/regime.h"
@@ -82,13 +83,14 @@ struct Scene {
   double checkpoint_interval = 0.05;  // s simulated between checkpoints; 0 = off
   // live rendering (frames_NNNNNN.png in OUTDIR/frames, one per output frame)
   bool render = true;
-  int render_width = 1280, render_height = 720;
+  int render_width = 0, render_height = 720;  // width 0: auto, the bed's aspect (fitted_size, render/frame_scene.h)
   std::string render_gl = "osmesa";
   std::string render_color_by = "speed";
   std::string render_camera = "bed";
   double render_zoom = 4.0;
-  double render_chain_threshold = 0.0;
-  double render_chain_force = 0.0;  // N; > 0: a fixed force scale for the chains; 0: each frame's <Fn>
+  double render_chain_threshold = kDefaultChainThreshold;
+  double render_chain_force = 0.0;          // N; > 0: a fixed force scale for the chains; 0: each frame's <Fn>
+  std::string render_chain_scale = "mean";  // mean | fixed | lithostatic (RenderOptions::chain_scale)
   // colour range of color_by's field (its unit); NaN, NaN = auto: fixed for the whole run from its
   // kinematics (speed 0 .. the intruder's peak speed, vy -peak .. peak), each frame's own for the rest
   double render_color_lo = std::numeric_limits<double>::quiet_NaN(), render_color_hi = render_color_lo;

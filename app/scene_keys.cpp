@@ -339,7 +339,8 @@ std::vector<SceneKey> build_keys() {
   real("output.checkpoint_interval", &Scene::checkpoint_interval, "simulated time between checkpoints",
        at_least(0, "", "s"), Extra{"0 = off"});
   boolean("render.enabled", &Scene::render, "draw every output frame to OUTDIR/frames/frame_NNNNNN.png while running");
-  integer("render.width", &Scene::render_width, 16, 16384, "image width, pixels");
+  integer("render.width", &Scene::render_width, 0, 16384,
+          "image width, pixels; 0 = auto: the bed's aspect at render.height (bed camera), 16:9 (follow)");
   integer("render.height", &Scene::render_height, 16, 16384, "image height, pixels");
   integer("run.threads", &Scene::threads, 0, 1024,
           "stepping threads (0 = all cores); the results are bitwise the same for any number");
@@ -376,6 +377,9 @@ std::vector<SceneKey> build_keys() {
   real("render.chain_force", &Scene::render_chain_force,
        "fixed chain force scale F_ref: width and colour from |Fn| / F_ref, comparable across frames",
        at_least(0, "", "N"), Extra{"0 = <Fn> of each frame"});
+  choice("render.chain_scale", &Scene::render_chain_scale, {"mean", "fixed", "lithostatic"},
+         "F_ref of the chains: mean (<Fn> of each frame) | fixed (render.chain_force) | lithostatic (the weight "
+         "a contact bears at its depth, sigma_b g z d_p: the excess around the intruder stands out)");
   integer("render.fps", &Scene::render_fps, 1, 240, "frame rate of the MP4 made from the frames");
   boolean("render.mp4", &Scene::render_mp4, "make OUTDIR/run.mp4 with ffmpeg at the end, when ffmpeg is installed");
   auto rc = [&](const std::string& key, double RegimeCriteria::*f, const std::string& what, const Range& r) {

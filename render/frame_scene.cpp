@@ -49,6 +49,38 @@ std::string length_label(double L) {
 
 }  // namespace
 
+OverlayBands overlay_bands(int height) {
+  OverlayBands b;
+  const double fh = std::clamp(static_cast<int>(std::lround(height / 22.0)), 11, 40);
+  b.font_px = static_cast<float>(fh);
+  b.top = static_cast<int>(std::lround(fh * 1.8)), b.bottom = static_cast<int>(std::lround(fh * 2.2));
+  b.right = static_cast<int>(std::lround(fh * 6.5)), b.left = static_cast<int>(std::lround(fh * 0.5));
+  return b;
+}
+
+int wall_thickness_px(int width, int height) {
+  return std::max(3, static_cast<int>(std::lround(std::min(width, height) / 160.0)));
+}
+
+RenderOptions fitted_size(const RenderOptions& opt, double box_width, double box_height) {
+  RenderOptions o = opt;
+  if (o.width != 0) return o;
+  const int H = o.height;
+  int W = static_cast<int>(std::lround(H * 16.0 / 9.0));
+  if (o.camera == "bed" && box_width > 0 && box_height > 0) {
+    const OverlayBands b = o.overlays ? overlay_bands(H) : OverlayBands{0, 2, 2, 2, 2};
+    const int sh = H - b.top - b.bottom;
+    const int min_w = o.overlays ? static_cast<int>(std::lround(14.5 * b.font_px)) : 16;
+    for (int pass = 0; pass < 2; ++pass) {  // the wall thickness depends on the width
+      const int tw = wall_thickness_px(W, H);
+      const double sw = (sh - tw) * box_width / box_height + 2 * tw;
+      W = std::clamp(b.left + static_cast<int>(std::ceil(sw)) + b.right, min_w, 3 * H);
+    }
+  }
+  o.width = std::min(16384, W + (W % 2));  // even: H.264 wants it
+  return o;
+}
+
 FrameScene::FrameScene(const RenderOptions& opt, double box_width, double box_height)
     : opt_(opt), box_w_(box_width), box_h_(box_height), cmap_(Colormap::load(opt.colormap)) {
   check_render_options(opt_);
@@ -56,14 +88,13 @@ FrameScene::FrameScene(const RenderOptions& opt, double box_width, double box_he
     throw ParameterError("frame renderer: box_width = " + format_number(box_w_) + " is not allowed; allowed: > 0");
   if (!(box_h_ > 0) || !std::isfinite(box_h_))
     throw ParameterError("frame renderer: box_height = " + format_number(box_h_) + " is not allowed; allowed: > 0");
+  if (opt_.width == 0) throw ParameterError("frame renderer: width = 0 (auto) must be resolved first (fitted_size)");
   const int W = opt_.width, H = opt_.height;
-  wall_px_ = std::max(3, static_cast<int>(std::lround(std::min(W, H) / 160.0)));
+  wall_px_ = wall_thickness_px(W, H);
   if (opt_.overlays) {
-    const float fh = static_cast<float>(std::clamp(static_cast<int>(std::lround(H / 22.0)), 11, 40));
-    font_ = std::make_shared<const Font>(Font::load(opt_.font, fh));
-    const int top = static_cast<int>(std::lround(fh * 1.8)), bottom = static_cast<int>(std::lround(fh * 2.2));
-    const int right = static_cast<int>(std::lround(fh * 6.5)), left = static_cast<int>(std::lround(fh * 0.5));
-    sx0_ = left, sy0_ = top, sw_ = W - left - right, sh_ = H - top - bottom;
+    const OverlayBands b = overlay_bands(H);
+    font_ = std::make_shared<const Font>(Font::load(opt_.font, b.font_px));
+    sx0_ = b.left, sy0_ = b.top, sw_ = W - b.left - b.right, sh_ = H - b.top - b.bottom;
   } else {
     sx0_ = sy0_ = 2;
     sw_ = W - 4, sh_ = H - 4;
@@ -196,6 +227,9 @@ double FrameScene::fit_range(const Indexed& p, const std::vector<double>& field)
   lo_ = std::isnan(opt_.range_min) ? fmin : opt_.range_min;
   hi_ = std::isnan(opt_.range_max) ? fmax : opt_.range_max;
   if (opt_.color_by == "layer") lo_ = 0, hi_ = 1;  // two categories, always the map's two ends
+  // a field without spread (a bed at rest, each frame's own range): a 1 mm/s (or 1 contact) wide
+  // bar from its value, every grain at the low end, instead of a "0 .. 0" bar
+  if (!(hi_ > lo_)) hi_ = lo_ + (opt_.color_by == "contacts" ? 1.0 : 1e-3);
   return nbed > 0 ? rsum / static_cast<double>(nbed) : (n > 0 ? f.radius[0] : 1e-3);
 }
 

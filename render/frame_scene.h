@@ -80,11 +80,29 @@ struct ChainLegendLayout {
   bool compact = false;  // the compact form (no title, "x <Fn> = ..." / "N, <Fn> = ..." at the end)
 };
 
+/// The bands around the scene area that hold the overlays, pixels, for an image `height` tall
+/// (they depend on the height only): font_px the text height, then top, bottom, right (the colour
+/// bar and its labels), left.
+struct OverlayBands {
+  float font_px;
+  int top, bottom, right, left;
+};
+OverlayBands overlay_bands(int height);
+/// The walls' thickness, pixels.
+int wall_thickness_px(int width, int height);
+
+/// Resolves width = 0 ("auto", the default of render.width): with the bed camera the image takes
+/// the box's aspect at opt.height, so the bed fills the scene area and the colour bar and legends
+/// sit right beside it (a narrow bed is a narrow picture, not a strip in a wide frame), at least
+/// 14.5 text heights wide (the top band's texts) and at most 3 x height; with the follow camera
+/// 16:9. Even (H.264). Any width > 0 is kept.
+RenderOptions fitted_size(const RenderOptions& opt, double box_width, double box_height);
+
 class FrameScene {
  public:
-  /// Checks the options (check_render_options; box_width, box_height > 0), loads the colour map
-  /// and, with overlays, the font (ParameterError naming the file); ParameterError when the image
-  /// is too small for the walls (and the overlays).
+  /// Checks the options (check_render_options, width resolved: fitted_size; box_width, box_height > 0), loads the
+  /// colour map and, with overlays, the font (ParameterError naming the file); ParameterError when the image is too
+  /// small for the walls (and the overlays).
   FrameScene(const RenderOptions& opt, double box_width, double box_height);
 
   /// The draw list of the frame. Throws ParameterError for an inconsistent frame (array sizes),

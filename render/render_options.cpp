@@ -51,15 +51,31 @@ Rgb chain_color(double ratio) {
   return out;
 }
 
+std::string picture_caption(const std::string& name, double psi, double zeta) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "psi = %.3g, zeta = %.3g", psi, zeta);
+  return name.empty() ? std::string(buf) : name + ", " + buf;
+}
+
 void check_render_options(const RenderOptions& o) {
   const auto bad = [](const std::string& name, const std::string& value, const std::string& allowed) {
     throw ParameterError("render option " + name + " = " + value + " is not allowed; allowed: " + allowed);
   };
-  if (o.width < 1 || o.width > 16384) bad("width", std::to_string(o.width), "1 .. 16384");
+  if (o.width < 0 || o.width > 16384) bad("width", std::to_string(o.width), "1 .. 16384, or 0 (auto: fitted_size)");
   if (o.height < 1 || o.height > 16384) bad("height", std::to_string(o.height), "1 .. 16384");
   if (o.color_by != "speed" && o.color_by != "vy" && o.color_by != "contacts" && o.color_by != "layer" &&
       o.color_by != "flat") {
     bad("color_by", "'" + o.color_by + "'", "speed, vy, contacts, layer, flat");
+  }
+  if ((!std::isnan(o.range_min) || !std::isnan(o.range_max)) && (o.color_by == "layer" || o.color_by == "flat")) {
+    std::string range = "[";  // appended: GCC 12 warns falsely (-Wrestrict) on "[" + ...
+    range += format_number(o.range_min);
+    range += ", ";
+    range += format_number(o.range_max);
+    range += "] with color_by = ";
+    range += o.color_by;
+    bad("color range", range,
+        "a range with speed, vy or contacts (layer is two categories, flat one colour), or none (auto)");
   }
   if (o.camera != "bed" && o.camera != "follow") bad("camera", "'" + o.camera + "'", "bed, follow");
   if (!(o.zoom > 0) || !std::isfinite(o.zoom)) bad("zoom", format_number(o.zoom), "zoom > 0 (finite)");

@@ -17,7 +17,7 @@
 namespace qs {
 
 struct RenderOptions {
-  int width = 1280, height = 720;  // pixels, 1 .. 16384; must equal the GL context's size
+  int width = 1280, height = 720;  // pixels, 1 .. 16384 (width 0: auto, fitted_size); must equal the GL context's size
   std::string color_by = "speed";  // speed | vy | contacts | layer (depth of origin) | flat
   std::string colormap = "viridis";
   double range_min = std::numeric_limits<double>::quiet_NaN();  // NaN: the field's min over the bed particles
@@ -40,6 +40,11 @@ struct RenderOptions {
   std::string font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";  // read only with overlays
 };
 
+/// The chain threshold of a run's pictures and of `quicksand render` (render.chain_threshold): only
+/// the strong network, |Fn| >= 1.5 F_ref, is drawn (at rest about a quarter of the contacts of the
+/// quick scene), so a bed at rest is not hatched over by every weak contact.
+inline constexpr double kDefaultChainThreshold = 1.5;
+
 /// g of the lithostatic chain scale, m/s^2: the simulation's gravity (sim/world.h, World's default).
 inline constexpr double kLithostaticGravity = 9.81;
 
@@ -48,6 +53,9 @@ using Rgb = std::array<std::uint8_t, 3>;
 /// The force-chain colour at ratio = |Fn| / F_ref: dark red (120, 0, 0) at <= 0.2, through red
 /// (230, 40, 0) at 1.6, to yellow (255, 225, 50) at >= 3, linear in between.
 Rgb chain_color(double ratio);
+
+/// The caption of a run's pictures: "name, psi = 10, zeta = 2" (psi = rho_i / rho_p, zeta = d_i / d_p, "%.3g").
+std::string picture_caption(const std::string& name, double psi, double zeta);
 
 /// Throws ParameterError naming the option, its value and the allowed values.
 void check_render_options(const RenderOptions& opt);

@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-add_executable(qs_tests test_collision.cpp test_contact_pp.cpp test_pinned.cpp test_conservation.cpp test_stability.cpp test_validation.cpp test_neighbours.cpp test_regime.cpp test_h5md.cpp test_experiment.cpp test_cli_run.cpp test_imgdiff.cpp test_gl_context.cpp test_frame_renderer.cpp test_frame_scene.cpp test_plot.cpp test_model.cpp test_model_cli.cpp test_sweep.cpp test_figures.cpp test_lammps_engine.cpp test_threads.cpp test_faults.cpp thread_override.cpp test_cli_grammar.cpp test_extremes.cpp test_trade.cpp test_bed_file.cpp)
+add_executable(qs_tests test_collision.cpp test_contact_pp.cpp test_pinned.cpp test_conservation.cpp test_stability.cpp test_validation.cpp test_neighbours.cpp test_regime.cpp test_h5md.cpp test_experiment.cpp test_cli_run.cpp test_imgdiff.cpp test_gl_context.cpp test_frame_renderer.cpp test_frame_scene.cpp test_plot.cpp test_model.cpp test_model_cli.cpp test_sweep.cpp test_figures.cpp test_lammps_engine.cpp test_threads.cpp test_faults.cpp thread_override.cpp test_cli_grammar.cpp test_extremes.cpp test_trade.cpp test_bed_file.cpp test_frame_movie.cpp)
 if(NOT QS_WITH_GL)
   # a build without GL has no contexts, frame renderer or plots to test (the CLI tests check that
   # pictures are refused there and that everything else works)

@@ -238,6 +238,13 @@ TEST(FrameScene, LayerColouringHasACategoricalLegendAndContactsAFixedRange) {
   qs::FrameScene given(o, kBoxW, kBoxH);
   given.build(three_discs());
   EXPECT_EQ(given.last_range(), (std::array<double, 2>{1.0, 3.0}));
+  // a given range is honoured by speed, vy and contacts; with layer (categories) it is refused
+  o.color_by = "layer";
+  EXPECT_THROW(qs::FrameScene(o, kBoxW, kBoxH), qs::ParameterError);
+  o.color_by = "vy";
+  qs::FrameScene vy(o, kBoxW, kBoxH);
+  vy.build(three_discs());
+  EXPECT_EQ(vy.last_range(), (std::array<double, 2>{1.0, 3.0}));
 }
 
 TEST(FrameScene, FollowViewShowsTheDepthAndTheCaption) {
@@ -305,6 +312,55 @@ TEST(FrameScene, LithostaticScaleShowsTheExcessOverTheStaticLoad) {
   EXPECT_THROW(qs::FrameScene(o, kBoxW, kBoxH), qs::ParameterError) << "lithostatic needs the bed density";
   o.chain_scale = "sideways";
   EXPECT_THROW(qs::FrameScene(o, kBoxW, kBoxH), qs::ParameterError);
+}
+
+// A bed at rest with each frame's own range: a 0 .. 1 mm/s bar, every grain at the map's low end,
+// not a "0 .. 0" bar with the grains mid-map.
+TEST(FrameScene, AFrameAtRestIsDrawnAtTheLowEndOfASensibleRange) {
+  qs::Frame f = three_discs();
+  for (auto& v : f.vx) v = 0;
+  qs::FrameScene scene(options(true), kBoxW, kBoxH);
+  const DrawList dl = scene.build(f);
+  EXPECT_EQ(scene.last_range(), (std::array<double, 2>{0.0, 1e-3}));
+  const qs::Colormap v = qs::Colormap::load("viridis");
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(dl.batch("scene")->discs[k].fill, qs::rgba(v.map(0))) << k;
+  EXPECT_TRUE(has_text(*dl.batch("overlays"), "0.001"));
+}
+
+// render.width = 0 (auto): the image takes the bed's aspect, so the bed fills the scene area and
+// the colour bar sits right beside it; a narrow bed gives a narrow picture; follow stays 16:9.
+TEST(FrameScene, AutoWidthFitsTheBedWithTheColourBarBesideIt) {
+  qs::RenderOptions o;
+  o.width = 0, o.height = 720;
+  const double bw = 0.2, bh = 0.26;
+  const qs::RenderOptions fit = qs::fitted_size(o, bw, bh);
+  EXPECT_EQ(fit.height, 720);
+  EXPECT_EQ(fit.width % 2, 0) << "even, for H.264";
+  EXPECT_LT(fit.width, 1280);
+  qs::FrameScene scene(fit, bw, bh);
+  const DrawList dl = scene.build(three_discs());
+  const auto a = scene.scene_area();
+  const double tw = qs::wall_thickness_px(fit.width, fit.height);
+  // the box (walls included) spans the scene area's height and, within 2 px, its width
+  EXPECT_NEAR(bh * scene.scale() + tw, a[3] - a[1], 1.0);
+  EXPECT_NEAR(bw * scene.scale() + 2 * tw, a[2] - a[0], 2.0);
+  // the colour bar starts less than one text height right of the right wall
+  const DrawBatch& ov = *dl.batch("overlays");
+  ASSERT_EQ(ov.bars.size(), 1u);
+  const double right_wall = scene.to_pixel(bw, 0)[0] + tw;
+  EXPECT_GT(ov.bars[0].x0, right_wall);
+  EXPECT_LT(ov.bars[0].x0 - right_wall, qs::overlay_bands(720).font_px + 2.0);
+  // the quick scene's narrow bed (0.08 x 0.26 m) is a portrait picture, not a strip in 1280 px
+  const qs::RenderOptions narrow = qs::fitted_size(o, 0.08, 0.26);
+  EXPECT_LT(narrow.width, 720);
+  EXPECT_GE(narrow.width, static_cast<int>(14 * qs::overlay_bands(720).font_px)) << "room for the top band";
+  // a given width is kept; the follow camera is 16:9
+  o.width = 1000;
+  EXPECT_EQ(qs::fitted_size(o, 0.08, 0.26).width, 1000);
+  o.width = 0, o.camera = "follow";
+  EXPECT_EQ(qs::fitted_size(o, 0.08, 0.26).width, 1280);
+  // an unresolved width is refused by the scene
+  EXPECT_THROW(qs::FrameScene(o, bw, bh), qs::ParameterError);
 }
 
 TEST(FrameScene, RefusesAnInconsistentFrame) {

@@ -384,6 +384,23 @@ TEST(PlotCommand, LabelsGoIntoAnSvgThatParses) {
   EXPECT_THROW(qs::cmd_plot(o), qs::ParameterError);
 }
 
+// kinematics.png of one run (run_cmd's plot_and_movie calls cmd_plot with the one file): the panel
+// titles name the run with psi and zeta, and the velocity axis says that down is positive.
+TEST(PlotCommand, OneRunIsTitledWithNamePsiZetaAndVelocityIsDownward) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "qs_plot_one";
+  fs::remove_all(dir);
+  qs::PlotCmdOptions o;
+  o.files = {small_run(dir / "a" / "run.h5", {{"name", "quick"}, {"intruder.psi", "10"}, {"intruder.zeta", "2"}}, 0)};
+  o.width = 900, o.height = 400;
+  o.out = (dir / "kinematics.svg").string();
+  ASSERT_EQ(qs::cmd_plot(o), 0);
+  const std::vector<std::string> t = svg_texts(o.out);
+  EXPECT_TRUE(contains(t, "Depth: quick, psi = 10, zeta = 2")) << "the title names the run";
+  EXPECT_TRUE(contains(t, "Velocity: quick, psi = 10, zeta = 2"));
+  EXPECT_TRUE(contains(t, "velocity, downward (m/s)"));
+  EXPECT_TRUE(contains(t, "depth (mm)"));
+}
+
 TEST(PlotCommand, DefaultLabelsTellRunsApart) {
   using P = std::vector<std::pair<std::string, std::string>>;
   const std::vector<std::string> files{"x/a/run.h5", "x/b/run.h5"};
