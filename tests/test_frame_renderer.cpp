@@ -219,7 +219,9 @@ TEST(FrameRenderer, RefusesBadOptionsNamingThem) {
   refused(o, "zoom");
   o = {}, o.zoom = -2;
   refused(o, "zoom");
-  o = {}, o.width = 0;
+  o = {}, o.width = -1;  // 0 is auto (fitted_size), resolved before drawing
+  refused(o, "width");
+  o = {}, o.width = 16385;
   refused(o, "width");
   o = {}, o.height = -1;
   refused(o, "height");

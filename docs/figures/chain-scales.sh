@@ -13,17 +13,20 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$Q" run -q -o "$work/run" --set render.enabled=false --set run.max_time=0.12
 frame=${FRAME:-12}
+# wide enough for the chain legend, which says which scale each panel uses (a bed-fitted 480 px
+# picture has no room for it)
+width=${WIDTH:-960}
 for scale in mean fixed lithostatic; do
   force=0
   [ "$scale" = fixed ] && force=0.005
-  "$Q" render "$work/run" -o "$work/$scale" --first "$frame" --last "$frame" --chain-scale "$scale" \
+  "$Q" render "$work/run" -o "$work/$scale" --first "$frame" --last "$frame" --chain-scale "$scale" --width "$width" \
     --chain-force "$force"
 done
 name=$(printf 'frame_%06d.png' "$frame")
 ffmpeg -v error -y -i "$work/mean/$name" -i "$work/fixed/$name" -i "$work/lithostatic/$name" \
   -filter_complex hstack=inputs=3 "$here/chain-scales.png"
 for t in 0 1.5; do
-  "$Q" render "$work/run" -o "$work/t0-$t" --first 0 --last 0 --chain-threshold "$t"
+  "$Q" render "$work/run" -o "$work/t0-$t" --first 0 --last 0 --chain-threshold "$t" --width "$width"
 done
 ffmpeg -v error -y -i "$work/t0-0/frame_000000.png" -i "$work/t0-1.5/frame_000000.png" \
   -filter_complex hstack=inputs=2 "$here/chain-threshold-t0.png"
