@@ -1,7 +1,7 @@
 #!/bin/sh
 # Makes docs/figures/chain-scales.png: one frame of the quick scene (the intruder a few diameters
 # down) drawn with each force-chain scale, side by side: mean (|Fn| / the frame's <Fn>), fixed
-# (|Fn| / 5 mN, the same in every frame) and lithostatic (|Fn| / F_lith(z), the weight a contact
+# (|Fn| / 10 mN, the same in every frame) and lithostatic (|Fn| / F_lith(z), the weight a contact
 # bears at its depth), all at the default threshold 1.5; and docs/figures/chain-threshold-t0.png:
 # the bed at rest (t = 0) with threshold 0 (every contact: hatching) and the default 1.5.
 # Usage, from the repository: docs/figures/chain-scales.sh [path/to/quicksand]  (about a minute;
@@ -18,7 +18,7 @@ frame=${FRAME:-12}
 width=${WIDTH:-960}
 for scale in mean fixed lithostatic; do
   force=0
-  [ "$scale" = fixed ] && force=0.005
+  [ "$scale" = fixed ] && force=0.01
   "$Q" render "$work/run" -o "$work/$scale" --first "$frame" --last "$frame" --chain-scale "$scale" --width "$width" \
     --chain-force "$force"
 done
