@@ -8,16 +8,19 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <thread>
 
 #include "app/bed_prep.h"
 #include "app/binio.h"
 #include "app/commands.h"
+#include "app/estimate.h"
 #include "app/export.h"
 #include "app/faults.h"
 #include "app/h5md.h"
@@ -204,6 +207,40 @@ TEST_F(Faults, SigtermDuringRunSaysInterruptedInTheResultAndResumesBitwise) {
   ASSERT_EQ(run("run -q --resume " + out.string()), 0) << output();
   EXPECT_NE(output().find("is finished"), std::string::npos) << output();
   EXPECT_TRUE(slurp(out / "run.h5") == before) << "a finished run is not run again";
+}
+
+TEST_F(Faults, SigintDuringTheSedimentationOfARunExits130AndTheNextRunContinuesIt) {
+  // Found 1, as reported: `run ... & sleep 4; kill -INT $!` finished everything and exited 0. The
+  // estimate is printed before the work; the claimed output folder of the interrupted run (which
+  // holds nothing yet) is removed again, so the same `-o` can be given again.
+  const fs::path cache = dir / "beds", out = dir / "a";
+  const std::string sc = (dir / "s.toml").string();
+  std::ofstream(sc) << tiny_scene(cache, "");
+  const fs::path log = dir / "run.txt";
+  const pid_t pid = spawn({"run", sc, "-o", out.string(), "--set", "run.max_time=0.01"}, log);
+  ASSERT_TRUE(wait_for([&] { return slurp(log).find("sedimenting") != std::string::npos; }));
+  std::this_thread::sleep_for(300ms);
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(pid, SIGINT);
+  const int code = wait_exit(pid);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string first = slurp(log);
+  EXPECT_EQ(code, 130) << first;
+  EXPECT_LT(took, 1.0) << "the signal is honoured within a second";
+  const auto est = first.find("estimate: "), sed = first.find("sedimenting");
+  ASSERT_NE(est, std::string::npos) << first;
+  EXPECT_LT(est, sed) << "the estimate comes before the work: " << first;
+  EXPECT_NE(first.find("sedimentation <= "), std::string::npos) << first;
+  EXPECT_TRUE(beds_in(cache).empty()) << "no bed is cached from an interrupted settling";
+  EXPECT_FALSE(fs::exists(out / "run.h5")) << first;
+  EXPECT_FALSE(fs::exists(out)) << "the claimed folder of a run interrupted before its file is removed";
+  ASSERT_EQ(run("run " + sc + " -o " + out.string() + " --set run.max_time=0.01"), 0) << output();
+  EXPECT_NE(output().find("continuing the interrupted settling"), std::string::npos) << output();
+  const auto a = beds_in(cache), b = beds_in(root / "beds");
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_TRUE(slurp(a[0]) == slurp(b[0])) << "the bed the run continued is bitwise the uninterrupted one";
+  EXPECT_FALSE(H5mdReader((out / "run.h5").string()).result().empty());
 }
 
 TEST_F(Faults, ReequilibrationAndSedimentationInterruptedAtAnyStepContinueBitwise) {
@@ -526,6 +563,10 @@ TEST_F(Faults, BadScenesAreRefusedUpFrontWithFileLineAndKey) {
   EXPECT_NE(output().find("a scene file is at most"), std::string::npos) << output();
   EXPECT_EQ(run("run " + dir.string()), 2);  // Found 7: a folder ran the paper scene
   EXPECT_NE(output().find("is a folder"), std::string::npos) << output();
+  for (const std::string v : {"bed.width=inf", "intruder.psi=nan", "bed.material.E=1e999", "run.max_time=-inf"}) {
+    EXPECT_EQ(run("run " + scene + " --no-output --set " + v), 2) << v;  // non-finite on the command line too
+    EXPECT_NE(output().find("expected a finite number"), std::string::npos) << v << ": " << output();
+  }
   EXPECT_EQ(run("run /dev/zero"), 2);  // Found 7: grew 300 MB/s
   EXPECT_NE(output().find("not a regular file"), std::string::npos) << output();
 }
@@ -592,6 +633,103 @@ TEST_F(Faults, ReadOnlyBedCacheIsRefusedBeforeAnyWorkWithExitFour) {
   }
   if (tried == 0) GTEST_SKIP() << "none of setpriv (as root), chattr +i, unshare -m works here";
   EXPECT_TRUE(fs::is_empty(cache)) << "nothing written into the cache";
+}
+
+TEST_F(Faults, ReadOnlyOutputFolderIsRefusedBeforeAnyWorkWithExitFour) {
+  // Found 8: a read-only file system gave exit 1 and a raw "filesystem error"; What to build:
+  // write permission on the output folder is checked first. The parent of `-o` is made read-only
+  // as in the cache test (root ignores permissions): an immutable folder, a read-only bind mount.
+  const fs::path ro = dir / "ro";
+  fs::create_directories(ro);
+  auto check = [&](const std::string& how, int code) {
+    SCOPED_TRACE(how);
+    const std::string out = output();
+    EXPECT_EQ(code, 4) << out;
+    EXPECT_EQ(out.rfind("quicksand: I/O error: ", 0), 0u) << out;
+    EXPECT_NE(out.find((ro / "x").string()), std::string::npos) << "names the folder: " << out;
+    EXPECT_EQ(out.find("filesystem error"), std::string::npos) << out;
+    EXPECT_EQ(out.find("sediment"), std::string::npos) << "no work before the refusal: " << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  };
+  const std::string cmd = std::string(QS_BINARY) + " run " + scene + " -q -o " + (ro / "x").string();
+  int tried = 0;
+  if (std::system(("chattr +i " + ro.string() + " 2>/dev/null").c_str()) == 0) {
+    const int code = run("run " + scene + " -q -o " + (ro / "x").string());
+    std::system(("chattr -i " + ro.string()).c_str());
+    check("chattr +i", code);
+    ++tried;
+  }
+  const std::string bind = "mount --bind -o ro " + ro.string() + " " + ro.string();
+  if (std::system(("unshare -m sh -c '" + bind + "' 2>/dev/null").c_str()) == 0) {
+    const int st = std::system(("cd " + dir.string() + " && unshare -m sh -c '" + bind + " && " + cmd + "' > " +
+                                (dir / "out.txt").string() + " 2>&1")
+                                   .c_str());
+    check("read-only bind mount", WIFEXITED(st) ? WEXITSTATUS(st) : -1);
+    ++tried;
+  }
+  if (tried == 0) GTEST_SKIP() << "neither chattr +i nor unshare -m works here";
+  EXPECT_TRUE(fs::is_empty(ro)) << "nothing written";
+}
+
+TEST_F(Faults, NumericalFailureInTheRunSaysFailedInTheResultWithExitThree) {
+  // What to build: /result says interrupted, failed or finished. An intruder of E = 1 kPa on the
+  // cached bed (the intruder's material is not part of the bed): it sinks into its neighbours
+  // beyond the overlap limit in the run (a step above the stability limit would fail in the
+  // sedimentation instead: time.dt is part of the bed). Exit 3 naming the cause, and the run's
+  // file says outcome = failed with the same message.
+  const fs::path out = dir / "o";
+  EXPECT_EQ(run("run " + scene + " -q -o " + out.string() + " --set intruder.material.E=1e3"), 3) << output();
+  const std::string o = output();
+  EXPECT_NE(o.find("quicksand: numerical failure: "), std::string::npos) << o;
+  EXPECT_EQ(o.find("sedimenting"), std::string::npos) << "the failure is in the run, on the cached bed: " << o;
+  ASSERT_TRUE(fs::exists(out / "run.h5")) << o;
+  std::map<std::string, std::string> res;
+  for (const auto& [key, v] : H5mdReader((out / "run.h5").string()).result()) res[key] = v;
+  EXPECT_EQ(res["outcome"], "failed");
+  EXPECT_EQ(res["reason"].rfind("numerical failure: ", 0), 0u) << res["reason"];
+  EXPECT_NE(o.find(res["reason"].substr(19, 40)), std::string::npos) << "the same message: " << res["reason"];
+  ASSERT_FALSE(res["steps"].empty());
+  EXPECT_GT(std::stoll(res["steps"]), 0);
+  // and a finished run says finished (the reference run of the suite)
+  std::map<std::string, std::string> done;
+  for (const auto& [key, v] : H5mdReader((root / "whole" / "run.h5").string()).result()) done[key] = v;
+  EXPECT_EQ(done["outcome"], "finished");
+}
+
+TEST(Estimate, WhatCannotFitTheMemoryOrTakesOverAWeekIsRefusedWithTheFigures) {
+  // What to build: refuse, with the figures, what cannot fit the machine's memory; ask for
+  // --force beyond a week of estimated wall time
+  WorkEstimate e;
+  e.particles = 1000;
+  e.memory_bytes = 1e6;
+  e.wall_seconds = 60;
+  EXPECT_NO_THROW(check_work(e, false));
+  e.wall_seconds = 8 * 24 * 3600.0;
+  try {
+    check_work(e, false);
+    ADD_FAILURE() << "eight days were accepted without --force";
+  } catch (const ParameterError& err) {
+    EXPECT_NE(std::string(err.what()).find("more than a week"), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("--force"), std::string::npos) << err.what();
+  }
+  EXPECT_NO_THROW(check_work(e, true)) << "--force runs beyond a week";
+  e.wall_seconds = 60;
+  e.memory_bytes = 1e18;  // an exabyte
+  try {
+    check_work(e, true);
+    ADD_FAILURE() << "an exabyte was accepted";
+  } catch (const ParameterError& err) {
+    EXPECT_NE(std::string(err.what()).find("GiB of memory; the machine has"), std::string::npos) << err.what();
+  }
+  // the estimate of a scene: its text names the steps, the particles, the memory and the wall time
+  Scene s = parse_scene(tiny_scene("/nonexistent-qs-cache"), "tiny");
+  const WorkEstimate w = estimate_work(s, true, "tiny.toml");
+  EXPECT_GT(w.settle_steps, 0);
+  EXPECT_GT(w.run_steps, 0);
+  EXPECT_EQ(w.particles, 151);
+  const std::string t = w.text();
+  for (const char* part : {"sedimentation <= ", "run <= ", "151 particles", "MiB", "wall <="})
+    EXPECT_NE(t.find(part), std::string::npos) << part << ": " << t;
 }
 
 TEST_F(Faults, DiskFullIsOneLineNamingThePathWithExitFour) {
@@ -684,6 +822,43 @@ TEST(DampedStability, HeavilyDampedContactIsRefusedAboveTheDampedLimitAndCorrect
       blew = true;
     }
   EXPECT_TRUE(blew) << "inside the undamped bound the heavy dashpot is not integrated correctly";
+}
+
+TEST(DampedStability, HertzLimitIsTheRayleighTimeTimesTheDampingFactorAndCollidesCorrectlyBelowIt) {
+  // What to build: the damped limit for both laws. For Hertz the undamped limit is t_R; with
+  // e = 0.01 the World's limit is t_R times the smaller damping factor (normal z_n = alpha / 2, or
+  // the tangential one), a head-on collision at 0.9 of it rebounds within 10 % of the calibrated
+  // e, and 1.5 times it is refused.
+  const double r = 0.0025, v = 0.5;
+  for (const double e : {0.5, 0.01}) {
+    SCOPED_TRACE("e = " + std::to_string(e));
+    const double zn = alpha_for_restitution(NormalLaw::hertz, e) / 2;
+    const Material m = test::bed_material(1000, e, 0.0);
+    WorldSpec<2> probe = test::binary_collision(m, m, r, r, v, NormalLaw::hertz);
+    probe.config.dt.allow_unstable = true;
+    const World<2, double> w0(probe);
+    const double factor = w0.limits().dt_limit / w0.limits().rayleigh_min;
+    EXPECT_LE(factor, damped_step_factor(zn) * (1 + 1e-12)) << w0.limits().limit_reason;
+    EXPECT_LT(factor, 1.0);
+    EXPECT_NE(w0.limits().limit_reason.find("damping factor"), std::string::npos) << w0.limits().limit_reason;
+    WorldSpec<2> s = test::binary_collision(m, m, r, r, v, NormalLaw::hertz);
+    s.config.dt.mode = TimeStepMode::fixed;
+    s.config.dt.value = 0.9 * w0.limits().dt_limit;
+    World<2, double> w(s);
+    bool touched = false;
+    for (int k = 0; k < 200000; ++k) {
+      w.step();
+      const bool c = w.contact_count() > 0;
+      if (touched && !c) break;
+      touched = touched || c;
+    }
+    ASSERT_TRUE(touched);
+    const auto& p = w.particles();
+    // stable: no energy made, the rebound within 10 % of e (the step is coarse: 0.9 of the limit)
+    EXPECT_NEAR(std::abs(p.v[0][w.slot_of(1)] - p.v[0][w.slot_of(0)]) / v, e, 0.1 * e) << "stable below the limit";
+    s.config.dt.value = 1.5 * w0.limits().dt_limit;
+    EXPECT_THROW((World<2, double>(s)), ParameterError) << "refused above the damped limit";
+  }
 }
 
 TEST(SettledBed, NotSettledBeforeItFellAndMoved) {
