@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -35,16 +36,22 @@ const SceneKey* find_key(const std::string& key) {
 }
 
 [[noreturn]] void unknown_key(const std::string& where, const std::string& key) {
+  // a suggestion is at most 3 edits away, and the distance is at least the difference in length:
+  // keys longer or shorter by more are skipped (a 1 MB key took 30 s of edit distances to refuse)
+  constexpr std::size_t kMaxEdits = 3;
   std::string best;
   std::size_t bd = 1000;
   for (const SceneKey& k : scene_keys()) {
+    if (std::max(key.size(), k.key.size()) - std::min(key.size(), k.key.size()) > kMaxEdits) continue;
     const std::size_t d = edit_distance(key, k.key);
     if (d < bd) {
       bd = d;
       best = k.key;
     }
   }
-  bad(where, "unknown key '" + key + "'" + (bd <= 3 ? "; did you mean '" + best + "'?" : "") +
+  const std::string shown =
+      key.size() > 80 ? key.substr(0, 60) + "... (" + std::to_string(key.size()) + " characters)" : key;
+  bad(where, "unknown key '" + shown + "'" + (bd <= kMaxEdits ? "; did you mean '" + best + "'?" : "") +
                  " (`quicksand keys` lists every key)");
 }
 

@@ -696,6 +696,27 @@ TEST_F(Faults, NumericalFailureInTheRunSaysFailedInTheResultWithExitThree) {
   EXPECT_EQ(done["outcome"], "finished");
 }
 
+TEST(SceneKeys, AHugeUnknownKeyIsRefusedWithAShortMessageAndNearKeysAreStillSuggested) {
+  // found by fuzz_scene: the "did you mean" compared every unknown key with every known one by
+  // edit distance, quadratic in the key's length (a 1 MB key: 30 s to refuse), and echoed it whole
+  const std::string huge(1000000, 'x');
+  try {
+    (void)parse_scene("[bed]\n" + huge + " = 1\n", "big.toml");
+    ADD_FAILURE() << "accepted";
+  } catch (const ParameterError& e) {
+    const std::string m = e.what();
+    EXPECT_LT(m.size(), 300u) << m.substr(0, 300);
+    EXPECT_NE(m.find("big.toml:2: unknown key 'bed.xxxx"), std::string::npos) << m.substr(0, 300);
+    EXPECT_NE(m.find("(1000004 characters)"), std::string::npos) << m.substr(0, 300);
+  }
+  try {
+    (void)parse_scene("[bed]\ncuont = 100\n", "near.toml");
+    ADD_FAILURE() << "accepted";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'bed.count'?"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Estimate, WhatCannotFitTheMemoryOrTakesOverAWeekIsRefusedWithTheFigures) {
   // What to build: refuse, with the figures, what cannot fit the machine's memory; ask for
   // --force beyond a week of estimated wall time
