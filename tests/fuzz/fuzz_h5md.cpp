@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "app/faults.h"
 #include "app/h5md.h"
@@ -19,10 +20,27 @@
 
 namespace {
 
+// the per-input files live in memory (/dev/shm, a tmpfs) when there is one: no disk I/O per input
+// (removed when the fuzzer exits)
+struct Scratch {
+  std::string path;
+  ~Scratch() {
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+  }
+};
+std::string scratch(const std::string& name, const std::string& ext) {
+  const std::string dir = std::filesystem::is_directory("/dev/shm") ? "/dev/shm/" : "/tmp/";
+  static std::vector<Scratch> made;  // reserved: no reallocation
+  if (made.capacity() == 0) made.reserve(4);
+  made.push_back({dir + name + std::to_string(getpid()) + ext});
+  return made.back().path;
+}
+
 const std::string& template_file() {
   static const std::string path = [] {
     qs::quiet_hdf5();
-    const std::string p = "/tmp/qs-fuzz-h5md-template-" + std::to_string(getpid()) + ".h5";
+    const std::string p = scratch("qs-fuzz-h5md-template-", ".h5");
     std::filesystem::remove(p);
     std::filesystem::remove(p.substr(0, p.size() - 3) + ".xdmf");
     qs::RunMeta m;
@@ -86,7 +104,7 @@ const char* const kTargets[] = {"/particles/all/position/value",
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string& tpl = template_file();
-  static const std::string path = "/tmp/qs-fuzz-h5md-" + std::to_string(getpid()) + ".h5";
+  static const std::string path = scratch("qs-fuzz-h5md-", ".h5");
   std::filesystem::copy_file(tpl, path, std::filesystem::copy_options::overwrite_existing);
   std::size_t p = 0;
   auto byte = [&]() -> std::uint8_t { return p < size ? data[p++] : 0; };
