@@ -94,6 +94,7 @@ struct ByteSource {
   }
   void get(void* p, std::size_t n) {
     if (at + n > bytes.size()) throw ParameterError("ByteSource: truncated");
+    if (n == 0) return;  // an empty vector's data() may be null: memcpy(nullptr, ..., 0) is undefined (UBSan)
     std::memcpy(p, bytes.data() + at, n);
     at += n;
   }
