@@ -4,7 +4,8 @@
 # otherwise it prints the exact command to run.
 #   ./setup.sh            what the build and the tests need
 #   ./setup.sh --clients  also the optional real clients the interoperability tests drive (without
-#                         them those tests skip with a message; .ci/run installs them, so in CI they run)
+#                         them those tests skip with a message; .ci/run installs them, so in CI they run),
+#                         and clang with its sanitizer and libFuzzer runtime for .ci/run's ASan build
 set -euo pipefail
 
 clients=0
@@ -38,6 +39,7 @@ client_packages=(
   paraview python3-paraview  # Interop.ParaView: pvbatch opens run.xdmf (docs/interop.md)
   xvfb xauth           # Debian's pvbatch renders through X: a virtual display
   python3-mdanalysis   # Interop.MDAnalysis reads the mdanalysis export
+  clang libclang-rt-14-dev llvm  # .ci/run's ASan + UBSan build and libFuzzer targets (llvm: the symbolizer for their reports)
 )
 if [ "$clients" -eq 1 ]; then packages+=("${client_packages[@]}"); fi
 
