@@ -137,20 +137,6 @@ void ContactList<D, T>::set_wall_histories(const std::vector<WallHistory<T>>& h,
 }
 
 template <int D, class T>
-void ContactList<D, T>::derive_pair_constants(const std::vector<T>& radius, const std::vector<T>& inv_mass) {
-  const std::size_t n = start_.empty() ? 0 : start_.size() - 1;
-  reff_.resize(partner_.size());
-  meff_.resize(partner_.size());
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t k = start_[i]; k < start_[i + 1]; ++k) {
-      const std::uint32_t j = partner_[k];
-      const T ri = radius[i], rj = radius[j], rs = ri + rj;  // as pair_entry had them (forces.cpp)
-      reff_[k] = ri * rj / rs;
-      meff_[k] = T(1) / (inv_mass[i] + inv_mass[j]);
-    }
-}
-
-template <int D, class T>
 void ContactList<D, T>::after_load(std::size_t n) {
   auto bad = [](const std::string& what) {
     throw ParameterError("saved contact list does not fit this scene: " + what);

@@ -92,14 +92,6 @@ class ContactList {
   const std::vector<std::uint32_t>& rev_entry() const { return rev_entry_; }  // [pairs]
   const std::vector<std::uint32_t>& rev_row() const { return rev_row_; }      // [pairs]
 
-  // per-entry constants of the pair list, derived from the particles (not saved):
-  // R* = r_i r_j / (r_i + r_j), m, and m* = 1 / (1/m_i + 1/m_j), kg, [pairs]; the kernels read
-  // them instead of two divisions per contact (the same expressions, so the same bits)
-  const std::vector<T>& pair_reff() const { return reff_; }
-  const std::vector<T>& pair_meff() const { return meff_; }
-  /// Derives pair_reff and pair_meff; after every build and every change of radii or masses.
-  void derive_pair_constants(const std::vector<T>& radius, const std::vector<T>& inv_mass);
-
   // the near-wall list
   const std::vector<std::uint32_t>& near_wall() const { return near_wall_; }  // slot * nwalls + wall
   ContactHistory<T>& wall_history() { return wall_; }                         // [N * nwalls]
@@ -111,7 +103,7 @@ class ContactList {
     std::size_t b = 0;
     for (const auto* v : {&start_, &partner_, &rev_start_, &rev_entry_, &rev_row_, &near_wall_})
       b += v->capacity() * sizeof(std::uint32_t);
-    for (const auto* v : {&pair_.tangential, &pair_.rolling, &wall_.tangential, &wall_.rolling, &reff_, &meff_})
+    for (const auto* v : {&pair_.tangential, &pair_.rolling, &wall_.tangential, &wall_.rolling})
       b += v->capacity() * sizeof(T);
     return b;
   }
@@ -197,7 +189,6 @@ class ContactList {
   bool rolling_ = false;
   std::vector<std::uint32_t> start_, partner_;
   ContactHistory<T> pair_;
-  std::vector<T> reff_, meff_;
   std::vector<std::uint32_t> rev_start_, rev_entry_, rev_row_;
   std::vector<std::uint32_t> near_wall_;
   ContactHistory<T> wall_;

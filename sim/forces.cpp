@@ -17,11 +17,9 @@ decltype(auto) dispatch(NormalLaw law, bool rolling, F&& f) {
 }
 
 // One pair-list entry: evaluates the contact, advances its history; false when not touching.
-// Reff and meff are the entry's constants (ContactList::pair_reff, pair_meff).
 template <class T, class Normal, bool kRolling>
-inline bool pair_entry(const KernelParticle<T>& pi, const KernelParticle<T>& pj, const PairCoeffs<T>& c, T Reff, T meff,
-                       T dt_hist, T ovl_frac, T& xi_hist, T& psi_hist, T& Fx, T& Fy, T& ti, T& tj, T& fn, T& ft,
-                       bool& over) {
+inline bool pair_entry(const KernelParticle<T>& pi, const KernelParticle<T>& pj, const PairCoeffs<T>& c, T dt_hist,
+                       T ovl_frac, T& xi_hist, T& psi_hist, T& Fx, T& Fy, T& ti, T& tj, T& fn, T& ft, bool& over) {
   const T dx = pi.x - pj.x, dy = pi.y - pj.y;
   const T ri = pi.r, rj = pj.r, rs = ri + rj;
   const T r2 = dx * dx + dy * dy;
@@ -36,6 +34,8 @@ inline bool pair_entry(const KernelParticle<T>& pi, const KernelParticle<T>& pj,
   const T nx = dx * inv_r, ny = dy * inv_r;
   const T delta = rs - r;
   over |= delta > ovl_frac * std::min(ri, rj);
+  const T Reff = ri * rj / rs;
+  const T meff = T(1) / (pi.im + pj.im);
   const T dvx = pi.vx - pj.vx, dvy = pi.vy - pj.vy;
   const T vn = dvx * nx + dvy * ny;
   const T vt = -dvx * ny + dvy * nx - (pi.w * ri + pj.w * rj);
@@ -61,8 +61,6 @@ bool pair_serial(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
   const std::uint32_t* __restrict nbs = cl.start().data();
   T* __restrict hxi = cl.pair_history().tangential.data();
   T* __restrict hpsi = kRolling ? cl.pair_history().rolling.data() : nullptr;
-  const T* __restrict RE = cl.pair_reff().data();
-  const T* __restrict ME = cl.pair_meff().data();
   T psi_dummy = 0;
   bool over = false;
   for (std::size_t i = 0; i < in.n; ++i) {
@@ -75,7 +73,7 @@ bool pair_serial(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
         if (Z[i] && Z[j]) continue;
       const KernelParticle<T>& pj = H[j];
       T Fx, Fy, ti, tj, fn, ft;
-      if (!pair_entry<T, Normal, kRolling>(pi, pj, crow[pj.type], RE[k], ME[k], in.dt_hist, in.ovl_frac, hxi[k],
+      if (!pair_entry<T, Normal, kRolling>(pi, pj, crow[pj.type], in.dt_hist, in.ovl_frac, hxi[k],
                                            kRolling ? hpsi[k] : psi_dummy, Fx, Fy, ti, tj, fn, ft, over))
         continue;
       fxi += Fx;
@@ -110,8 +108,6 @@ bool pair_threaded(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<
   const std::uint32_t* __restrict nbs = cl.start().data();
   T* __restrict hxi = cl.pair_history().tangential.data();
   T* __restrict hpsi = kRolling ? cl.pair_history().rolling.data() : nullptr;
-  const T* __restrict RE = cl.pair_reff().data();
-  const T* __restrict ME = cl.pair_meff().data();
   PartnerForce<T>* __restrict P = s.partner.data();
   ForceAcc<T>* __restrict Rw = s.row.data();
   bool over = false;
@@ -132,7 +128,7 @@ bool pair_threaded(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<
           P[k] = {T(0), T(0), -T(0), T(0)};
           continue;
         }
-      if (!pair_entry<T, Normal, kRolling>(pi, H[j], crow[H[j].type], RE[k], ME[k], in.dt_hist, in.ovl_frac, hxi[k],
+      if (!pair_entry<T, Normal, kRolling>(pi, H[j], crow[H[j].type], in.dt_hist, in.ovl_frac, hxi[k],
                                            kRolling ? hpsi[k] : psi_dummy, Fx, Fy, ti, tj, fn, ft, ov)) {
         P[k] = {T(0), T(0), -T(0), T(0)};
         continue;

@@ -116,7 +116,6 @@ void World<D, T>::set_density(int material, double rho) {
     p_.inv_mass[i] = static_cast<T>(1.0 / m);
     p_.inv_inertia[i] = static_cast<T>(1.0 / (0.4 * m * r * r));
   }
-  contacts_.derive_pair_constants(p_.radius, p_.inv_mass);
   build_coeffs();
   choose_time_step();
   refresh_kernel_view();
@@ -337,7 +336,6 @@ void World<D, T>::neighbour_build(bool reorder) {
   std::vector<std::uint32_t> start, partner;
   search_.half_list(p_, skin, start, partner, contacts_.num_pairs());
   contacts_.replace_pairs(std::move(start), std::move(partner), old_of_new);
-  contacts_.derive_pair_constants(p_.radius, p_.inv_mass);
   contacts_.rebuild_walls(n, [&](std::size_t i, std::size_t k) {
     return walls_[k].distance(p_.x[0][i], p_.x[1][i]) < p_.radius[i] + skin;
   });
@@ -396,7 +394,6 @@ void World<D, T>::after_load(const Constants& by_id) {
     p_.inv_inertia[i] = by_id.inv_inertia[id];
   }
   search_.classify(p_.radius, cfg_.large_radius_factor);
-  contacts_.derive_pair_constants(p_.radius, p_.inv_mass);
   refresh_kernel_view();
 }
 
