@@ -152,6 +152,18 @@ TEST_F(LammpsCli, ExportedSceneRunsInLammpsAndAgreesAtFirstContact) {
   }
   EXPECT_TRUE(some_contact);
   ASSERT_EQ(sh(Q + " info lammps.h5"), 0) << output();
+  // quicksand's own tools take the LAMMPS run: fit (the model to its depth-time curve) and, with
+  // GL, render (its frames, force chains from the contact dump)
+  ASSERT_EQ(sh(Q + " fit lammps.h5 -o fit.png"), 0) << output();
+  EXPECT_NE(output().find("whole depth-time curves (" +
+                          std::to_string(H5mdReader((dir / "lammps.h5").string()).samples().size()) + " samples"),
+            std::string::npos)
+      << output();
+  EXPECT_TRUE(fs::exists(dir / "fit.png"));
+#if QS_WITH_GL
+  ASSERT_EQ(sh(Q + " render lammps.h5 -o frames --last 1"), 0) << output();
+  EXPECT_TRUE(fs::exists(dir / "frames" / "frame_000000.png") && fs::exists(dir / "frames" / "frame_000001.png"));
+#endif
 
   // First contact: one Hertz contact under the released intruder, with E*, G*, the damping (through
   // Tsuji's e), mu and dt matched. What differs: LAMMPS starts without the cached bed's tangential
