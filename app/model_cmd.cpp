@@ -286,7 +286,10 @@ int cmd_model(const ModelCmdOptions& o) {
   {
     const std::string tmp = csv + ".tmp";
     std::ofstream f(tmp);
-    f << key << ",psi,psi_c,z_max_eq8_m,z_max_eq10_m,z_max_drag_m,regime,v_t_m_s,t_stop_s,z_stop_m,v_peak_m_s\n";
+    // the swept key by its scene name first (sweeping intruder.psi gives "intruder.psi,psi,...": the
+    // columns are the same for every sweep, each named once)
+    f << find_key(key).key
+      << ",psi,psi_c,z_max_eq8_m,z_max_eq10_m,z_max_drag_m,regime,v_t_m_s,t_stop_s,z_stop_m,v_peak_m_s\n";
     for (std::size_t i = 0; i < reps.size(); ++i) {
       const ModelReport& r = reps[i];
       f << g(xs[i], 10) << ',' << g(r.psi, 10) << ',' << g(r.psi_c, 10) << ',' << column(r.arrests, r.z_eq8) << ','
@@ -311,8 +314,25 @@ int cmd_model(const ModelCmdOptions& o) {
 
   // panel 1: Z_max vs the swept key; panel 2: z(t) for five values
   Axes za, ta;
-  za.title = "Maximum penetration depth";
-  za.xlabel = key;
+  // the model's parameters on the figure: the fixed ones in the panel titles, the swept one on the
+  // x axis (a part the sweep changes is left out of the titles)
+  auto part = [&](std::initializer_list<const char*> keys, const std::string& text) {
+    for (const char* k : keys)
+      if (swept == k) return std::string();
+    return text;
+  };
+  auto join = [](std::initializer_list<std::string> parts) {
+    std::string t;
+    for (const std::string& x : parts)
+      if (!x.empty()) t += (t.empty() ? "" : ", ") + x;
+    return t;
+  };
+  za.title = "Z_max: " +
+             join({part({"intruder.diameter", "intruder.zeta", "bed.diameter"}, "d_i = " + g(1000 * p.d_i, 3) + " mm"),
+                   part({"intruder.material.rho", "intruder.psi"}, "rho_i = " + g(p.rho_i) + " kg/m^3"),
+                   part({"bed.material.rho", "intruder.psi"}, "rho_p = " + g(p.rho_p) + " kg/m^3"),
+                   part({"eps"}, "eps = " + g(p.eps, 3))});
+  za.xlabel = swept + " (swept)";
   za.ylabel = "Z_max (m)";
   Series s8{"Eq. 8", {}, {}}, s10{"Eq. 10 (shallow)", {}, {}}, sd{"Eq. 8 with drag", {}, {}};
   double zcap = 1.5 * in.H;
@@ -327,7 +347,10 @@ int cmd_model(const ModelCmdOptions& o) {
   if (swept == "intruder.psi" && reps.front().psi_c > lo && reps.front().psi_c < hi)
     za.series.push_back({"psi_c", {reps.front().psi_c, reps.front().psi_c}, {0, zcap}});
   za.xmin = lo, za.xmax = hi, za.ymin = 0, za.ymax = zcap;
-  ta.title = "Model trajectories";
+  ta.title =
+      "Trajectories: " + join({part({"bed.width"}, "D = " + g(p.D, 3) + " m"), part({"mu_w"}, "mu_w = " + g(p.mu_w, 3)),
+                               part({"K"}, "K = " + g(p.K, 3)), part({"C_D"}, "C_D = " + g(p.C_D, 3)),
+                               part({"k"}, "k = " + g(p.k, 3) + " kg/m"), part({"H"}, "H = " + g(in.H, 3) + " m")});
   ta.xlabel = "t (s)";
   ta.ylabel = "depth (m)";
   ta.y_down = true;

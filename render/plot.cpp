@@ -403,7 +403,11 @@ DrawList plot_draw_list(const std::vector<Axes>& panels, const PlotOptions& opt)
     if (!a.title.empty()) text(a.title, centre - font.text_width(a.title) / 2, m.fh * 0.4 + font.ascent());
     if (!a.ylabel.empty()) {
       const double lx = std::max<double>(panel_x0 + m.pad, x0 - font.text_width(a.ylabel) / 2);
-      text(a.ylabel, std::min<double>(lx, panel_x1 - m.pad - font.text_width(a.ylabel)), y0 - m.pad);
+      // above the top tick label (centred on y0, reaching (ascent + |descent|) / 2 above it), with
+      // the label's own descent and a gap clear of it
+      const double d = std::abs(font.descent());
+      const double baseline = y0 - (font.ascent() + d) / 2 - d - 0.15 * m.fh;
+      text(a.ylabel, std::min<double>(lx, panel_x1 - m.pad - font.text_width(a.ylabel)), baseline);
     }
     if (!a.xlabel.empty()) text(a.xlabel, centre - font.text_width(a.xlabel) / 2, H - m.pad * 0.6 + font.descent());
     // the legend

@@ -397,4 +397,30 @@ TEST(PlotScene, DrawListHoldsSeriesClippedToTheirPanelAndTheLabels) {
     EXPECT_TRUE(has_text(ax, s)) << s;
 }
 
+// The y-axis label sits above the panel, clear of every tick label (the model sweep's "Z_max (m)"
+// touched its top tick "1.2" when the top of the range was a tick), and of the title.
+TEST(PlotScene, NoTwoTextsOverlapWhenTheTopOfTheRangeIsATick) {
+  qs::Axes a;
+  a.title = "Maximum penetration depth", a.xlabel = "psi", a.ylabel = "Z_max (m)";
+  a.series.push_back({"Eq. 8", {1, 100, 350}, {0, 0.5, 1.2}});
+  a.xmin = 1, a.xmax = 350, a.ymin = 0, a.ymax = 1.2;
+  for (const auto& [w, h] : {std::pair{1600, 700}, std::pair{800, 400}, std::pair{1280, 720}}) {
+    qs::PlotOptions po;
+    po.width = w, po.height = h;
+    const DrawList dl = qs::plot_draw_list({a, a}, po);
+    const auto& t = dl.batches.back().texts;
+    const auto box = [&](const qs::Text& x) {
+      return std::array<double, 4>{x.x, x.baseline - dl.font->ascent(), x.x + dl.font->text_width(x.text),
+                                   x.baseline + std::abs(dl.font->descent())};  // stb: descent < 0
+    };
+    ASSERT_TRUE(has_text(dl.batches.back(), "1.2")) << "the top of the range is a tick";
+    for (std::size_t i = 0; i < t.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j) {
+        const auto bi = box(t[i]), bj = box(t[j]);
+        const bool overlap = bi[0] < bj[2] && bj[0] < bi[2] && bi[1] < bj[3] && bj[1] < bi[3];
+        EXPECT_FALSE(overlap) << w << "x" << h << ": '" << t[i].text << "' overlaps '" << t[j].text << "'";
+      }
+  }
+}
+
 }  // namespace

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "sim/core.h"
@@ -108,7 +109,13 @@ TEST_F(ModelCli, SweepWritesCsvAndPlotAndNeverOverwrites) {
   std::ifstream f(dir / "s.csv");
   std::string line;
   std::getline(f, line);
-  EXPECT_EQ(line.rfind("psi,psi,psi_c,z_max_eq8_m,z_max_eq10_m", 0), 0u) << line;
+  // the swept key by its scene name, every column named once (it began "psi,psi,": issue 16)
+  EXPECT_EQ(line.rfind("intruder.psi,psi,psi_c,z_max_eq8_m,z_max_eq10_m", 0), 0u) << line;
+  {
+    std::set<std::string> names;
+    std::istringstream cols(line);
+    for (std::string c; std::getline(cols, c, ',');) EXPECT_TRUE(names.insert(c).second) << "column twice: " << c;
+  }
   int rows = 0, arrested = 0;
   double last_psi = 0, last_z = 0, psi_c = 0;
   while (std::getline(f, line)) {
