@@ -315,6 +315,12 @@ H5mdCounts read_counts(hid_t file, const RunMeta& m, bool refresh) {
   {
     Handle d = open_dataset(file, path::committed);
     if (refresh) H5Drefresh(d.get());
+    // its shape before reading it into 3 values (fuzz_h5md: a longer one overflowed the array)
+    const auto dims = dataset_dims(d.get());
+    Handle t = own(H5Dget_type(d.get()), H5Tclose, "H5Dget_type");
+    if (dims != std::vector<hsize_t>{3} || H5Tget_class(t.get()) != H5T_INTEGER)
+      throw H5Failure(path::committed + " has shape " + dims_text(dims, false) +
+                      ", expected [3] integers (the frames, samples and contacts committed)");
     check(H5Dread(d.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.data()), "read committed");
   }
   for (const auto& s : series_layout(m)) {

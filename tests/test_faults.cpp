@@ -24,6 +24,7 @@
 #include "app/export.h"
 #include "app/faults.h"
 #include "app/h5md.h"
+#include "app/h5md_layout.h"
 #include "app/scene.h"
 #include "render/png.h"
 #include "sim/bed.h"
@@ -496,6 +497,32 @@ TEST_F(Faults, H5mdWithMismatchedPositionShapeExitsTwoNamingTheDatasetAndBothSiz
     EXPECT_EQ(run("info " + h5.string()), 2);
     EXPECT_EQ(run("render " + h5.string() + " -o " + (dir / "fr").string()), 2) << output();
   }
+}
+
+// fuzz_h5md (CI, ASan): a committed-counts dataset longer than its 3 values overflowed the reader's
+// array; its shape is checked before it is read
+TEST_F(Faults, H5mdWithALongerCommittedCountIsRefusedNamingItsShape) {
+  const fs::path h5 = dir / "committed4.h5";
+  fs::copy_file(root / "whole" / "run.h5", h5);
+  {
+    const hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    const std::string path = qs::layout::path::committed;
+    ASSERT_GE(H5Ldelete(f, path.c_str(), H5P_DEFAULT), 0);
+    const hsize_t n = 4;
+    const hid_t sp = H5Screate_simple(1, &n, nullptr);
+    const hid_t d = H5Dcreate2(f, path.c_str(), H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    const std::int64_t v[4] = {1, 1, 1, 1};
+    H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, v);
+    H5Dclose(d);
+    H5Sclose(sp);
+    H5Fclose(f);
+  }
+  EXPECT_EQ(run("info " + h5.string()), 2) << output();
+  EXPECT_NE(output().find(qs::layout::path::committed + " has shape [4], expected [3] integers"), std::string::npos)
+      << output();
+  EXPECT_EQ(run("export " + h5.string()), 2) << output();
 }
 
 TEST_F(Faults, LammpsDataAndPngReadersRefuseInconsistentFiles) {
