@@ -321,7 +321,7 @@ PreparedBed prepare_file_bed(const Scene& s, const std::string& key, const Log& 
     throw ParameterError(s.bed_file + ": changed since the scene was read (" + std::to_string(f.particles.size()) +
                          " atoms, width " + fmt("%.9g", f.width) + " m; the scene has " + std::to_string(s.bed_count) +
                          ", " + fmt("%.9g", s.bed_width) + " m)");
-  const double rho = s.bed_density(), R = 0.5 * s.intruder_d(), xc = 0.5 * s.bed_width;
+  const double rho = s.bed_density(), R = 0.5 * s.intruder_d(), xc = s.release_x();
   const std::string at = density_path(s, key);
   PreparedBed b;
   if (auto c = load_cached(at, key, s, log)) {
@@ -435,7 +435,7 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
 
   // the same packing at another density: re-equilibrate under the new weight
   const std::string at = density_path(s, key);
-  const double R = 0.5 * s.intruder_d(), xc = 0.5 * s.bed_width;
+  const double R = 0.5 * s.intruder_d(), xc = s.release_x();
   const double y_before = intruder_release_height(settled.particles, xc, R);
   PreparedBed b;
   if (auto c = load_cached(at, key, s, log)) {

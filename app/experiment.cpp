@@ -17,7 +17,7 @@ constexpr const char* kCheckpointMagic = "quicksand-checkpoint-v1";
 
 std::vector<ParticleSpec<2>> with_intruder(const Scene& s, const PreparedBed& bed, double& y0) {
   std::vector<ParticleSpec<2>> p = bed.particles;
-  const double R = 0.5 * s.intruder_d(), xc = 0.5 * s.bed_width;
+  const double R = 0.5 * s.intruder_d(), xc = s.release_x();
   y0 = intruder_release_height(p, xc, R);
   ParticleSpec<2> q;
   q.x = {xc, y0};
@@ -62,7 +62,7 @@ std::string scene_fingerprint(const Scene& s) {
 }  // namespace
 
 Experiment::Experiment(const Scene& s, const PreparedBed& bed) : scene_(s), world_(make_world(s, bed)) {
-  y0_ = intruder_release_height(bed.particles, 0.5 * s.bed_width, 0.5 * s.intruder_d());
+  y0_ = intruder_release_height(bed.particles, s.release_x(), 0.5 * s.intruder_d());
   intruder_ = static_cast<std::uint32_t>(bed.particles.size());
   schedule();
 }

@@ -117,7 +117,7 @@ int export_scene_3d(const Scene& s, const std::string& source, const fs::path& d
       << "velocity all set 0.0 0.0 0.0 units box\n"
       << "write_data settled.data\n"
       << "# ---- the intruder, touching the surface at the centre of the box, released at rest\n"
-      << "variable xc equal " << deck_number(0.5 * W) << "\nvariable zc equal " << deck_number(0.5 * D) << "\n"
+      << "variable xc equal " << deck_number(s.release_x()) << "\nvariable zc equal " << deck_number(0.5 * D) << "\n"
       << "variable Ri equal " << deck_number(R) << "\n"
       << "compute rad all property/atom radius\n"
       << "variable yt atom ((x-v_xc)^2+(z-v_zc)^2<(v_Ri+c_rad)^2)*(y+sqrt(abs((v_Ri+c_rad)^2-(x-v_xc)^2-(z-v_zc)^"

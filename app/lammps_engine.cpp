@@ -175,7 +175,7 @@ int cmd_export_scene(const ExportSceneOptions& o) {
       d << k + 1 << " 1 " << num(2 * p.radius) << " " << num(rho_b) << " " << num(p.x[0]) << " " << num(p.x[1])
         << " 0\n";
     }
-    d << nbed + 1 << " 2 " << num(2 * R) << " " << num(mi.rho) << " " << num(0.5 * W) << " " << num(y0) << " 0\n";
+    d << nbed + 1 << " 2 " << num(2 * R) << " " << num(mi.rho) << " " << num(s.release_x()) << " " << num(y0) << " 0\n";
     if (!d) throw std::runtime_error("cannot write " + (dir / "bed.data").string());
   }
   const DeckLaw law = deck_law(s, source);

@@ -302,6 +302,10 @@ int main(int argc, char** argv) {
   trade_cmd->add_option("--only", trd.only, "run only these variants (and the reference); repeatable")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  trade_cmd->add_option("--members", trd.members,
+                        "release positions per case (the ensemble; 1-9); default 3, 1 with --quick");
+  trade_cmd->add_option("--member-spacing", trd.member_spacing,
+                        "m between release positions (0, -s, +s, -2s, ...); default 2 bed diameters");
   trade_cmd->add_option("-j,--jobs", trd.jobs, "cases at a time")->capture_default_str();
   trade_cmd->add_flag("--retry-failed", trd.retry_failed, "run failed cases again");
   trade_cmd->add_flag("--no-plot", trd.no_plot, "the table only (no GL needed)");

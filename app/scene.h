@@ -46,6 +46,7 @@ struct Scene {
   double zeta = 2.0;               // d_i / d_p
   double intruder_diameter = 0.0;  // m; 0 = zeta d_p
   double psi = 100.0;              // rho_i / rho_p; sets bed.material.rho
+  double intruder_offset = 0.0;    // m: the release position's offset from the box centre along x (+ right)
   Material intruder_material{"intruder", 210e9, 0.3, 4900.0, 0.5, 0.5, 0.0};
   // contact
   std::string law = "hertz";
@@ -117,6 +118,7 @@ struct Scene {
   // resolved values
   double bed_density() const;  // kg/m^3
   double intruder_d() const;   // m
+  double release_x() const;    // m: the intruder's release x, bed.width / 2 + intruder.offset
 };
 
 using KeyValue = std::variant<std::int64_t, double, bool, std::string>;

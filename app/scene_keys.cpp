@@ -281,6 +281,17 @@ std::vector<SceneKey> build_keys() {
   real("intruder.psi", &Scene::psi, "density ratio rho_i / rho_p, sets the bed density", above(0),
        Extra{"paper: 1 .. 350", "",
              both("intruder.psi", "bed.material.rho", "give the density ratio or the bed density, not both")});
+  real_unit("intruder.offset", &Scene::intruder_offset,
+            "release position: offset of the intruder's centre from the box centre along the surface (+ right); "
+            "an ensemble of release positions on one packing measures the run-to-run scatter",
+            "m", Extra{"", "", [](const Scene& s) {
+                         const double room = 0.5 * s.bed_width - 0.5 * s.intruder_d();
+                         return std::abs(s.intruder_offset) <= room
+                                    ? std::string()
+                                    : range_complaint("intruder.offset", s.intruder_offset,
+                                                      "|offset| <= bed.width / 2 - d_i / 2 = " + num(room) +
+                                                          " m (the intruder inside the box)");
+                       }});
   material("intruder.material", &Scene::intruder_material, true);
   choice("contact.law", &Scene::law, {"hertz", "linear"},
          "normal contact law: hertz (Hertz-Mindlin) | linear (Cundall-Strack)");
@@ -437,6 +448,8 @@ std::vector<SceneKey> build_keys() {
 double Scene::bed_density() const {
   return explicitly_set.count("bed.material.rho") ? bed_material.rho : intruder_material.rho / psi;
 }
+double Scene::release_x() const { return 0.5 * bed_width + intruder_offset; }
+
 double Scene::intruder_d() const {
   return explicitly_set.count("intruder.diameter") ? intruder_diameter : zeta * bed_diameter;
 }

@@ -4,16 +4,20 @@
 // Design note: a study is a list of variants (the reference and one setting of one lever each:
 // the time-step fraction, the contact-duration rule, the stiffness, the skin, the contact law, the
 // frozen far field, the settling criterion, the bed's width and depth, the output interval, the
-// presets). Each variant is an ordinary sweep (app/sweep.h) over the same cases (zeta x psi) in
+// presets). Each variant is an ordinary sweep (app/sweep.h) over the same cases (zeta x psi) and
+// the same ensemble members (release positions along the surface, intruder.offset) in
 // DIR/<variant>/, its sweep file written to DIR/specs/<variant>.toml, so the study is resumable
 // exactly as a sweep is: finished cases are never run again, interrupted ones resume, and a
 // changed study is refused. Variants run in the order of the list (the reference and the presets
 // first), one at a time. After each variant the table (DIR/trade.csv, DIR/trade.md) is rebuilt
-// from whatever has finished: per variant and case the cost ratio against the reference
-// (particle-steps, and wall time: noisy on a shared machine) and the errors in Z_max, peak speed,
-// v_t (where both have one) and stop time, and whether the regime is the same; DIR/pareto.png
-// plots the cost ratio (particle-steps) against the worst |Z_max error| over the cases, one
-// series per lever. The table is a pure function of the sweeps' CSV rows (trade_rows), tested.
+// from whatever has finished: per variant and case the ensemble's cost ratio against the
+// reference's (particle-steps, and wall time: noisy on a shared machine), the errors of the
+// ensemble means in Z_max, peak speed, v_t (where both have one) and stop time, the standard
+// error of the Z_max difference and the reference's single-run scatter (the noise floor: the
+// sinking is chaotic, so one run per variant cannot resolve a few per cent), and whether the
+// regime is the same; DIR/pareto.png plots the cost ratio (particle-steps) against the worst
+// |Z_max error| over the cases, with its standard error, one series per lever. The table is a
+// pure function of the sweeps' CSV rows (trade_rows), tested.
 
 #include <string>
 #include <vector>
@@ -27,8 +31,11 @@ struct TradeVariant {
   std::vector<std::pair<std::string, std::string>> sets;  // scene keys of this variant
 };
 
-/// The study's variants, reference first. quick: the reduced list of the CI test.
-std::vector<TradeVariant> trade_variants(bool quick);
+/// The study's variants, reference first. quick: the reduced list of the CI test. The bed's
+/// width and depth levers are half the base scene's (and, for depth, 1.5x), at the same grain
+/// size; with bed.file (a given packing) the bed levers (width, depth, seed) are left out.
+struct Scene;
+std::vector<TradeVariant> trade_variants(bool quick, const Scene& base);
 
 /// One finished (or not) case of one variant, as read from its sweep.csv.
 struct TradeCase {
@@ -36,18 +43,27 @@ struct TradeCase {
   std::string regime, status;
   double z_max = 0, v_peak = 0, v_terminal = -1, stop_time = 0, steps = 0, wall = 0;
   double particles = 0;  // bed count + 1
+  std::string member;    // the ensemble member: its release offset (intruder.offset, m); "" = the only one
 };
 
-/// A row of the table: a variant's case against the reference's case at the same zeta and psi.
+/// A row of the table: a variant's ensemble at one zeta and psi against the reference's ensemble
+/// there (the members are release positions on the same packing; one member = one run). Errors
+/// are of the ensemble means, relative to the reference's mean; se_zmax is the standard error of
+/// that difference, sqrt(sd_v^2 / n_v + sd_r^2 / n_r) / mean_r (0 when neither side has two
+/// members), and noise_zmax the reference's single-run scatter, sd_r / mean_r.
 struct TradeRow {
-  std::string variant, lever, label, zeta, psi, regime, ref_regime;
-  double cost_steps = 0, cost_wall = 0;  // variant / reference: particle-steps and wall seconds
+  std::string variant, lever, label, zeta, psi, regime, ref_regime;  // regimes: the members' majority
+  int n = 0, n_ref = 0;                  // finished members of the variant and of the reference
+  double cost_steps = 0, cost_wall = 0;  // variant / reference, ensemble means: particle-steps and wall seconds
   double err_zmax = 0, err_vpeak = 0, err_stop = 0;
   double err_vt = 0;
+  double se_zmax = 0, noise_zmax = 0;
   bool has_vt = false, same_regime = false;
+  int regime_agree = 0;  // members of the variant whose regime is the reference's majority regime
 };
 
-/// The rows of every finished variant case that has a finished reference case.
+/// One row per variant and (zeta, psi) that has finished members on both sides, in the order the
+/// variant's cases first appear.
 std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, const std::vector<TradeCase>& cases);
 
 /// The table as Markdown (one line per variant and case).
@@ -58,6 +74,8 @@ struct TradeOptions {
   std::string outdir;             // default: trade/<scene name>, or trade/quick-test with --quick
   bool quick = false;             // the CI variant: one case, few levers, the scene's (tiny) bed
   std::vector<std::string> only;  // run only these variants (names); the reference always
+  int members = 0;                // release positions per case; 0: 3 (1 with --quick)
+  double member_spacing = 0;      // m between release positions; 0: 2 bed diameters
   int jobs = 1;
   bool retry_failed = false, no_plot = false, quiet = false;
   std::string gl = "osmesa";

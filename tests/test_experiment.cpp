@@ -105,6 +105,10 @@ TEST(SceneFile, BadInputIsRefusedWithFileLineAndKey) {
   expect_scene_error("[bed\ncount = 1\n", "bad.toml:1: TOML syntax");
   expect_scene_error("[intruder]\nzeta = 200\n", "intruder diameter");
   expect_scene_error("[output]\nframe_interval = 0\n", "key 'output.frame_interval' = 0 is out of range");
+  // the default box is 0.72 m wide and the intruder 10 mm: the centre may move by 0.355 m at most
+  expect_scene_error(
+      "[intruder]\noffset = -0.36\n",
+      "key 'intruder.offset' = -0.36 is out of range; allowed: |offset| <= bed.width / 2 - d_i / 2 = 0.355 m");
 }
 
 // ---- bed preparation -------------------------------------------------------------------------
@@ -203,6 +207,23 @@ TEST(Experiment, IntruderIsReleasedAtRestTouchingTheSurfaceAndSinks) {
   EXPECT_EQ(static_cast<std::int64_t>(sink.frames.size()), 1 + r.steps / e.frame_every());
   EXPECT_FALSE(sink.frames.back().contacts.empty());
   EXPECT_EQ(sink.frames.back().x.size(), bed.particles.size() + 1);
+  fs::remove_all(cache);
+}
+
+TEST(Experiment, AnOffsetReleasesTheIntruderThereOnTheSameBedTouchingTheSurfaceBelowIt) {
+  const fs::path cache = temp_dir("offset");
+  Scene s = tiny_scene(cache);
+  const PreparedBed bed = prepare_bed(s, quiet);
+  s.intruder_offset = -2 * s.bed_diameter;
+  s.explicitly_set.insert("intruder.offset");
+  validate_scene(s, "test");
+  EXPECT_EQ(prepare_bed(s, quiet).key, bed.key) << "the release position is not part of the bed";
+  const Experiment e(s, bed);
+  const auto& p = e.world().particles();
+  const std::size_t i = e.world().slot_of(static_cast<std::uint32_t>(bed.particles.size()));
+  EXPECT_EQ(p.x[0][i], 0.5 * s.bed_width - 2 * s.bed_diameter);
+  EXPECT_EQ(p.x[1][i], intruder_release_height(bed.particles, s.release_x(), 0.5 * s.intruder_d()));
+  EXPECT_EQ(e.release_y(), p.x[1][i]);
   fs::remove_all(cache);
 }
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -139,9 +140,9 @@ TEST(TradeCli, QuickStudyOnTheTinyBedWritesTheTableWithTheCostsTheStepRulesImply
 TEST(Trade, RowsCompareEachCaseWithTheReferenceCase) {
   const std::vector<TradeVariant> v = {{"reference", "reference", "accurate", {}}, {"E=0.1", "E", "0.1", {}}};
   std::vector<TradeCase> c(3);
-  c[0] = {"reference", "2", "35", "arrested", "finished", 0.10, 0.5, -1, 0.3, 1000, 10, 801};
-  c[1] = {"E=0.1", "2", "35", "arrested", "finished", 0.11, 0.45, -1, 0.33, 316, 4, 801};
-  c[2] = {"E=0.1", "3.5", "35", "arrested", "finished", 0.2, 0.8, -1, 0.6, 300, 3, 801};  // no reference
+  c[0] = {"reference", "2", "35", "arrested", "finished", 0.10, 0.5, -1, 0.3, 1000, 10, 801, ""};
+  c[1] = {"E=0.1", "2", "35", "arrested", "finished", 0.11, 0.45, -1, 0.33, 316, 4, 801, ""};
+  c[2] = {"E=0.1", "3.5", "35", "arrested", "finished", 0.2, 0.8, -1, 0.6, 300, 3, 801, ""};  // no reference
   const auto rows = trade_rows(v, c);
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[1].variant, "E=0.1");
@@ -152,6 +153,60 @@ TEST(Trade, RowsCompareEachCaseWithTheReferenceCase) {
   EXPECT_NEAR(rows[1].err_stop, 0.1, 1e-12);
   EXPECT_FALSE(rows[1].has_vt);
   EXPECT_TRUE(rows[1].same_regime);
+  EXPECT_EQ(rows[1].n, 1);
+  EXPECT_EQ(rows[1].se_zmax, 0.0) << "one run a side: no standard error";
+}
+
+TEST(Trade, EnsemblesCompareTheirMeansWithTheStandardErrorOfTheDifference) {
+  const std::vector<TradeVariant> v = {{"reference", "reference", "accurate", {}}, {"E=0.1", "E", "0.1", {}}};
+  std::vector<TradeCase> c;
+  // the reference: Z_max 0.09, 0.10, 0.11 (mean 0.10, sd 0.01); the variant: 0.11, 0.12, 0.13, one of
+  // them with another regime
+  const double zr[] = {0.09, 0.10, 0.11}, zv[] = {0.11, 0.12, 0.13};
+  const char* m[] = {"0", "-0.01", "0.01"};
+  for (int k = 0; k < 3; ++k) {
+    c.push_back({"reference", "2", "35", "arrested", "finished", zr[k], 0.5, -1, 0.3, 1000, 10, 801, m[k]});
+    c.push_back(
+        {"E=0.1", "2", "35", k == 2 ? "terminal" : "arrested", "finished", zv[k], 0.6, -1, 0.3, 250, 2, 801, m[k]});
+  }
+  c.push_back({"E=0.1", "2", "35", "arrested", "failed", 0.5, 0.6, -1, 0.3, 250, 2, 801, "0.02"});  // not counted
+  const auto rows = trade_rows(v, c);
+  ASSERT_EQ(rows.size(), 2u);
+  const TradeRow& r = rows[1];
+  EXPECT_EQ(r.n, 3);
+  EXPECT_EQ(r.n_ref, 3);
+  EXPECT_NEAR(r.err_zmax, 0.2, 1e-12);                           // 0.12 / 0.10 - 1
+  EXPECT_NEAR(r.se_zmax, std::sqrt(2 * 1e-4 / 3) / 0.1, 1e-12);  // sqrt(0.01^2/3 + 0.01^2/3) / 0.10
+  EXPECT_NEAR(r.noise_zmax, 0.1, 1e-12);                         // the reference's sd / mean
+  EXPECT_NEAR(r.err_vpeak, 0.2, 1e-12);
+  EXPECT_NEAR(r.cost_steps, 0.25, 1e-12);
+  EXPECT_EQ(r.regime, "arrested");
+  EXPECT_TRUE(r.same_regime);
+  EXPECT_EQ(r.regime_agree, 2);
+  const std::string md = trade_markdown(rows);
+  EXPECT_NE(md.find("| E=0.1 | 2, 35 | 3 / 3 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("2 of 3 members"), std::string::npos) << md;
+  EXPECT_NE(md.find("| yes |"), std::string::npos) << md;  // 20 % against an SE of 8.2 %
+}
+
+TEST(Trade, TheBedLeversFollowTheBaseSceneAndAreLeftOutForAGivenPacking) {
+  Scene s = quick_scene();
+  s.bed_count = 8000;
+  s.bed_width = 0.24;
+  const auto v = trade_variants(false, s);
+  auto has = [&](const std::string& name) {
+    return std::any_of(v.begin(), v.end(), [&](const TradeVariant& t) { return t.name == name; });
+  };
+  EXPECT_TRUE(has("width=0.12"));
+  EXPECT_TRUE(has("depth=4000"));
+  EXPECT_TRUE(has("depth=12000"));
+  EXPECT_TRUE(has("seed=2"));
+  EXPECT_EQ(v.front().name, "reference");
+  s.bed_file = "beds/some.data";
+  const auto g = trade_variants(false, s);
+  EXPECT_TRUE(std::none_of(g.begin(), g.end(), [](const TradeVariant& t) {
+    return t.name.rfind("width=", 0) == 0 || t.name.rfind("depth=", 0) == 0 || t.name.rfind("seed=", 0) == 0;
+  }));
 }
 
 }  // namespace
