@@ -1,0 +1,52 @@
+#!/bin/sh
+# The reference against LAMMPS on the identical packing (docs/trade.md, issue 12).
+#
+#   examples/lammps-crosscheck.sh OUT CASE_DIR...
+#
+# Each CASE_DIR is a finished quicksand run folder (a sweep or trade case: scene.toml and run.h5).
+# For each, the same scene is exported to LAMMPS (`quicksand export-scene`: the bed quicksand
+# re-equilibrated at the run's density, the intruder at the same release position), run by Debian's
+# `lmp` for the quicksand run's stop time plus 15 % (LAMMPS has no arrest rule; quicksand's is
+# applied on import), imported, and compared. OUT/crosscheck.csv gets one line per case:
+# zeta, psi, offset, Z_max and peak speed from both codes, their relative differences, the regimes
+# and the wall seconds. A case already in the CSV is skipped, so the script resumes.
+# Needs: quicksand on PATH (or QS=...), lmp (and mpirun with NP > 1), python3.
+set -eu
+QS=${QS:-quicksand}
+NP=${NP:-1}
+[ $# -ge 2 ] || { echo "usage: $0 OUT CASE_DIR..." >&2; exit 2; }
+out=$1
+shift
+command -v lmp > /dev/null || { echo "$0: lmp (Debian's lammps) is not installed" >&2; exit 2; }
+mkdir -p "$out"
+csv=$out/crosscheck.csv
+[ -f "$csv" ] || echo "case,zeta,psi,offset_m,z_max_quicksand_m,z_max_lammps_m,dz_rel,v_peak_quicksand,v_peak_lammps,dv_rel,regime_quicksand,regime_lammps,wall_quicksand_s,wall_lammps_s" > "$csv"
+for case in "$@"; do
+  name=$(basename "$case")
+  if grep -q "^$name," "$csv"; then echo "$name: done before"; continue; fi
+  [ -f "$case/scene.toml" ] && [ -f "$case/run.h5" ] || { echo "$case: no scene.toml and run.h5" >&2; exit 2; }
+  "$QS" info --json "$case/run.h5" > "$out/$name.quicksand.json"
+  stop=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["result"]["time"])' "$out/$name.quicksand.json")
+  tmax=$(python3 -c "print(round(1.15 * $stop + 0.02, 4))")
+  deck=$out/$name
+  rm -rf "$deck"
+  "$QS" export-scene "$case/scene.toml" -o "$deck" --set run.max_time="$tmax" --set output.frame_interval=0.05 > "$out/$name.export.log" 2>&1
+  t0=$(date +%s)
+  if [ "$NP" -gt 1 ]; then
+    (cd "$deck" && OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun -np "$NP" lmp -in in.quicksand.lmp -log log.lammps -screen none)
+  else
+    (cd "$deck" && lmp -in in.quicksand.lmp -log log.lammps -screen none)
+  fi
+  t1=$(date +%s)
+  "$QS" import-lammps "$deck/particles.dump" "$deck/contacts.dump" -o "$deck/run.h5" > "$out/$name.import.log" 2>&1
+  "$QS" info --json "$deck/run.h5" > "$out/$name.lammps.json"
+  python3 - "$out/$name.quicksand.json" "$out/$name.lammps.json" "$name" "$((t1 - t0))" >> "$csv" << 'EOF'
+import json, sys
+q, l = (json.load(open(p)) for p in sys.argv[1:3])
+par, rq, rl = q["parameters"], q["result"], l["result"]
+zq, zl, vq, vl = rq["z_max"], rl["z_max"], rq["v_peak"], rl["v_peak"]
+print(",".join(str(x) for x in [sys.argv[3], par["intruder.zeta"], par["intruder.psi"], par.get("intruder.offset", 0),
+      zq, zl, (zl - zq) / zq, vq, vl, (vl - vq) / vq, rq["regime"], rl["regime"], rq["wall_seconds"], sys.argv[4]]))
+EOF
+  tail -n 1 "$csv"
+done
