@@ -167,92 +167,100 @@ std::vector<Axes> fig2_panels(const std::vector<FigureCase>& cases, double zeta)
   return {depth, vel};
 }
 
-Axes zmax_panel(const std::vector<FigureCase>& cases, const SweepFits& fits) {
-  Axes a;
-  a.title = "Z_max / d_i vs psi (markers: mean over the seeds of arrested cases, bars: +-1 sd)";
-  a.xlabel = "psi = rho_i / rho_p (log scale)";
-  a.ylabel = "Z_max / d_i";
-  a.x_log10 = true;
+std::vector<Axes> zmax_panels(const std::vector<FigureCase>& cases, const SweepFits& fits) {
+  enum Model { per_zeta, shared, drag };
   const auto zetas = distinct(cases, [](const FigureCase& c) { return c.zeta; });
+  const auto psis = distinct(cases, [](const FigureCase& c) { return c.psi; });
   double psi_lo = 1e300, psi_hi = 0, ymax = 0;
   for (const auto& c : cases) {
     psi_lo = std::min(psi_lo, c.psi), psi_hi = std::max(psi_hi, c.psi);
     ymax = std::max(ymax, c.z_max / c.p.d_i);
   }
-  for (std::size_t j = 0; j < zetas.size(); ++j) {
-    const double zeta = zetas[j];
-    Series m{"DEM, zeta = " + g(zeta), {}, {}};
-    m.markers = true;
-    m.color = static_cast<int>(2 * j);
-    std::vector<Series> bars;
-    Series deeper{"DEM, zeta = " + g(zeta) + ", not arrested (deepest point)", {}, {}};
+  auto panel = [&](Model which) {
+    Axes a;
+    a.title = which == per_zeta ? "Eq. 8, C_D fitted per zeta"
+              : which == shared
+                  ? (fits.have_shared ? "Eq. 8, one C_D = " + g(fits.C_D_shared, 3) + " for every zeta" + " (rms " +
+                                            g(100 * fits.rms_shared, 2) + " %); psi_c"
+                                      : std::string("Eq. 8, one C_D for every zeta"))
+                  : (fits.have_drag ? "drag-extended model from the curves: C_D = " + g(fits.C_D_drag, 3) +
+                                          ", k = " + g(fits.k_drag, 2) + " kg/m"
+                                    : std::string("drag-extended model"));
+    a.xlabel = "psi = rho_i / rho_p (log scale)";
+    a.ylabel = "Z_max / d_i";
+    a.x_log10 = true;
+    std::vector<Series> lines;  // model curves and bars, after the labelled markers
+    Series deeper{"not arrested (deepest point)", {}, {}};
     deeper.markers = true;
-    deeper.color = static_cast<int>(2 * j + 1);
-    const FigureCase* any = nullptr;
-    for (double psi : distinct(cases, [](const FigureCase& c) { return c.psi; })) {
-      std::vector<double> v;
-      for (const auto& c : cases) {
-        if (c.zeta != zeta || c.psi != psi) continue;
-        any = &c;
-        if (c.regime == "arrested")
-          v.push_back(c.z_max / c.p.d_i);
-        else
-          deeper.x.push_back(std::log10(psi)), deeper.y.push_back(c.z_max / c.p.d_i);
+    deeper.color = 7;
+    for (std::size_t j = 0; j < zetas.size(); ++j) {
+      const double zeta = zetas[j];
+      const int color = static_cast<int>(j == 7 ? 9 : j);  // grey (7) is the not-arrested points
+      std::string label = "zeta = " + g(zeta);
+      if (which == per_zeta && fits.C_D_zeta.count(zeta)) label += ": C_D = " + g(fits.C_D_zeta.at(zeta), 3);
+      Series m{label, {}, {}};
+      m.markers = true;
+      m.color = color;
+      const FigureCase* any = nullptr;
+      for (double psi : psis) {
+        std::vector<double> v;
+        for (const auto& c : cases) {
+          if (c.zeta != zeta || c.psi != psi) continue;
+          any = &c;
+          if (c.regime == "arrested")
+            v.push_back(c.z_max / c.p.d_i);
+          else
+            deeper.x.push_back(std::log10(psi)), deeper.y.push_back(c.z_max / c.p.d_i);
+        }
+        if (v.empty()) continue;
+        double mean = 0, var = 0;
+        for (double x : v) mean += x / static_cast<double>(v.size());
+        for (double x : v) var += (x - mean) * (x - mean);
+        const double sd = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0;
+        m.x.push_back(std::log10(psi)), m.y.push_back(mean);
+        if (sd > 0) {
+          Series bar{"", {std::log10(psi), std::log10(psi)}, {mean - sd, mean + sd}};
+          bar.color = color;
+          lines.push_back(std::move(bar));
+        }
       }
-      if (v.empty()) continue;
-      double mean = 0, var = 0;
-      for (double x : v) mean += x / static_cast<double>(v.size());
-      for (double x : v) var += (x - mean) * (x - mean);
-      const double sd = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0;
-      m.x.push_back(std::log10(psi)), m.y.push_back(mean);
-      if (sd > 0) {
-        Series b{"", {std::log10(psi), std::log10(psi)}, {mean - sd, mean + sd}};
-        b.color = m.color;
-        bars.push_back(std::move(b));
+      if (!m.x.empty()) a.series.push_back(std::move(m));
+      if (!any) continue;
+      // the model at this zeta, in the zeta's colour
+      auto curve = [&](double C_D, double k) {
+        Series c{"", {}, {}};
+        c.color = color;
+        model::Params p = any->p;
+        p.C_D = C_D, p.k = k;
+        const double a0 = std::log10(std::max(0.5, 0.8 * psi_lo)), a1 = std::log10(1.25 * psi_hi);
+        for (int i = 0; i <= 200; ++i) {
+          const double psi = std::pow(10.0, a0 + (a1 - a0) * i / 200);
+          p.rho_p = p.rho_i / psi;
+          const auto z = model::z_max_drag(p);
+          if (z && *z / p.d_i <= 1.5 * ymax + 1) c.x.push_back(std::log10(psi)), c.y.push_back(*z / p.d_i);
+        }
+        if (!c.x.empty()) lines.push_back(std::move(c));
+      };
+      if (which == per_zeta && fits.C_D_zeta.count(zeta)) curve(fits.C_D_zeta.at(zeta), 0);
+      if (which == shared && fits.have_shared) {
+        curve(fits.C_D_shared, 0);
+        model::Params p = any->p;  // psi_c at this zeta: no arrest beyond it
+        p.C_D = fits.C_D_shared;
+        const double pc = model::psi_c(p);
+        if (pc > 0.5 * psi_lo && pc < 2 * psi_hi) {
+          Series v{"", {std::log10(pc), std::log10(pc)}, {0, ymax}};
+          v.color = color;
+          lines.push_back(std::move(v));
+        }
       }
+      if (which == drag && fits.have_drag) curve(fits.C_D_drag, fits.k_drag);
     }
-    if (!m.x.empty()) a.series.push_back(std::move(m));
     if (!deeper.x.empty()) a.series.push_back(std::move(deeper));
-    for (auto& b : bars) a.series.push_back(std::move(b));
-    if (!any) continue;
-    // the model at this zeta: Eq. 8 (per-zeta and shared C_D) and the drag-extended model
-    auto curve = [&](const std::string& label, double C_D, double k, int color) {
-      Series s{label, {}, {}};
-      s.color = color;
-      model::Params p = any->p;
-      p.C_D = C_D, p.k = k;
-      const double a0 = std::log10(std::max(0.5, 0.8 * psi_lo)), a1 = std::log10(1.25 * psi_hi);
-      for (int i = 0; i <= 200; ++i) {
-        const double psi = std::pow(10.0, a0 + (a1 - a0) * i / 200);
-        p.rho_p = p.rho_i / psi;
-        const auto z = model::z_max_drag(p);
-        if (z && *z / p.d_i <= 1.5 * ymax + 1) s.x.push_back(std::log10(psi)), s.y.push_back(*z / p.d_i);
-      }
-      if (!s.x.empty()) a.series.push_back(std::move(s));
-    };
-    if (fits.C_D_zeta.count(zeta))
-      curve("Eq. 8, C_D = " + g(fits.C_D_zeta.at(zeta), 3) + " (zeta = " + g(zeta) + ")", fits.C_D_zeta.at(zeta), 0,
-            static_cast<int>(2 * j));
-    if (fits.have_shared)
-      curve("Eq. 8, shared C_D = " + g(fits.C_D_shared, 3) + " (zeta = " + g(zeta) + ")", fits.C_D_shared, 0,
-            static_cast<int>(2 * j + 1));
-    if (fits.have_drag)
-      curve(
-          "drag model, C_D = " + g(fits.C_D_drag, 3) + ", k = " + g(fits.k_drag, 2) + " kg/m (zeta = " + g(zeta) + ")",
-          fits.C_D_drag, fits.k_drag, 8);
-    if (fits.have_shared) {  // psi_c at this zeta (shared C_D): no arrest beyond it
-      model::Params p = any->p;
-      p.C_D = fits.C_D_shared;
-      const double pc = model::psi_c(p);
-      if (pc > 0.5 * psi_lo && pc < 2 * psi_hi) {
-        Series s{"psi_c = " + g(pc, 3) + " (zeta = " + g(zeta) + ")", {std::log10(pc), std::log10(pc)}, {0, ymax}};
-        s.color = static_cast<int>(2 * j + 1);
-        a.series.push_back(std::move(s));
-      }
-    }
-  }
-  a.ymin = 0;
-  return a;
+    for (auto& l : lines) a.series.push_back(std::move(l));
+    a.ymin = 0;
+    return a;
+  };
+  return {panel(per_zeta), panel(shared), panel(drag)};
 }
 
 Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fits) {
@@ -390,7 +398,7 @@ int cmd_figures(const FiguresOptions& o) {
   std::size_t k = 0;
   for (double z : zetas)
     write_plot_png(fig2_panels(cases, z), files[k++], o.gl, o.width, o.height, "quicksand figures");
-  write_plot_png({zmax_panel(cases, fits)}, files[k++], o.gl, o.width, o.height, "quicksand figures");
+  write_plot_png(zmax_panels(cases, fits), files[k++], o.gl, std::max(o.width, 2400), o.height, "quicksand figures");
   write_plot_png({regime_map_panel(cases, fits)}, files[k++], o.gl, o.width, o.height, "quicksand figures");
   for (const auto& f : files) std::printf("wrote %s\n", f.c_str());
   return 0;

@@ -54,9 +54,11 @@ std::vector<Boundary> regime_boundaries(const std::vector<FigureCase>& cases);
 /// Depth (mm) and velocity (m/s) vs t for every case at this zeta (the first case per psi), one
 /// series per psi in increasing order.
 std::vector<Axes> fig2_panels(const std::vector<FigureCase>& cases, double zeta);
-/// Z_max / d_i vs psi (log axis): per zeta the mean over the cases (seeds) as markers, +-1 sd as
-/// bars, Eq. 8 with the per-zeta and the shared C_D, the drag-extended model, psi_c as a line.
-Axes zmax_panel(const std::vector<FigureCase>& cases, const SweepFits& fits);
+/// Z_max / d_i vs psi (log axis), three panels with the same data, one colour per zeta: the mean
+/// over the cases (seeds) of arrested cases as markers, +-1 sd as bars, the not-arrested cases'
+/// deepest points in grey; and the model in the zeta's colour: (1) Eq. 8 with C_D fitted per zeta,
+/// (2) Eq. 8 with one shared C_D and psi_c(zeta) as a vertical line, (3) the drag-extended model.
+std::vector<Axes> zmax_panels(const std::vector<FigureCase>& cases, const SweepFits& fits);
 /// Regime of every case in (log psi, zeta), coloured by regime, the located boundaries, and the
 /// model's psi_c(zeta) with the shared C_D.
 Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fits);

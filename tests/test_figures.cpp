@@ -7,6 +7,7 @@
 // with a note of what changed and why (tests/README.md). Compared by tests/golden.h.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -71,13 +72,15 @@ TEST(Figures, BoundariesAreBracketedBetweenNeighbouringRegimes) {
 
 TEST(Figures, ZmaxPanelHoldsSeedMeansAndSpread) {
   SweepFits fits;  // no model curves: only the data series
-  const Axes a = zmax_panel(synthetic_cases(), fits);
+  const auto panels = zmax_panels(synthetic_cases(), fits);
+  ASSERT_EQ(panels.size(), 3u);  // Eq. 8 per zeta, Eq. 8 shared, the drag model: the same data
+  const Axes& a = panels[0];
   EXPECT_TRUE(a.x_log10);
   const Series* dem2 = nullptr;
   int bars = 0;
   for (const auto& s : a.series) {
-    if (s.label == "DEM, zeta = 2") dem2 = &s;
-    if (s.label.empty()) ++bars;
+    if (s.label == "zeta = 2") dem2 = &s;
+    if (s.label.empty()) ++bars;  // no model curves here: every unlabelled series is a bar
   }
   ASSERT_NE(dem2, nullptr);
   ASSERT_EQ(dem2->x.size(), 4u);
@@ -90,6 +93,42 @@ TEST(Figures, ZmaxPanelHoldsSeedMeansAndSpread) {
     if (s.label.empty()) {
       EXPECT_NEAR(s.y[1] - s.y[0], 2 * std::sqrt(2.0) * 0.1, 1e-12);
     }
+}
+
+TEST(Figures, ZmaxPanelsDrawEachZetasModelInItsColourAndPsiCAtTheSharedFit) {
+  SweepFits fits;
+  fits.have_shared = true, fits.C_D_shared = 2.0, fits.C_D_zeta = {{2.0, 2.0}, {3.5, 3.0}};
+  const auto panels = zmax_panels(synthetic_cases(), fits);
+  // panel 1: a curve per zeta in the colour of that zeta's markers, the fitted C_D in the legend
+  int curves = 0;
+  for (const auto& s : panels[0].series) {
+    if (s.label == "zeta = 3.5: C_D = 3") {
+      EXPECT_EQ(s.color, 1);
+    }
+    if (s.label.empty() && s.x.size() > 2) {
+      ++curves;
+      EXPECT_TRUE(s.color == 0 || s.color == 1);
+    }
+  }
+  EXPECT_EQ(curves, 2);
+  // panel 2: psi_c = C_D delta_b eta / xi_b at each zeta, as a vertical line at log10 psi_c
+  for (double zeta : {2.0, 3.5}) {
+    model::Params p = synthetic_cases().front().p;
+    p.d_i = zeta * 0.005, p.C_D = 2.0;
+    const double x = std::log10(model::psi_c(p));
+    const bool drawn = std::any_of(panels[1].series.begin(), panels[1].series.end(), [&](const Series& s) {
+      return s.x.size() == 2 && s.x[0] == x && s.x[1] == x && s.color == (zeta == 2.0 ? 0 : 1);
+    });
+    if (model::psi_c(p) < 300) {
+      EXPECT_TRUE(drawn) << "psi_c at zeta = " << zeta;
+    }
+  }
+  // the cases that did not arrest: one grey series of their deepest points
+  const auto grey = std::find_if(panels[2].series.begin(), panels[2].series.end(),
+                                 [](const Series& s) { return s.label == "not arrested (deepest point)"; });
+  ASSERT_NE(grey, panels[2].series.end());
+  EXPECT_EQ(grey->color, 7);
+  EXPECT_EQ(grey->x.size(), 4u);  // zeta = 3.5, psi = 60 and 150, two seeds each
 }
 
 TEST(Figures, Fig2HasOneSeriesPerPsiInOrder) {
