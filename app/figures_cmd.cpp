@@ -122,6 +122,30 @@ SweepFits fit_sweep(const std::vector<FigureCase>& cases) {
   return f;
 }
 
+std::vector<FinalPlateau> final_plateaus(const std::vector<FigureCase>& cases) {
+  std::vector<FinalPlateau> out;
+  for (const auto& c : cases) {
+    if (c.regime != "accelerating" && c.regime != "terminal-velocity") continue;
+    if (c.samples.empty() || !(c.H > 0)) continue;
+    FinalPlateau q;
+    q.name = c.name;
+    const double tols[3] = {0.05, 0.1, 0.2};
+    for (int k = 0; k < 3; ++k) {
+      RegimeCriteria rc;
+      rc.plateau_tolerance = tols[k];
+      rc.plateau_fraction = 1e-9;              // any span: we want its length
+      rc.bottom_exclusion = c.p.d_i / c.zeta;  // one grain diameter, as the run's classifier
+      if (!(rc.bottom_exclusion < c.H)) continue;
+      const RegimeResult r = classify(c.samples, c.H, false, true, rc);
+      if (r.regime != Regime::terminal_velocity) continue;
+      q.span[k] = (r.plateau_end - r.plateau_start) / c.H;
+      if (k == 1) q.v10 = r.v_terminal;
+    }
+    out.push_back(q);
+  }
+  return out;
+}
+
 std::vector<Boundary> regime_boundaries(const std::vector<FigureCase>& cases) {
   std::vector<Boundary> out;
   for (double zeta : distinct(cases, [](const FigureCase& c) { return c.zeta; })) {
@@ -390,6 +414,16 @@ int cmd_figures(const FiguresOptions& o) {
   if (fits.have_drag)
     std::printf("drag-extended model from the curves: C_D = %s, k = %s kg/m\n", g(fits.C_D_drag).c_str(),
                 g(fits.k_drag, 3).c_str());
+  const auto plateaus = final_plateaus(cases);
+  if (!plateaus.empty()) {
+    std::printf(
+        "cases that reached the floor: the final speed plateau's depth span / H at a band of +-5, 10, 20 %% "
+        "(terminal velocity needs %s within +-%s %%)\n",
+        g(RegimeCriteria{}.plateau_fraction).c_str(), g(100 * RegimeCriteria{}.plateau_tolerance).c_str());
+    for (const auto& q : plateaus)
+      std::printf("  %-40s %6.3f %6.3f %6.3f   (v over the +-10 %% plateau %s m/s)\n", q.name.c_str(), q.span[0],
+                  q.span[1], q.span[2], g(q.v10, 3).c_str());
+  }
   for (const auto& b : regime_boundaries(cases))
     std::printf("boundary at zeta = %s: %s below psi = %s, %s from psi = %s\n", g(b.zeta).c_str(), b.below.c_str(),
                 g(b.psi_lo).c_str(), b.above.c_str(), g(b.psi_hi).c_str());

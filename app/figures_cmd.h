@@ -43,6 +43,17 @@ struct SweepFits {
 
 SweepFits fit_sweep(const std::vector<FigureCase>& cases);
 
+/// For each case that reached the floor (accelerating or terminal velocity): the depth span of its
+/// final speed plateau, as a fraction of H, at a band of +-5, 10 and 20 % (the classifier's rule,
+/// sim/regime.h, with any span accepted), and the mean speed over the +-10 % one. It shows how
+/// far each case is from the terminal-velocity regime, and how much that depends on the band.
+struct FinalPlateau {
+  std::string name;
+  double span[3] = {0, 0, 0};  // at +-5 %, 10 %, 20 %
+  double v10 = 0;              // m/s
+};
+std::vector<FinalPlateau> final_plateaus(const std::vector<FigureCase>& cases);
+
 /// The located boundaries at each zeta: geometric midpoints between neighbouring psi whose
 /// (majority) regimes differ, with the two psi that bracket them.
 struct Boundary {

@@ -131,6 +131,29 @@ TEST(Figures, ZmaxPanelsDrawEachZetasModelInItsColourAndPsiCAtTheSharedFit) {
   EXPECT_EQ(grey->x.size(), 4u);  // zeta = 3.5, psi = 60 and 150, two seeds each
 }
 
+TEST(Figures, FinalPlateausMeasureTheConstantSpeedStretchBeforeTheFloorAtEachBand) {
+  // a case that reached the floor: 0.3 m/s down to 0.4 H, then 1 m/s +-7 % (a sawtooth) to the
+  // floor: the +-5 % band sees no plateau, +-10 % and +-20 % see the last 60 % of H (less a grain)
+  FigureCase c;
+  c.name = "synthetic";
+  c.zeta = 2, c.p.d_i = 0.01, c.H = 1.0, c.regime = "accelerating";
+  double t = 0, z = 0;
+  for (int i = 0; i <= 4000; ++i) {
+    const double v = z < 0.4 ? 0.3 : 1.0 + 0.07 * ((i % 2) ? 1 : -1);
+    KinematicsSample k;
+    k.step = i, k.time = t, k.depth = z, k.velocity = v;
+    c.samples.push_back(k);
+    t += 1e-3, z += v * 1e-3;
+    if (z > c.H) break;
+  }
+  const auto q = final_plateaus({c});
+  ASSERT_EQ(q.size(), 1u);
+  EXPECT_LT(q[0].span[0], 0.01);
+  EXPECT_NEAR(q[0].span[1], 0.6, 0.02);  // from 0.4 to H - one grain (5 mm)
+  EXPECT_NEAR(q[0].span[2], 0.6, 0.02);
+  EXPECT_NEAR(q[0].v10, 1.0, 0.01);
+}
+
 TEST(Figures, Fig2HasOneSeriesPerPsiInOrder) {
   const auto panels = fig2_panels(synthetic_cases(), 3.5);
   ASSERT_EQ(panels.size(), 2u);
