@@ -404,37 +404,50 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
   fs::create_directories(s.bed_cache, ec);
   if (ec) throw IoError("settle.cache = '" + s.bed_cache + "': cannot create the folder: " + ec.message());
   const std::string base = base_path(s, key);
-  // one process prepares a bed (all its densities) at a time; another one waits, then loads it
-  std::string stale;
-  const FolderLock lock = FolderLock::acquire_waiting((fs::path(s.bed_cache) / (key + ".lock")).string(),
-                                                      [&](const std::string& who) {
-                                                        log("bed " + key + " is being prepared by another quicksand (" +
-                                                            (who.empty() ? "?" : who) + "); waiting for it");
-                                                      },
-                                                      &stale);
-  if (!stale.empty())
-    log("bed " + key + ": a stale lock of " + stale + " (killed?) was found in " + s.bed_cache + " and taken over");
-
-  if (!s.bed_file.empty()) return prepare_file_bed(s, key, log, stop_after_steps);
+  // One process prepares a bed at a time, another one waits, then loads it: the sedimented bed
+  // under the key's lock, each density (re-equilibration) under its own, so two processes that
+  // need two densities of one bed re-equilibrate them at the same time, and none is done twice.
+  auto lock_of = [&](const std::string& path, const std::string& what) {
+    std::string stale;
+    FolderLock l = FolderLock::acquire_waiting(
+        path,
+        [&](const std::string& who) {
+          log("bed " + what + " is being prepared by another quicksand (" + (who.empty() ? "?" : who) +
+              "); waiting for it");
+        },
+        &stale);
+    if (!stale.empty())
+      log("bed " + what + ": a stale lock of " + stale + " (killed?) was found in " + s.bed_cache + " and taken over");
+    return l;
+  };
+  const std::string density_what = key + " at rho_p = " + fmt("%.4g", s.bed_density());
+  if (!s.bed_file.empty()) {
+    const FolderLock lock = lock_of(density_path(s, key) + ".lock", density_what);
+    return prepare_file_bed(s, key, log, stop_after_steps);
+  }
   PreparedBed settled;
-  if (auto c = load_cached(base, key, s, log)) {
-    settled = std::move(*c);
-    log("bed " + key + ": loaded from " + base);
-  } else {
-    log("bed " + key + ": sedimenting " + std::to_string(s.bed_count) +
-        " particles at rho_p = " + fmt("%.4g", s.settle_density) + " kg/m^3 (saved to " + base + ")");
-    settled = settle_world(s, generate_bed(bed_gen_spec(s)), s.settle_density, nullptr, s.settle_max_time, key, base,
-                           log, stop_after_steps);
-    settled.key = key;
-    settled.path = base;
-    save(settled, base);
-    fs::remove(base + ".settling", ec);
+  {
+    const FolderLock lock = lock_of((fs::path(s.bed_cache) / (key + ".lock")).string(), key);
+    if (auto c = load_cached(base, key, s, log)) {
+      settled = std::move(*c);
+      log("bed " + key + ": loaded from " + base);
+    } else {
+      log("bed " + key + ": sedimenting " + std::to_string(s.bed_count) +
+          " particles at rho_p = " + fmt("%.4g", s.settle_density) + " kg/m^3 (saved to " + base + ")");
+      settled = settle_world(s, generate_bed(bed_gen_spec(s)), s.settle_density, nullptr, s.settle_max_time, key, base,
+                             log, stop_after_steps);
+      settled.key = key;
+      settled.path = base;
+      save(settled, base);
+      fs::remove(base + ".settling", ec);
+    }
   }
   const double rho = s.bed_density();
   if (rho == settled.density && !run_contacts_differ(s)) return settled;
 
   // the same packing at another density: re-equilibrate under the new weight
   const std::string at = density_path(s, key);
+  const FolderLock lock = lock_of(at + ".lock", density_what);
   const double R = 0.5 * s.intruder_d(), xc = s.release_x();
   const double y_before = intruder_release_height(settled.particles, xc, R);
   PreparedBed b;

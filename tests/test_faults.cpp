@@ -365,6 +365,34 @@ TEST_F(Faults, TwoProcessesNeverSettleTheSameBedTheSecondWaitsAndLoadsIt) {
   EXPECT_NE(slurp(dir / "b.txt").find("loaded from"), std::string::npos);
 }
 
+TEST_F(Faults, TwoDensitiesOfOneBedAreReEquilibratedAtTheSameTimeNotOneAfterTheOther) {
+  // the sedimented bed is locked while it is prepared, each density while it is re-equilibrated:
+  // B (psi = 20, a short re-equilibration) finishes while A (psi = 10, a long one) still runs
+  const fs::path cache = dir / "beds2";
+  const std::string sc = (dir / "s2.toml").string();
+  std::ofstream(sc) << tiny_scene(cache);
+  const std::vector<std::string> common = {"--set", "settle.speed=1e-7", "--set", "settle.max_time=0.1"};
+  auto args = [&](const char* psi, const char* t) {
+    std::vector<std::string> a = {
+        "bed", sc, "--set", std::string("intruder.psi=") + psi, "--set", std::string("settle.reequilibrate_time=") + t};
+    a.insert(a.end(), common.begin(), common.end());
+    return a;
+  };
+  const pid_t a = spawn(args("10", "30"), dir / "a2.txt");
+  ASSERT_TRUE(wait_for([&] { return slurp(dir / "a2.txt").find("re-equilibrating") != std::string::npos; }, 120s))
+      << slurp(dir / "a2.txt");
+  const pid_t b = spawn(args("20", "0.01"), dir / "b2.txt");
+  const int rb = wait_exit(b);
+  int st = 0;
+  const bool a_running = waitpid(a, &st, WNOHANG) == 0;
+  kill(a, SIGINT);
+  EXPECT_EQ(wait_exit(a), 130) << slurp(dir / "a2.txt");
+  EXPECT_EQ(rb, 0) << slurp(dir / "b2.txt");
+  EXPECT_TRUE(a_running) << "B waited for A's re-equilibration at another density:\n" << slurp(dir / "b2.txt");
+  EXPECT_EQ(slurp(dir / "b2.txt").find("waiting for it"), std::string::npos) << slurp(dir / "b2.txt");
+  EXPECT_NE(slurp(dir / "b2.txt").find("loaded from"), std::string::npos) << "the sedimented bed is A's";
+}
+
 // ---- checksummed state files ---------------------------------------------------------------------
 
 TEST_F(Faults, DamagedCheckpointIsRefusedWithTheReason) {
