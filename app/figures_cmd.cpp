@@ -82,13 +82,23 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 
 }  // namespace
 
+model::Params slab_params(model::Params p, double zeta, double C) {
+  p.rho_i *= M_PI * zeta;
+  p.C_D = C;
+  p.k = 0;
+  return p;
+}
+
 SweepFits fit_sweep(const std::vector<FigureCase>& cases) {
   SweepFits f;
-  std::vector<model::ZmaxPoint> all;
+  std::vector<model::ZmaxPoint> all, slab;
   for (double zeta : distinct(cases, [](const FigureCase& c) { return c.zeta; })) {
     std::vector<model::ZmaxPoint> pts;
     for (const auto& c : cases)
-      if (c.zeta == zeta && c.regime == "arrested" && c.z_max > 0) pts.push_back({c.p, c.z_max, c.name});
+      if (c.zeta == zeta && c.regime == "arrested" && c.z_max > 0) {
+        pts.push_back({c.p, c.z_max, c.name});
+        slab.push_back({slab_params(c.p, c.zeta, 1.0), c.z_max, c.name});
+      }
     if (pts.empty()) continue;
     const model::FitResult r = model::fit_zmax(pts);
     f.C_D_zeta[zeta] = r.C_D;
@@ -98,6 +108,8 @@ SweepFits fit_sweep(const std::vector<FigureCase>& cases) {
   if (!all.empty()) {
     const model::FitResult r = model::fit_zmax(all);
     f.C_D_shared = r.C_D, f.sigma_shared = r.sigma_C_D, f.rms_shared = r.rms, f.have_shared = true;
+    const model::FitResult q = model::fit_zmax(slab);
+    f.C_slab = q.C_D, f.sigma_slab = q.sigma_C_D, f.rms_slab = q.rms, f.have_slab = true;
   }
   std::vector<model::Curve> curves;
   for (const auto& c : cases) {
@@ -192,7 +204,7 @@ std::vector<Axes> fig2_panels(const std::vector<FigureCase>& cases, double zeta)
 }
 
 std::vector<Axes> zmax_panels(const std::vector<FigureCase>& cases, const SweepFits& fits) {
-  enum Model { per_zeta, shared, drag };
+  enum Model { per_zeta, shared, drag, slab };
   const auto zetas = distinct(cases, [](const FigureCase& c) { return c.zeta; });
   const auto psis = distinct(cases, [](const FigureCase& c) { return c.psi; });
   double psi_lo = 1e300, psi_hi = 0, ymax = 0;
@@ -278,13 +290,36 @@ std::vector<Axes> zmax_panels(const std::vector<FigureCase>& cases, const SweepF
         }
       }
       if (which == drag && fits.have_drag) curve(fits.C_D_drag, fits.k_drag);
+      if (which == slab && fits.have_slab) {
+        Series c{"", {}, {}};
+        c.color = color;
+        const double a0 = std::log10(std::max(0.5, 0.8 * psi_lo)), a1 = std::log10(1.25 * psi_hi);
+        for (int i = 0; i <= 200; ++i) {
+          const double psi = std::pow(10.0, a0 + (a1 - a0) * i / 200);
+          model::Params p = any->p;
+          p.rho_p = p.rho_i / psi;
+          p = slab_params(p, zeta, fits.C_slab);
+          const auto z = model::z_max_drag(p);
+          if (z && *z / p.d_i <= 1.5 * ymax + 1) c.x.push_back(std::log10(psi)), c.y.push_back(*z / p.d_i);
+        }
+        if (!c.x.empty()) lines.push_back(std::move(c));
+        // psi_c: the paper's formula at C / (pi zeta)
+        model::Params p = any->p;
+        p.C_D = fits.C_slab / (M_PI * zeta);
+        const double pc = model::psi_c(p);
+        if (pc > 0.5 * psi_lo && pc < 2 * psi_hi) {
+          Series v{"", {std::log10(pc), std::log10(pc)}, {0, ymax}};
+          v.color = color;
+          lines.push_back(std::move(v));
+        }
+      }
     }
     if (!deeper.x.empty()) a.series.push_back(std::move(deeper));
     for (auto& l : lines) a.series.push_back(std::move(l));
     a.ymin = 0;
     return a;
   };
-  return {panel(per_zeta), panel(shared), panel(drag)};
+  return {panel(per_zeta), panel(shared), panel(drag), panel(slab)};
 }
 
 Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fits) {
@@ -323,6 +358,21 @@ Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fit
     for (int i = 0; i <= 100; ++i) {
       const double zeta = z0 + (z1 - z0) * i / 100;
       p.d_i = zeta * d_p;
+      const double pc = model::psi_c(p);
+      if (pc >= 0.5 * psi_lo && pc <= 2 * psi_hi) s.x.push_back(std::log10(pc)), s.y.push_back(zeta);
+    }
+    if (s.x.size() > 1) a.series.push_back(std::move(s));
+  }
+  if (fits.have_slab && !cases.empty()) {  // the slab area: psi_c at C / (pi zeta)
+    Series s{"slab-area model psi_c(zeta), C = " + g(fits.C_slab, 3), {}, {}};
+    s.color = 4;
+    model::Params p = cases.front().p;
+    const double d_p = cases.front().p.d_i / cases.front().zeta;
+    const double z0 = zetas.front() * 0.9, z1 = zetas.back() * 1.1;
+    for (int i = 0; i <= 100; ++i) {
+      const double zeta = z0 + (z1 - z0) * i / 100;
+      p.d_i = zeta * d_p;
+      p.C_D = fits.C_slab / (M_PI * zeta);
       const double pc = model::psi_c(p);
       if (pc >= 0.5 * psi_lo && pc <= 2 * psi_hi) s.x.push_back(std::log10(pc)), s.y.push_back(zeta);
     }
@@ -411,6 +461,9 @@ int cmd_figures(const FiguresOptions& o) {
   if (fits.have_shared)
     std::printf("Eq. 8, one C_D for every zeta: C_D = %s +- %s (rms %s %%)\n", g(fits.C_D_shared).c_str(),
                 g(fits.sigma_shared, 2).c_str(), g(100 * fits.rms_shared, 3).c_str());
+  if (fits.have_slab)
+    std::printf("quasi-2D slab area (A = d_i d_p), one C for every zeta: C = %s +- %s (rms %s %%)\n",
+                g(fits.C_slab).c_str(), g(fits.sigma_slab, 2).c_str(), g(100 * fits.rms_slab, 3).c_str());
   if (fits.have_drag)
     std::printf("drag-extended model from the curves: C_D = %s, k = %s kg/m\n", g(fits.C_D_drag).c_str(),
                 g(fits.k_drag, 3).c_str());

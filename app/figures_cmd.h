@@ -38,8 +38,17 @@ struct SweepFits {
   std::map<double, double> C_D_zeta, sigma_zeta;  // Eq. 8 per zeta (zetas with an arrested case)
   double C_D_shared = 0, sigma_shared = 0, rms_shared = 0;
   double C_D_drag = 0, k_drag = 0;  // drag-extended model, from the curves
-  bool have_shared = false, have_drag = false;
+  // The quasi-2D slab area: the intruder meets one layer of grains, so its resisting area is
+  // A = d_i d_p (not the paper's pi d_i^2); one C for every zeta. Eq. 8 with that area is Eq. 8
+  // with rho_i x pi zeta (the group C_D delta_b eta / (xi_b psi) gains 1 / (pi zeta)), so it is
+  // fitted and drawn through the same solver (slab_params).
+  double C_slab = 0, sigma_slab = 0, rms_slab = 0;
+  bool have_shared = false, have_drag = false, have_slab = false;
 };
+
+/// The model parameters of a case under the slab area with coefficient C: Eq. 8 of the result is
+/// the slab model's Z_max (k = 0).
+model::Params slab_params(model::Params p, double zeta, double C);
 
 SweepFits fit_sweep(const std::vector<FigureCase>& cases);
 
@@ -65,10 +74,11 @@ std::vector<Boundary> regime_boundaries(const std::vector<FigureCase>& cases);
 /// Depth (mm) and velocity (m/s) vs t for every case at this zeta (the first case per psi), one
 /// series per psi in increasing order.
 std::vector<Axes> fig2_panels(const std::vector<FigureCase>& cases, double zeta);
-/// Z_max / d_i vs psi (log axis), three panels with the same data, one colour per zeta: the mean
+/// Z_max / d_i vs psi (log axis), four panels with the same data, one colour per zeta: the mean
 /// over the cases (seeds) of arrested cases as markers, +-1 sd as bars, the not-arrested cases'
 /// deepest points in grey; and the model in the zeta's colour: (1) Eq. 8 with C_D fitted per zeta,
-/// (2) Eq. 8 with one shared C_D and psi_c(zeta) as a vertical line, (3) the drag-extended model.
+/// (2) Eq. 8 with one shared C_D and psi_c(zeta) as a vertical line, (3) the drag-extended model,
+/// (4) Eq. 8 with the quasi-2D slab area and one C, psi_c(zeta) as a vertical line.
 std::vector<Axes> zmax_panels(const std::vector<FigureCase>& cases, const SweepFits& fits);
 /// Regime of every case in (log psi, zeta), coloured by regime, the located boundaries, and the
 /// model's psi_c(zeta) with the shared C_D.

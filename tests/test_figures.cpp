@@ -73,7 +73,7 @@ TEST(Figures, BoundariesAreBracketedBetweenNeighbouringRegimes) {
 TEST(Figures, ZmaxPanelHoldsSeedMeansAndSpread) {
   SweepFits fits;  // no model curves: only the data series
   const auto panels = zmax_panels(synthetic_cases(), fits);
-  ASSERT_EQ(panels.size(), 3u);  // Eq. 8 per zeta, Eq. 8 shared, the drag model: the same data
+  ASSERT_EQ(panels.size(), 4u);  // Eq. 8 per zeta, Eq. 8 shared, the drag model, the slab area: the same data
   const Axes& a = panels[0];
   EXPECT_TRUE(a.x_log10);
   const Series* dem2 = nullptr;
@@ -152,6 +152,31 @@ TEST(Figures, FinalPlateausMeasureTheConstantSpeedStretchBeforeTheFloorAtEachBan
   EXPECT_NEAR(q[0].span[1], 0.6, 0.02);  // from 0.4 to H - one grain (5 mm)
   EXPECT_NEAR(q[0].span[2], 0.6, 0.02);
   EXPECT_NEAR(q[0].v10, 1.0, 0.01);
+}
+
+TEST(Figures, TheSlabAreaModelIsFittedBackFromItsOwnZmaxWithOneCForBothZetas) {
+  // Z_max made by Eq. 8 with the area d_i d_p and C = 30 at both zetas: the slab fit recovers C
+  // with no residual, and the paper's Eq. 8 fitted per zeta gives C_D = C / (pi zeta)
+  auto cases = synthetic_cases();
+  for (auto& c : cases) {
+    if (c.regime != "arrested") continue;
+    const auto a = model::z_max_eq8(slab_params(c.p, c.zeta, 30));
+    ASSERT_TRUE(a.arrests) << c.name;
+    c.z_max = a.z_max;
+  }
+  const SweepFits f = fit_sweep(cases);
+  ASSERT_TRUE(f.have_slab);
+  EXPECT_NEAR(f.C_slab, 30, 4e-5);
+  EXPECT_LT(f.rms_slab, 1e-6);
+  EXPECT_NEAR(f.C_D_zeta.at(2.0), 30 / (M_PI * 2.0), 2e-6);
+  EXPECT_NEAR(f.C_D_zeta.at(3.5), 30 / (M_PI * 3.5), 2e-6);
+  EXPECT_GT(f.rms_shared, 0.05) << "one paper C_D cannot fit both zetas here";
+  // the shallow limit of the slab model: Z_max = (pi / 3) psi d_i^2 / (C d_p (1 - eps)) (Eq. 10 with A = d_i d_p)
+  model::Params p = cases.front().p;
+  p.rho_p = p.rho_i / 0.01;  // psi = 0.01: far below psi_c
+  const double zeta = p.d_i / 0.005;
+  const auto a = model::z_max_eq8(slab_params(p, zeta, 30));
+  EXPECT_NEAR(a.z_max, M_PI / 3 * 0.01 * p.d_i * p.d_i / (30 * 0.005 * (1 - p.eps)), 1e-3 * a.z_max);
 }
 
 TEST(Figures, Fig2HasOneSeriesPerPsiInOrder) {
