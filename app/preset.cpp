@@ -10,11 +10,11 @@ const std::vector<Preset>& presets() {
   // same fraction of t_R (x 5.8 at 0.03, x 10 at 0.01). The overlaps grow as s^-2/5 (Hertz:
   // delta_max ~ (m* v^2 / (E* sqrt(R*)))^(2/5)): at E x 1e-3 and x 0.003 the zeta = 3.5 intruder
   // pushed bed grains past the 5 % overlap guard (measured, docs/trade.md), so fast stops at
-  // 0.01 and takes the rest of its factor from a larger step fraction (0.5 t_R: x 2.5).
+  // 0.01. It keeps the 0.2 t_R step: at 0.5 t_R (its first form) the intruder crept on at 2-10
+  // mm/s on the 8k bed at psi = 10 where 0.2 t_R arrests it (measured, docs/trade.md), and the
+  // frozen far field measured slower than no freezing on the 8k bench.
   static const std::vector<Preset> p = {
-      {"fast",
-       "E x 0.01 at 0.5 t_R (25x fewer steps) and the frozen far field",
-       {{"numerics.stiffness_scale", "0.01"}, {"numerics.dt_fraction", "0.5"}, {"numerics.frozen_far_field", "true"}}},
+      {"fast", "E x 0.01 (10x fewer steps at 0.2 t_R)", {{"numerics.stiffness_scale", "0.01"}}},
       {"balanced", "E x 0.03 (5.8x fewer steps at 0.2 t_R)", {{"numerics.stiffness_scale", "0.03"}}},
       {"accurate", "the reference: the real stiffness at 0.2 t_R, nothing frozen", {}},
   };

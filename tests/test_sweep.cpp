@@ -71,6 +71,19 @@ TEST(SweepSpec, CaseNamesUseWholeKeysWhereLeavesCollide) {
 }
 
 // Each bad sweep file is refused with the file, the line and the key at fault.
+TEST(SweepSpec, EveryShippedSweepFileExpandsIntoValidScenes) {
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(QS_SOURCE_DIR) / "examples")) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("sweep-", 0) != 0 || e.path().extension() != ".toml") continue;
+    ++files;
+    SCOPED_TRACE(name);
+    const auto cases = expand_sweep(parse_sweep(slurp(e.path()), e.path().string()));  // checks every case
+    EXPECT_GE(cases.size(), 2u);
+  }
+  EXPECT_GE(files, 4);
+}
+
 TEST(SweepSpec, BadFilesAreRefusedByName) {
   struct Bad {
     const char* text;

@@ -26,19 +26,20 @@ TEST(Preset, SetsItsValuesAndExplicitKeysWinInAnyOrder) {
   apply_setting(s, "preset=fast");
   EXPECT_EQ(s.preset, "fast");
   EXPECT_EQ(s.stiffness_scale, 0.01);
-  EXPECT_EQ(s.run_dt_fraction, 0.5);
-  EXPECT_TRUE(s.frozen_far_field);
+  EXPECT_EQ(s.run_dt_fraction, 0.0) << "fast keeps the 0.2 t_R step (0.5 t_R made the intruder creep)";
+  EXPECT_FALSE(s.frozen_far_field);
+  apply_setting(s, "preset=balanced");  // another preset replaces the first one's values
+  EXPECT_EQ(s.stiffness_scale, 0.03);
   apply_setting(s, "numerics.stiffness_scale=0.5");  // after the preset
   EXPECT_EQ(s.stiffness_scale, 0.5);
-  apply_setting(s, "preset=balanced");  // another preset: the explicit key stays, fast's others reset
+  apply_setting(s, "preset=fast");  // an explicit key stays
   EXPECT_EQ(s.stiffness_scale, 0.5);
-  EXPECT_FALSE(s.frozen_far_field);
-  EXPECT_EQ(s.run_dt_fraction, 0.0);
   // in a file, before the preset
   const Scene f = parse_scene("numerics.stiffness_scale = 0.2\npreset = \"fast\"\n", "t.toml");
   EXPECT_EQ(f.stiffness_scale, 0.2);
-  EXPECT_TRUE(f.frozen_far_field);
-  EXPECT_FALSE(f.explicitly_set.count("numerics.frozen_far_field")) << "a preset's value is not explicit";
+  const Scene f2 = parse_scene("preset = \"fast\"\n", "t.toml");
+  EXPECT_EQ(f2.stiffness_scale, 0.01);
+  EXPECT_FALSE(f2.explicitly_set.count("numerics.stiffness_scale")) << "a preset's value is not explicit";
   try {
     apply_setting(s, "preset=quick");
     FAIL() << "an unknown preset was accepted";
@@ -64,9 +65,9 @@ TEST(Preset, AccurateIsTheReferenceAndTheParametersSayWhatAPresetUsed) {
   std::map<std::string, std::string> p(params.begin(), params.end());
   EXPECT_EQ(p["preset"], "fast");
   EXPECT_EQ(p["numerics.stiffness_scale"], "0.01");
-  EXPECT_EQ(p["numerics.frozen_far_field"], "true");
+  EXPECT_EQ(p["numerics.frozen_far_field"], "false");
   EXPECT_EQ(run_scene(fast).bed_material.E, 0.01 * ref.bed_material.E);
-  EXPECT_EQ(run_scene(fast).dt_fraction, 0.5);
+  EXPECT_EQ(run_scene(fast).dt_fraction, ref.dt_fraction);
 }
 
 std::string slurp(const fs::path& p) {
