@@ -16,7 +16,7 @@ int cmd_bed(const RunOptions& o) {
   std::string source, text;
   const Scene s = resolve_scene(o, source, text);
   // everything checked before any work: the cache can be written, the work fits
-  check_writable_folder(s.bed_cache, "settle.cache");
+  check_writable_folder(s.settle_cache, "settle.cache");
   const WorkEstimate est = estimate_work(s, false, source);
   check_work(est, o.force);
   std::printf("%s\n", est.text().c_str());

@@ -238,23 +238,23 @@ WorldSpec<2> scene_world_spec(const Scene& s, std::vector<ParticleSpec<2>> parti
   w.particles = std::move(particles);
   w.walls = box_walls(s.bed_width, 0.0, 2);
   auto& c = w.config;
-  c.normal = s.law == "linear" ? NormalLaw::linear : NormalLaw::hertz;
-  c.rolling = s.rolling;
-  c.skin = s.skin;
-  c.tangential_damping_ratio = s.tangential_damping_ratio;
+  c.normal = s.contact_law == "linear" ? NormalLaw::linear : NormalLaw::hertz;
+  c.rolling = s.contact_rolling;
+  c.skin = s.contact_skin;
+  c.tangential_damping_ratio = s.contact_tangential_damping_ratio;
   c.background_damping = background_damping;
-  c.threads = s.threads > 0 ? s.threads : hardware_threads();
-  c.parallel_grain = s.parallel_grain;
-  if (s.dt_rule == "fixed") {
+  c.threads = s.run_threads > 0 ? s.run_threads : hardware_threads();
+  c.parallel_grain = s.run_parallel_grain;
+  if (s.time_rule == "fixed") {
     c.dt.mode = TimeStepMode::fixed;
-    c.dt.value = s.dt;
+    c.dt.value = s.time_dt;
   } else {
-    c.dt.mode = s.dt_rule == "contact" ? TimeStepMode::contact : TimeStepMode::rayleigh;
-    c.dt.value = s.dt_fraction;
-    c.dt.impact_speed = s.impact_speed;
+    c.dt.mode = s.time_rule == "contact" ? TimeStepMode::contact : TimeStepMode::rayleigh;
+    c.dt.value = s.time_dt_fraction;
+    c.dt.impact_speed = s.time_impact_speed;
   }
-  c.dt.allow_unstable = s.allow_unstable;
-  c.energy_check_every = s.energy_check_every;
+  c.dt.allow_unstable = s.time_allow_unstable;
+  c.energy_check_every = s.numerics_energy_check_interval;
   return w;
 }
 
@@ -267,15 +267,15 @@ std::string bed_key(const Scene& s) {
   };
   if (s.bed_file.empty()) {
     os << kMagic << ';' << s.bed_count << ' ' << s.bed_diameter << ' ' << s.bed_spread << ' ' << s.bed_width << ' '
-       << s.seed << ';';
+       << s.bed_seed << ';';
   } else {  // the file's content instead of the generation, and only the re-equilibration's recipe
     os << "quicksand-bed-file-v1;" << read_lammps_bed(s.bed_file).content_hash << ';';
   }
   mat(s.bed_material);
   mat(s.wall_material);
-  os << s.law << ' ' << s.rolling << ' ' << s.skin << ' ' << s.tangential_damping_ratio << ';' << s.dt_rule << ' '
-     << s.dt_fraction << ' ' << s.dt << ' ' << s.impact_speed << ';' << s.settle_speed << ' ' << s.settle_damping
-     << ' ';
+  os << s.contact_law << ' ' << s.contact_rolling << ' ' << s.contact_skin << ' ' << s.contact_tangential_damping_ratio
+     << ';' << s.time_rule << ' ' << s.time_dt_fraction << ' ' << s.time_dt << ' ' << s.time_impact_speed << ';'
+     << s.settle_speed << ' ' << s.settle_damping << ' ';
   if (s.bed_file.empty())  // the text of every sedimented bed's key, unchanged since bed.file came
     os << s.settle_max_time << ' ' << s.settle_check_interval << ' ' << s.settle_density << ' ' << s.settle_lattice_gap;
   else
@@ -295,21 +295,23 @@ namespace {
 // The run's contacts differ from the preparation's (numerics.stiffness_scale, numerics.law): the
 // bed is re-equilibrated under them (with the preparation's step rule and skin).
 bool run_contacts_differ(const Scene& s) {
-  return s.stiffness_scale != 1 || (s.run_law != "same" && s.run_law != s.law);
+  return s.numerics_stiffness_scale != 1 || (s.numerics_law != "same" && s.numerics_law != s.contact_law);
 }
 Scene reequilibration_scene(const Scene& s) {
   Scene r = s;
-  for (Material* m : {&r.bed_material, &r.wall_material, &r.intruder_material}) m->E *= s.stiffness_scale;
-  if (s.run_law != "same") r.law = s.run_law;
+  for (Material* m : {&r.bed_material, &r.wall_material, &r.intruder_material}) m->E *= s.numerics_stiffness_scale;
+  if (s.numerics_law != "same") r.contact_law = s.numerics_law;
   return r;
 }
 std::string base_path(const Scene& s, const std::string& key) {
-  return (std::filesystem::path(s.bed_cache) / (key + ".bed")).string();
+  return (std::filesystem::path(s.settle_cache) / (key + ".bed")).string();
 }
 std::string density_path(const Scene& s, const std::string& key) {
-  return (std::filesystem::path(s.bed_cache) /
+  return (std::filesystem::path(s.settle_cache) /
           (key + "-rho" + fmt("%.6g", s.bed_density()) + "-t" + fmt("%.6g", s.settle_reequilibrate_time) +
-           (run_contacts_differ(s) ? "-E" + fmt("%.6g", s.stiffness_scale) + "-" + reequilibration_scene(s).law : "") +
+           (run_contacts_differ(s)
+                ? "-E" + fmt("%.6g", s.numerics_stiffness_scale) + "-" + reequilibration_scene(s).contact_law
+                : "") +
            ".bed"))
       .string();
 }
@@ -388,7 +390,7 @@ BedGenSpec bed_gen_spec(const Scene& s) {
   g.diameter = s.bed_diameter;
   g.spread = s.bed_spread;
   g.width = s.bed_width;
-  g.seed = s.seed;
+  g.seed = s.bed_seed;
   g.lattice_gap = s.settle_lattice_gap;
   g.material = 0;
   return g;
@@ -401,8 +403,8 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
                          ": quicksand prepares quasi-2D beds only (a 3D bed: export-scene --format lammps)");
   const std::string key = bed_key(s);
   std::error_code ec;
-  fs::create_directories(s.bed_cache, ec);
-  if (ec) throw IoError("settle.cache = '" + s.bed_cache + "': cannot create the folder: " + ec.message());
+  fs::create_directories(s.settle_cache, ec);
+  if (ec) throw IoError("settle.cache = '" + s.settle_cache + "': cannot create the folder: " + ec.message());
   const std::string base = base_path(s, key);
   // One process prepares a bed at a time, another one waits, then loads it: the sedimented bed
   // under the key's lock, each density (re-equilibration) under its own, so two processes that
@@ -417,7 +419,8 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
         },
         &stale);
     if (!stale.empty())
-      log("bed " + what + ": a stale lock of " + stale + " (killed?) was found in " + s.bed_cache + " and taken over");
+      log("bed " + what + ": a stale lock of " + stale + " (killed?) was found in " + s.settle_cache +
+          " and taken over");
     return l;
   };
   const std::string density_what = key + " at rho_p = " + fmt("%.4g", s.bed_density());
@@ -427,7 +430,7 @@ PreparedBed prepare_bed(const Scene& s, const Log& log, std::int64_t stop_after_
   }
   PreparedBed settled;
   {
-    const FolderLock lock = lock_of((fs::path(s.bed_cache) / (key + ".lock")).string(), key);
+    const FolderLock lock = lock_of((fs::path(s.settle_cache) / (key + ".lock")).string(), key);
     if (auto c = load_cached(base, key, s, log)) {
       settled = std::move(*c);
       log("bed " + key + ": loaded from " + base);

@@ -51,8 +51,8 @@ Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text,
   }
   if (!o.preset.empty()) apply_setting(s, "preset=" + o.preset);  // explicit keys still win over it
   for (const std::string& a : o.sets) apply_setting(s, a);
-  if (fs::path(s.bed_cache).is_relative())  // --set settle.cache=DIR: the working directory's
-    s.bed_cache = fs::absolute(s.bed_cache).lexically_normal().string();
+  if (fs::path(s.settle_cache).is_relative())  // --set settle.cache=DIR: the working directory's
+    s.settle_cache = fs::absolute(s.settle_cache).lexically_normal().string();
   if (!o.gl.empty()) apply_setting(s, "render.gl=" + o.gl);
   if (!o.color_by.empty()) apply_setting(s, "render.color_by=" + o.color_by);
   if (!o.camera.empty()) apply_setting(s, "render.camera=" + o.camera);

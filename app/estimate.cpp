@@ -87,12 +87,12 @@ WorkEstimate estimate_work(const Scene& s, bool run, const std::string& source) 
   if (!c.base) e.settle_steps = steps(s.settle_max_time, e.dt_settle);
   if (c.reequilibrate)
     e.reequilibrate_steps = steps(s.settle_reequilibrate_time, probe_dt(s, s.bed_density(), s.settle_damping, false));
-  if (run) e.run_steps = steps(s.max_time, e.dt_run);
+  if (run) e.run_steps = steps(s.run_max_time, e.dt_run);
   const double ps = double(s.bed_count) * (double(e.settle_steps) + double(e.reequilibrate_steps)) +
                     double(e.particles) * double(e.run_steps);
   e.wall_seconds = ps / kParticleStepsPerSecond;
   e.memory_bytes = kBytesPerParticle * double(e.particles) + 64.0 * 1048576.0;
-  if (run && s.render) e.memory_bytes += 8.0 * 4.0 * s.render_width * s.render_height;  // a queue of 8 frames
+  if (run && s.render_enabled) e.memory_bytes += 8.0 * 4.0 * s.render_width * s.render_height;  // a queue of 8 frames
   return e;
 }
 

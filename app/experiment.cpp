@@ -31,11 +31,11 @@ std::vector<ParticleSpec<2>> with_intruder(const Scene& s, const PreparedBed& be
 // sleeping of particles far from the intruder (material 1).
 WorldSpec<2> run_world_spec(const Scene& s, std::vector<ParticleSpec<2>> particles) {
   WorldSpec<2> w = scene_world_spec(run_scene(s), std::move(particles), s.bed_density(), 0.0);
-  if (s.frozen_far_field) {
+  if (s.numerics_frozen_far_field) {
     w.config.sleep.enabled = true;
     w.config.sleep.anchor_material = 1;
-    w.config.sleep.awake_distance = s.freeze_distance * s.intruder_d();
-    w.config.sleep.speed = s.freeze_speed;
+    w.config.sleep.awake_distance = s.numerics_freeze_distance * s.intruder_d();
+    w.config.sleep.speed = s.numerics_freeze_speed;
   }
   return w;
 }
@@ -74,9 +74,9 @@ void Experiment::schedule() {
   mass_ = world_.particles().mass[world_.slot_of(intruder_)];
   const double dt = world_.dt();
   auto every = [&](double interval) { return std::max<std::int64_t>(1, std::llround(interval / dt)); };
-  sample_every_ = every(scene_.kinematics_interval);
-  frame_every_ = every(scene_.frame_interval);
-  checkpoint_every_ = scene_.checkpoint_interval > 0 ? every(scene_.checkpoint_interval) : 0;
+  sample_every_ = every(scene_.output_kinematics_interval);
+  frame_every_ = every(scene_.output_frame_interval);
+  checkpoint_every_ = scene_.output_checkpoint_interval > 0 ? every(scene_.output_checkpoint_interval) : 0;
 }
 
 KinematicsSample Experiment::sample_now() const {
@@ -119,7 +119,7 @@ Frame Experiment::frame_now(const KinematicsSample& k) const {
     f.vy[id] = p.v[1][i];
     f.w[id] = p.w[0][i];
   }
-  if (scene_.write_contacts || scene_.render)
+  if (scene_.output_contacts || scene_.render_enabled)
     for (const auto& c : world_.recorded_contacts())
       f.contacts.push_back({c.id_i, c.id_j, c.wall, c.fn, c.ft, c.delta});
   for (const auto& wf : world_.wall_forces()) {
@@ -140,7 +140,7 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
   res.release_y = y0_;
   res.z_surface = y0_ - R_;
   res.bed_depth = res.z_surface;  // the floor is at 0
-  const std::int64_t max_steps = std::llround(scene_.max_time / world_.dt());
+  const std::int64_t max_steps = std::llround(scene_.run_max_time / world_.dt());
 
   if (!started_) {
     // the release: frame 0 (contacts recorded by refresh_forces) and sample 0
@@ -164,19 +164,19 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
     const std::int64_t s = world_.step_count() + 1;
     const bool frame_due = s % frame_every_ == 0;
     // contact records only when a frame writes them or draws its chains
-    world_.step(frame_due && o.sink && (scene_.write_contacts || scene_.render));
+    world_.step(frame_due && o.sink && (scene_.output_contacts || scene_.render_enabled));
     if (s % sample_every_ == 0 || frame_due) {
       const KinematicsSample k = sample_now();
       if (s % sample_every_ == 0) {
         samples_.push_back(k);
         if (o.sink) o.sink->sample(k);
         // stop rules
-        if (std::abs(k.velocity) >= scene_.arrest_speed) {
+        if (std::abs(k.velocity) >= scene_.run_arrest_speed) {
           moved_ = true;
           below_since_ = -1;
         } else if (moved_) {
           if (below_since_ < 0) below_since_ = k.time;
-          if (k.time - below_since_ >= scene_.arrest_time) arrested_ = true;
+          if (k.time - below_since_ >= scene_.run_arrest_time) arrested_ = true;
         }
         if (o.progress) {
           res.steps = world_.step_count();
@@ -204,9 +204,9 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
       log("t = " + std::to_string(world_.time()) + " s: the intruder reached the floor");
     }
     if (arrested_) stop = true;
-    if (bottom_ && scene_.stop_at_bottom && world_.time() - bottom_time_ >= scene_.bounce_time) stop = true;
+    if (bottom_ && scene_.run_stop_at_bottom && world_.time() - bottom_time_ >= scene_.run_bounce_time) stop = true;
     if (world_.step_count() >= max_steps) {
-      res.time_limit = !arrested_ && !(bottom_ && scene_.stop_at_bottom);
+      res.time_limit = !arrested_ && !(bottom_ && scene_.run_stop_at_bottom);
       stop = true;
     }
     if ((o.stop && o.stop->load(std::memory_order_relaxed)) ||
@@ -222,7 +222,7 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
       save_checkpoint(o.checkpoint_path);
       last_flush = Clock::now();
     }
-    if (o.sink && std::chrono::duration<double>(Clock::now() - last_flush).count() > scene_.flush_interval) {
+    if (o.sink && std::chrono::duration<double>(Clock::now() - last_flush).count() > scene_.output_flush_interval) {
       o.sink->flush();
       last_flush = Clock::now();
     }
@@ -236,7 +236,7 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
     save_checkpoint(o.checkpoint_path);
   }
 
-  if (scene_.frozen_far_field) {
+  if (scene_.numerics_frozen_far_field) {
     const double all = static_cast<double>(world_.particles().size()) * static_cast<double>(world_.step_count());
     char b[200];
     std::snprintf(b, sizeof b,

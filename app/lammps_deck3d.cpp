@@ -66,15 +66,15 @@ int export_scene_3d(const Scene& s, const std::string& source, const fs::path& d
   const double t_min = std::min(s.settle_max_time, std::sqrt(2 * top / g0) + 1 / std::max(s.settle_damping, 1e-9));
   const auto steps_of = [dt](double t) { return std::max<std::int64_t>(1, std::llround(t / dt)); };
   const std::int64_t n_min = steps_of(t_min), n_max = std::max<std::int64_t>(0, steps_of(s.settle_max_time) - n_min);
-  const std::int64_t n_check = steps_of(s.settle_check_interval), nsteps = steps_of(s.max_time);
-  const std::int64_t every_k = steps_of(s.kinematics_interval), every_f = steps_of(s.frame_interval);
+  const std::int64_t n_check = steps_of(s.settle_check_interval), nsteps = steps_of(s.run_max_time);
+  const std::int64_t every_k = steps_of(s.output_kinematics_interval), every_f = steps_of(s.output_frame_interval);
   const std::string N = deck_number(static_cast<double>(nbed + 1));
 
   fs::create_directories(dir);
   {
     std::ofstream d(dir / "bed.data");
     d << "LAMMPS data file: quicksand export-scene of '" << s.name << "' (3D), the loose lattice to sediment (" << nbed
-      << " particles, seed " << s.seed << ")\n\n"
+      << " particles, seed " << s.bed_seed << ")\n\n"
       << nbed << " atoms\n2 atom types\n\n0 " << deck_number(W) << " xlo xhi\n0 " << deck_number(2 * top)
       << " ylo yhi\n0 " << deck_number(D) << " zlo zhi\n\nAtoms # sphere\n\n";
     for (std::size_t k = 0; k < nbed; ++k) {
@@ -97,7 +97,7 @@ int export_scene_3d(const Scene& s, const std::string& source, const fs::path& d
       << "processors * 1 *\n"
       << "read_data bed.data\n"
       << "pair_style granular\n"
-      << law.pairs << "neighbor " << deck_number(s.skin) << " multi\nneigh_modify delay 0 every 1 check yes\n"
+      << law.pairs << "neighbor " << deck_number(s.contact_skin) << " multi\nneigh_modify delay 0 every 1 check yes\n"
       << "timestep " << deck_number(dt) << "\n"
       << "fix integ all nve/sphere\nfix grav all gravity 9.81 vector 0 -1 0\n"
       << "fix walls all wall/gran granular " << law.wall << " xplane 0.0 " << deck_number(W) << "\n"

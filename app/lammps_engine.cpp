@@ -93,7 +93,7 @@ DeckLaw deck_law(const Scene& s, const std::string& source) {
   out.e_bed = e_lammps(mb.restitution), out.e_int = e_lammps(mi.restitution);
   out.e_wall = e_lammps(std::sqrt(mb.restitution * mw.restitution));
   const double mu_wall = std::sqrt(mb.friction * mw.friction);
-  const std::string tdr = num(s.tangential_damping_ratio);
+  const std::string tdr = num(s.contact_tangential_damping_ratio);
   // limit_damping: F_n >= 0, as quicksand clamps it
   auto law = [&](double E, double nu, double e, double mu) {
     return "hertz/material " + num(E) + " " + num(e) + " " + num(nu) + " tangential mindlin NULL " + tdr + " " +
@@ -133,10 +133,10 @@ int cmd_export_scene(const ExportSceneOptions& o) {
   ro.sets = o.sets;
   std::string source, text;
   const Scene s = resolve_scene(ro, source, text, false);
-  if (s.law != "hertz")
-    throw ParameterError(source + ": contact.law = " + s.law +
+  if (s.contact_law != "hertz")
+    throw ParameterError(source + ": contact.law = " + s.contact_law +
                          " has no exact LAMMPS counterpart in export-scene (its damping form differs); use hertz");
-  if (s.rolling)
+  if (s.contact_rolling)
     throw ParameterError(source +
                          ": contact.rolling = true: quicksand's rolling spring k_r = k_t varies with the "
                          "contact radius, LAMMPS' rolling sds has a constant k_r; not exported");
@@ -157,9 +157,9 @@ int cmd_export_scene(const ExportSceneOptions& o) {
   const Material& mi = s.intruder_material;
 
   const double rho_b = s.bed_density();
-  const std::int64_t nsteps = std::llround(s.max_time / dt);
-  const std::int64_t every_k = std::max<std::int64_t>(1, std::llround(s.kinematics_interval / dt));
-  const std::int64_t every_f = std::max<std::int64_t>(1, std::llround(s.frame_interval / dt));
+  const std::int64_t nsteps = std::llround(s.run_max_time / dt);
+  const std::int64_t every_k = std::max<std::int64_t>(1, std::llround(s.output_kinematics_interval / dt));
+  const std::int64_t every_f = std::max<std::int64_t>(1, std::llround(s.output_frame_interval / dt));
 
   fs::create_directories(dir);
   double top = y0 + R;
@@ -191,7 +191,7 @@ int cmd_export_scene(const ExportSceneOptions& o) {
       << "processors * 1 1\n"
       << "read_data bed.data\n"
       << "pair_style granular\n"
-      << law.pairs << "neighbor " << num(s.skin) << " multi\nneigh_modify delay 0 every 1 check yes\n"
+      << law.pairs << "neighbor " << num(s.contact_skin) << " multi\nneigh_modify delay 0 every 1 check yes\n"
       << "timestep " << num(dt) << "\n"
       << "fix integ all nve/sphere\nfix grav all gravity 9.81 vector 0 -1 0\n"
       << "fix walls all wall/gran granular " << law.wall << " xplane 0.0 " << num(W) << "\n"
@@ -263,14 +263,14 @@ LammpsRun convert_lammps_run(const Scene& s, const LammpsExportFacts& ex, const 
       k.contacts = static_cast<std::int32_t>(nc);
       if (!run.samples.empty() && k.time <= run.samples.back().time) continue;  // a restart repeats its first line
       run.samples.push_back(k);
-      if (std::abs(k.velocity) >= s.arrest_speed) {
+      if (std::abs(k.velocity) >= s.run_arrest_speed) {
         moved = true, below_since = -1;
       } else if (moved) {
         if (below_since < 0) below_since = k.time;
-        if (k.time - below_since >= s.arrest_time) run.arrested = true;
+        if (k.time - below_since >= s.run_arrest_time) run.arrested = true;
       }
       if (y - R < s.bed_diameter * (1 + s.bed_spread)) run.bottom = true;
-      if (run.arrested || (run.bottom && s.stop_at_bottom)) break;
+      if (run.arrested || (run.bottom && s.run_stop_at_bottom)) break;
     }
   }
   if (run.samples.size() < 2) bad(kin_name, "fewer than 2 kinematics samples");
@@ -375,7 +375,7 @@ int cmd_import_lammps(const ImportLammpsOptions& o) {
   m.parameters = scene_parameters(s);
   m.scene_text = scene_toml(s);
   m.code_version = "LAMMPS run imported by " + version_text();
-  m.seed = s.seed;
+  m.seed = s.bed_seed;
   m.box_width = s.bed_width;
   m.box_height = run.top;
   m.material_names = {"bed", "intruder", "wall"};

@@ -24,8 +24,8 @@ std::string default_bed_cache() {
 
 void resolve_scene_file_paths(Scene& s, const std::string& scene_file) {
   namespace fs = std::filesystem;
-  if (s.explicitly_set.count("settle.cache") && fs::path(s.bed_cache).is_relative())
-    s.bed_cache = (fs::absolute(fs::path(scene_file)).parent_path() / s.bed_cache).lexically_normal().string();
+  if (s.explicitly_set.count("settle.cache") && fs::path(s.settle_cache).is_relative())
+    s.settle_cache = (fs::absolute(fs::path(scene_file)).parent_path() / s.settle_cache).lexically_normal().string();
   if (!s.explicitly_set.count("name")) s.name = fs::path(scene_file).stem().string();
 }
 

@@ -98,12 +98,12 @@ void resolve_scene_and_folder(RunJob& j) {
 // prepared: a second run on it is refused at once.
 void check_and_claim(RunJob& j) {
   const Scene& s = j.s;
-  if (!kWithGl && j.output && s.render)  // before anything is run or written (the bed cache included)
+  if (!kWithGl && j.output && s.render_enabled)  // before anything is run or written (the bed cache included)
     no_gl(j.resume
               ? "set render.enabled = false in " + (fs::path(j.outdir) / "scene.toml").string() + " or rebuild with GL"
               : "set render.enabled = false (--set render.enabled=false) or rebuild with GL");
   if (j.output && !j.resume) check_writable_folder(j.outdir, "output folder");
-  check_writable_folder(s.bed_cache, "settle.cache");
+  check_writable_folder(s.settle_cache, "settle.cache");
   const WorkEstimate est = estimate_work(s, true, j.source);
   check_work(est, j.o.force);
   if (j.output)
@@ -120,7 +120,7 @@ void check_and_claim(RunJob& j) {
 // The live renderer, with the options and box `quicksand render` uses on the file (so the two
 // agree); none without output or with render.enabled = false. A missing GL backend stops here.
 void start_renderer(RunJob& j, double box_w, double box_h, std::int64_t first, std::vector<double> origin = {}) {
-  if (!j.output || !j.s.render) return;
+  if (!j.output || !j.s.render_enabled) return;
   // the colour range: NaN when auto (a preview; the frames are redrawn at the end)
   j.renderer = std::make_unique<RenderSink>(render_options(j.s), j.s.render_gl, box_w, box_h, j.frames_dir(), first,
                                             std::move(origin));
@@ -167,14 +167,14 @@ RunMeta run_metadata(const RunJob& j, double box_top) {
     if (k.type == SceneKey::text) m.text_parameters.insert(k.key);
   m.scene_text = j.text.empty() ? scene_toml(s) : j.text;
   m.code_version = kVersion;
-  m.seed = s.seed;
+  m.seed = s.bed_seed;
   m.box_width = s.bed_width;
   m.box_height = box_top;
   m.material_names = {"bed", "intruder", "wall"};
   m.wall_names = {"floor", "left", "right"};
   m.intruder_id = j.exp->intruder_id();
   m.n_particles = j.exp->world().particles().size();
-  m.write_contacts = s.write_contacts;
+  m.write_contacts = s.output_contacts;
   m.z_surface = j.exp->release_y() - 0.5 * s.intruder_d();
   m.dt = j.exp->world().dt();
   return m;
@@ -207,7 +207,7 @@ void describe_start(const RunJob& j) {
   j.say("intruder: d_i = " + g4(s.intruder_d()) + " m, rho_i = " + g4(s.intruder_material.rho) +
         " kg/m^3, psi = " + g4(s.intruder_material.rho / s.bed_density()) +
         "; released at rest touching the free surface z_s = " + g4(j.exp->release_y() - 0.5 * s.intruder_d()) + " m");
-  j.say("time step dt = " + g4(w.dt()) + " s (" + s.dt_rule + " rule, fraction " + g4(s.dt_fraction) +
+  j.say("time step dt = " + g4(w.dt()) + " s (" + s.time_rule + " rule, fraction " + g4(s.time_dt_fraction) +
         "; Rayleigh time " + g4(w.limits().rayleigh_min) + " s); kinematics every " +
         std::to_string(j.exp->sample_every()) + " steps, frames every " + std::to_string(j.exp->frame_every()) +
         " steps");
@@ -231,7 +231,7 @@ ExperimentResult step_experiment(RunJob& j) {
     if (j.o.quiet || seconds_since(last) < (tty ? 0.5 : 10.0)) return;
     last = Clock::now();
     const double rate = (r.steps - j.step0) / std::max(r.wall_seconds, 1e-9);
-    const double eta = (j.s.max_time - r.time) / r.dt / rate;
+    const double eta = (j.s.run_max_time - r.time) / r.dt / rate;
     std::printf("%st = %.4f s  depth %.2f mm  v %.3f m/s  %.3g steps/s (%.3g particle-steps/s)  ETA <= %.0f s%s",
                 tty ? "\r" : "", r.time, 1e3 * k.depth, k.velocity, rate, rate * n, eta, tty ? "   " : "\n");
     std::fflush(stdout);

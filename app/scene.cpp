@@ -271,11 +271,11 @@ Scene scene_from_parameters(const std::vector<std::pair<std::string, std::string
 
 Scene run_scene(const Scene& s) {
   Scene r = s;
-  for (Material* m : {&r.bed_material, &r.wall_material, &r.intruder_material}) m->E *= s.stiffness_scale;
-  if (s.run_dt_fraction > 0) r.dt_fraction = s.run_dt_fraction;
-  if (s.run_time_rule != "same") r.dt_rule = s.run_time_rule;
-  if (s.run_skin > 0) r.skin = s.run_skin;
-  if (s.run_law != "same") r.law = s.run_law;
+  for (Material* m : {&r.bed_material, &r.wall_material, &r.intruder_material}) m->E *= s.numerics_stiffness_scale;
+  if (s.numerics_dt_fraction > 0) r.time_dt_fraction = s.numerics_dt_fraction;
+  if (s.numerics_time_rule != "same") r.time_rule = s.numerics_time_rule;
+  if (s.numerics_skin > 0) r.contact_skin = s.numerics_skin;
+  if (s.numerics_law != "same") r.contact_law = s.numerics_law;
   return r;
 }
 
@@ -284,12 +284,12 @@ Scene quick_scene() {
   s.name = "quick";
   s.bed_count = 800;
   s.bed_width = 0.08;
-  s.psi = 10;
+  s.intruder_psi = 10;
   s.settle_speed = 1e-4;
   s.settle_max_time = 1.0;
   s.settle_density = 490;
-  s.max_time = 0.3;
-  s.checkpoint_interval = 0.05;
+  s.run_max_time = 0.3;
+  s.output_checkpoint_interval = 0.05;
   return s;
 }
 

@@ -38,52 +38,52 @@ struct Scene {
   double bed_width = 0.72;     // m: 24,000 discs at 2D solid fraction 0.82 make a 0.8 m bed
   int bed_dimension = 2;       // 2: quasi-2D (quicksand steps it); 3: a 3D box, prepared and run by LAMMPS
   double bed_depth = 0;        // m, the box depth along z of a 3D bed (0: unset, a 2D bed has none)
-  std::uint64_t seed = 1;
+  std::uint64_t bed_seed = 1;
   std::string bed_file;  // LAMMPS data file of a settled bed (app/lammps_data.h); "" = generate and sediment one
   Material bed_material{"bed", 3.37e9, 0.15, 49.0, 0.5, 0.5, 0.0};  // rho from psi by default
   Material wall_material{"wall", 3.37e9, 0.15, 0.0, 0.5, 0.5, 0.0};
   // intruder (paper: rho_i = 4900 kg/m^3, E = 210 GPa, nu = 0.3, zeta = 2, psi = 1..350)
-  double zeta = 2.0;               // d_i / d_p
+  double intruder_zeta = 2.0;      // d_i / d_p
   double intruder_diameter = 0.0;  // m; 0 = zeta d_p
-  double psi = 100.0;              // rho_i / rho_p; sets bed.material.rho
+  double intruder_psi = 100.0;     // rho_i / rho_p; sets bed.material.rho
   double intruder_offset = 0.0;    // m: the release position's offset from the box centre along x (+ right)
   Material intruder_material{"intruder", 210e9, 0.3, 4900.0, 0.5, 0.5, 0.0};
   // contact
-  std::string law = "hertz";
-  bool rolling = false;
-  double skin = 1e-3;  // m
-  double tangential_damping_ratio = 1.0;
+  std::string contact_law = "hertz";
+  bool contact_rolling = false;
+  double contact_skin = 1e-3;  // m
+  double contact_tangential_damping_ratio = 1.0;
   // time step
-  std::string dt_rule = "rayleigh";
-  double dt_fraction = 0.2;
-  double dt = 0.0;  // s, rule = fixed
-  double impact_speed = 1.0;
-  bool allow_unstable = false;  // skip the set-up stability check (to exercise the run-time failure detection)
+  std::string time_rule = "rayleigh";
+  double time_dt_fraction = 0.2;
+  double time_dt = 0.0;  // s, rule = fixed
+  double time_impact_speed = 1.0;
+  bool time_allow_unstable = false;  // skip the set-up stability check (to exercise the run-time failure detection)
   // bed preparation
-  double settle_speed = 1e-5;                   // m/s, the paper's criterion
-  double settle_damping = 50.0;                 // 1/s background damping while settling
-  double settle_max_time = 3.0;                 // s simulated
-  double settle_reequilibrate_time = 0.3;       // s simulated: limit of the re-equilibration at another rho_p
-  double settle_check_interval = 1e-3;          // s simulated between speed checks
-  std::string bed_cache = default_bed_cache();  // folder of settled beds (app/paths.h)
-  double settle_density = 49.0;                 // kg/m^3: every bed is sedimented at this density (psi = 100)
-  double settle_lattice_gap = 0.1;              // initial lattice spacing beyond the largest diameter, fraction of it
+  double settle_speed = 1e-5;                      // m/s, the paper's criterion
+  double settle_damping = 50.0;                    // 1/s background damping while settling
+  double settle_max_time = 3.0;                    // s simulated
+  double settle_reequilibrate_time = 0.3;          // s simulated: limit of the re-equilibration at another rho_p
+  double settle_check_interval = 1e-3;             // s simulated between speed checks
+  std::string settle_cache = default_bed_cache();  // folder of settled beds (app/paths.h)
+  double settle_density = 49.0;                    // kg/m^3: every bed is sedimented at this density (psi = 100)
+  double settle_lattice_gap = 0.1;  // initial lattice spacing beyond the largest diameter, fraction of it
   // the experiment
-  double max_time = 1.0;       // s after release
-  double arrest_speed = 1e-3;  // m/s
-  double arrest_time = 0.02;   // s below arrest_speed to count as arrested
-  bool stop_at_bottom = true;
-  double bounce_time = 0.0;                            // s to keep going after reaching the bottom
-  int threads = 0;                                     // stepping threads; 0 = all cores (results do not depend on it)
-  int parallel_grain = SimConfig<2>{}.parallel_grain;  // particles per stepping thread at least
+  double run_max_time = 1.0;       // s after release
+  double run_arrest_speed = 1e-3;  // m/s
+  double run_arrest_time = 0.02;   // s below arrest_speed to count as arrested
+  bool run_stop_at_bottom = true;
+  double run_bounce_time = 0.0;  // s to keep going after reaching the bottom
+  int run_threads = 0;           // stepping threads; 0 = all cores (results do not depend on it)
+  int run_parallel_grain = SimConfig<2>{}.parallel_grain;  // particles per stepping thread at least
   // output
-  double kinematics_interval = 1e-4;  // s
-  double frame_interval = 5e-3;       // s
-  bool write_contacts = true;
-  double flush_interval = 2.0;        // s of wall time between flushes
-  double checkpoint_interval = 0.05;  // s simulated between checkpoints; 0 = off
+  double output_kinematics_interval = 1e-4;  // s
+  double output_frame_interval = 5e-3;       // s
+  bool output_contacts = true;
+  double output_flush_interval = 2.0;        // s of wall time between flushes
+  double output_checkpoint_interval = 0.05;  // s simulated between checkpoints; 0 = off
   // live rendering (frames_NNNNNN.png in OUTDIR/frames, one per output frame)
-  bool render = true;
+  bool render_enabled = true;
   int render_width = 0, render_height = 720;  // width 0: auto, the bed's aspect (fitted_size, render/frame_scene.h)
   std::string render_gl = "osmesa";
   std::string render_color_by = "speed";
@@ -102,16 +102,16 @@ struct Scene {
   // numerics of the run: the levers of the speed/accuracy trade (app/preset.h, docs/trade.md).
   // The bed is sedimented with the keys above; the run, and the re-equilibration of the bed at the
   // run's stiffness and law before it, use these. The defaults are the reference (accurate).
-  std::string preset = "accurate";     // fast | balanced | accurate: a set of the values below
-  double stiffness_scale = 1.0;        // E of every material x this in the run
-  double run_dt_fraction = 0.0;        // step fraction of the run; 0 = time.dt_fraction
-  std::string run_time_rule = "same";  // same (time.rule) | rayleigh | contact
-  double run_skin = 0.0;               // m; 0 = contact.skin
-  std::string run_law = "same";        // same (contact.law) | hertz | linear
-  bool frozen_far_field = false;       // particles far from the intruder and at rest sleep
-  double freeze_distance = 4.0;        // awake within this many intruder diameters of its centre
-  double freeze_speed = 1e-4;          // m/s: slower than this (and its contacts quiet) may sleep
-  int energy_check_every = 1000;       // steps between energy-growth checks; 0 = off
+  std::string preset = "accurate";            // fast | balanced | accurate: a set of the values below
+  double numerics_stiffness_scale = 1.0;      // E of every material x this in the run
+  double numerics_dt_fraction = 0.0;          // step fraction of the run; 0 = time.dt_fraction
+  std::string numerics_time_rule = "same";    // same (time.rule) | rayleigh | contact
+  double numerics_skin = 0.0;                 // m; 0 = contact.skin
+  std::string numerics_law = "same";          // same (contact.law) | hertz | linear
+  bool numerics_frozen_far_field = false;     // particles far from the intruder and at rest sleep
+  double numerics_freeze_distance = 4.0;      // awake within this many intruder diameters of its centre
+  double numerics_freeze_speed = 1e-4;        // m/s: slower than this (and its contacts quiet) may sleep
+  int numerics_energy_check_interval = 1000;  // steps between energy-growth checks; 0 = off
 
   std::set<std::string> explicitly_set;  // keys given in the file or with --set
 

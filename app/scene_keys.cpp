@@ -181,7 +181,7 @@ std::vector<SceneKey> build_keys() {
     field("friction", &Material::friction, "sliding friction coefficient", ranges::friction);
     field("rolling_friction", &Material::rolling_friction, "rolling resistance coefficient (needs contact.rolling)",
           ranges::rolling_friction, [m](const Scene& s) {
-            return !s.rolling && (s.*m).rolling_friction > 0
+            return !s.contact_rolling && (s.*m).rolling_friction > 0
                        ? std::string("a rolling_friction > 0 needs contact.rolling = true")
                        : std::string();
           });
@@ -252,7 +252,8 @@ std::vector<SceneKey> build_keys() {
                                : range_complaint("bed.depth", s.bed_depth,
                                                  ">= 2 largest particle diameters (" + num(2 * dmax) + " m)");
                   }});
-  integer("bed.seed", &Scene::seed, 0, std::numeric_limits<std::int64_t>::max(), "random seed of the bed generation");
+  integer("bed.seed", &Scene::bed_seed, 0, std::numeric_limits<std::int64_t>::max(),
+          "random seed of the bed generation");
   row(
       "bed.file", SceneKey::text,
       "LAMMPS/LIGGGHTS data file (atom_style sphere) of a settled bed, relative to the working directory; sets "
@@ -265,7 +266,7 @@ std::vector<SceneKey> build_keys() {
       [](const Scene& s) { return s.bed_file; }, nullptr, Extra{});
   material("bed.material", &Scene::bed_material, true);
   material("wall.material", &Scene::wall_material, false);
-  real("intruder.zeta", &Scene::zeta, "size ratio d_i / d_p", above(0), Extra{"paper: 2 and 3.5"});
+  real("intruder.zeta", &Scene::intruder_zeta, "size ratio d_i / d_p", above(0), Extra{"paper: 2 and 3.5"});
   real("intruder.diameter", &Scene::intruder_diameter, "intruder diameter d_i, instead of intruder.zeta", positive_m,
        Extra{"", "intruder.zeta * bed.diameter", [both](const Scene& s) {
                const std::string b =
@@ -278,7 +279,7 @@ std::vector<SceneKey> build_keys() {
                                 "intruder diameter", s.intruder_d(),
                                 "smaller than the box width minus one particle (" + num(s.bed_width - dmax) + " m)");
              }});
-  real("intruder.psi", &Scene::psi, "density ratio rho_i / rho_p, sets the bed density", above(0),
+  real("intruder.psi", &Scene::intruder_psi, "density ratio rho_i / rho_p, sets the bed density", above(0),
        Extra{"paper: 1 .. 350", "",
              both("intruder.psi", "bed.material.rho", "give the density ratio or the bed density, not both")});
   real_unit("intruder.offset", &Scene::intruder_offset,
@@ -293,27 +294,29 @@ std::vector<SceneKey> build_keys() {
                                                           " m (the intruder inside the box)");
                        }});
   material("intruder.material", &Scene::intruder_material, true);
-  choice("contact.law", &Scene::law, {"hertz", "linear"},
+  choice("contact.law", &Scene::contact_law, {"hertz", "linear"},
          "normal contact law: hertz (Hertz-Mindlin) | linear (Cundall-Strack)");
-  boolean("contact.rolling", &Scene::rolling, "rolling resistance piece on/off (default off)");
-  real("contact.skin", &Scene::skin, "Verlet skin", ranges::skin);
-  real("contact.tangential_damping_ratio", &Scene::tangential_damping_ratio, "eta_t / eta_n",
+  boolean("contact.rolling", &Scene::contact_rolling, "rolling resistance piece on/off (default off)");
+  real("contact.skin", &Scene::contact_skin, "Verlet skin", ranges::skin);
+  real("contact.tangential_damping_ratio", &Scene::contact_tangential_damping_ratio, "eta_t / eta_n",
        ranges::tangential_damping_ratio);
-  choice("time.rule", &Scene::dt_rule, {"rayleigh", "contact", "fixed"},
+  choice("time.rule", &Scene::time_rule, {"rayleigh", "contact", "fixed"},
          "time-step rule: rayleigh (fraction of t_R) | contact (fraction of the Hertz contact duration) | fixed",
          Extra{"", "", [](const Scene& s) {
-                 return s.dt_rule == "fixed" && !(s.dt > 0) ? std::string("time.rule = \"fixed\" needs time.dt > 0 (s)")
-                                                            : std::string();
+                 return s.time_rule == "fixed" && !(s.time_dt > 0)
+                            ? std::string("time.rule = \"fixed\" needs time.dt > 0 (s)")
+                            : std::string();
                }});
-  real("time.dt_fraction", &Scene::dt_fraction, "fraction for the rayleigh and contact rules", ranges::dt_fraction);
-  real("time.dt", &Scene::dt, "time step, for time.rule = fixed", ranges::dt,
+  real("time.dt_fraction", &Scene::time_dt_fraction, "fraction for the rayleigh and contact rules",
+       ranges::dt_fraction);
+  real("time.dt", &Scene::time_dt, "time step, for time.rule = fixed", ranges::dt,
        Extra{"", "the rule's step (time.rule)", [](const Scene& s) {
-               return s.explicitly_set.count("time.dt") && s.dt_rule != "fixed"
-                          ? "key 'time.dt' needs time.rule = \"fixed\" (time.rule is '" + s.dt_rule + "')"
+               return s.explicitly_set.count("time.dt") && s.time_rule != "fixed"
+                          ? "key 'time.dt' needs time.rule = \"fixed\" (time.rule is '" + s.time_rule + "')"
                           : std::string();
              }});
-  real("time.impact_speed", &Scene::impact_speed, "impact speed of the contact rule", ranges::impact_speed);
-  boolean("time.allow_unstable", &Scene::allow_unstable,
+  real("time.impact_speed", &Scene::time_impact_speed, "impact speed of the contact rule", ranges::impact_speed);
+  boolean("time.allow_unstable", &Scene::time_allow_unstable,
           "accept a step above the stability limit (default false; for testing: the run then stops with exit "
           "3 when it fails)");
   real("settle.speed", &Scene::settle_speed, "settled when every particle is slower", positive_mps,
@@ -324,7 +327,7 @@ std::vector<SceneKey> build_keys() {
   real("settle.reequilibrate_time", &Scene::settle_reequilibrate_time,
        "simulated-time limit of the damped re-equilibration of a cached bed at another rho_p", positive_s);
   real("settle.check_interval", &Scene::settle_check_interval, "simulated time between speed checks", positive_s);
-  text("settle.cache", &Scene::bed_cache,
+  text("settle.cache", &Scene::settle_cache,
        "folder of settled beds; default: the per-user cache ~/.cache/quicksand/beds ($XDG_CACHE_HOME); "
        "relative: to the scene file's folder");
   real("settle.lattice_gap", &Scene::settle_lattice_gap,
@@ -332,30 +335,32 @@ std::vector<SceneKey> build_keys() {
        at_least(0.001));
   real("settle.density", &Scene::settle_density,
        "bed density at which beds are sedimented; runs at another density re-equilibrate it", ranges::rho);
-  real("run.max_time", &Scene::max_time, "simulated-time limit after release", positive_s);
-  real("run.arrest_speed", &Scene::arrest_speed, "arrested below this speed", positive_mps);
-  real("run.arrest_time", &Scene::arrest_time, "... for this long", positive_s);
-  boolean("run.stop_at_bottom", &Scene::stop_at_bottom, "stop when the intruder reaches the floor");
-  real("run.bounce_time", &Scene::bounce_time, "keep going this long after reaching the floor", at_least(0, "", "s"),
-       Extra{"", "", [](const Scene& s) {
-               return !s.stop_at_bottom && s.explicitly_set.count("run.bounce_time")
-                          ? std::string("key 'run.bounce_time' needs run.stop_at_bottom = true")
-                          : std::string();
-             }});
-  real("output.kinematics_interval", &Scene::kinematics_interval, "intruder kinematics sampling interval", positive_s);
-  real("output.frame_interval", &Scene::frame_interval, "full-state frame interval", positive_s);
-  boolean("output.contacts", &Scene::write_contacts, "write the contacts (pairs, forces) of every frame");
-  real("output.flush_interval", &Scene::flush_interval, "wall-clock seconds between flushes of the HDF5 file",
+  real("run.max_time", &Scene::run_max_time, "simulated-time limit after release", positive_s);
+  real("run.arrest_speed", &Scene::run_arrest_speed, "arrested below this speed", positive_mps);
+  real("run.arrest_time", &Scene::run_arrest_time, "... for this long", positive_s);
+  boolean("run.stop_at_bottom", &Scene::run_stop_at_bottom, "stop when the intruder reaches the floor");
+  real("run.bounce_time", &Scene::run_bounce_time, "keep going this long after reaching the floor",
+       at_least(0, "", "s"), Extra{"", "", [](const Scene& s) {
+                                     return !s.run_stop_at_bottom && s.explicitly_set.count("run.bounce_time")
+                                                ? std::string("key 'run.bounce_time' needs run.stop_at_bottom = true")
+                                                : std::string();
+                                   }});
+  real("output.kinematics_interval", &Scene::output_kinematics_interval, "intruder kinematics sampling interval",
        positive_s);
-  real("output.checkpoint_interval", &Scene::checkpoint_interval, "simulated time between checkpoints",
+  real("output.frame_interval", &Scene::output_frame_interval, "full-state frame interval", positive_s);
+  boolean("output.contacts", &Scene::output_contacts, "write the contacts (pairs, forces) of every frame");
+  real("output.flush_interval", &Scene::output_flush_interval, "wall-clock seconds between flushes of the HDF5 file",
+       positive_s);
+  real("output.checkpoint_interval", &Scene::output_checkpoint_interval, "simulated time between checkpoints",
        at_least(0, "", "s"), Extra{"0 = off"});
-  boolean("render.enabled", &Scene::render, "draw every output frame to OUTDIR/frames/frame_NNNNNN.png while running");
+  boolean("render.enabled", &Scene::render_enabled,
+          "draw every output frame to OUTDIR/frames/frame_NNNNNN.png while running");
   integer("render.width", &Scene::render_width, 0, 16384,
           "image width, pixels; 0 = auto: the bed's aspect at render.height (bed camera), 16:9 (follow)");
   integer("render.height", &Scene::render_height, 16, 16384, "image height, pixels");
-  integer("run.threads", &Scene::threads, 0, 1024,
+  integer("run.threads", &Scene::run_threads, 0, 1024,
           "stepping threads (0 = all cores); the results are bitwise the same for any number");
-  integer("run.parallel_grain", &Scene::parallel_grain, 1, 1000000000,
+  integer("run.parallel_grain", &Scene::run_parallel_grain, 1, 1000000000,
           "particles per stepping thread at least (a smaller world runs fewer threads); results do not depend on it");
   choice("render.gl", &Scene::render_gl, {"osmesa", "egl"}, "off-screen GL backend: osmesa | egl");
   choice("render.color_by", &Scene::render_color_by, {"speed", "vy", "contacts", "layer", "flat"},
@@ -411,34 +416,34 @@ std::vector<SceneKey> build_keys() {
       "given explicitly override it",
       std::nullopt, "", [](Scene& s, const KeyValue& v) { apply_preset(s, as_text("preset", v)); },
       [](const Scene& s) { return s.preset; }, nullptr, Extra{});
-  real("numerics.stiffness_scale", &Scene::stiffness_scale,
+  real("numerics.stiffness_scale", &Scene::numerics_stiffness_scale,
        "E of every material x this in the run (the bed is sedimented at the real E and re-equilibrated at the "
        "run's)",
        between(0, false, 1, true),
        Extra{.note = {}, .unset = {}, .rule = [](const Scene& s) -> std::string {
-               if (s.dt_rule == "fixed" &&
-                   (s.run_time_rule != "same" || s.run_dt_fraction > 0 || s.stiffness_scale != 1))
+               if (s.time_rule == "fixed" &&
+                   (s.numerics_time_rule != "same" || s.numerics_dt_fraction > 0 || s.numerics_stiffness_scale != 1))
                  return "time.rule = \"fixed\" fixes the run's step too: numerics.time_rule, numerics.dt_fraction "
                         "and numerics.stiffness_scale need time.rule = rayleigh or contact";
                return "";
              }});
-  real("numerics.dt_fraction", &Scene::run_dt_fraction,
+  real("numerics.dt_fraction", &Scene::numerics_dt_fraction,
        "time-step fraction of the run, of t_R or of the contact duration; 0 = time.dt_fraction",
        between(0, true, 1, true));
-  choice("numerics.time_rule", &Scene::run_time_rule, {"same", "rayleigh", "contact"},
+  choice("numerics.time_rule", &Scene::numerics_time_rule, {"same", "rayleigh", "contact"},
          "time-step rule of the run: same (time.rule) | rayleigh | contact");
-  real("numerics.skin", &Scene::run_skin, "Verlet skin of the run; 0 = contact.skin", at_least(0, "", "m"));
-  choice("numerics.law", &Scene::run_law, {"same", "hertz", "linear"},
+  real("numerics.skin", &Scene::numerics_skin, "Verlet skin of the run; 0 = contact.skin", at_least(0, "", "m"));
+  choice("numerics.law", &Scene::numerics_law, {"same", "hertz", "linear"},
          "normal contact law of the run: same (contact.law) | hertz | linear (stiffness matched to the Hertz "
          "duration at 1 m/s)");
-  boolean("numerics.frozen_far_field", &Scene::frozen_far_field,
+  boolean("numerics.frozen_far_field", &Scene::numerics_frozen_far_field,
           "particles far from the intruder, at rest, with quiet contacts skip integration until woken");
-  real("numerics.freeze_distance", &Scene::freeze_distance,
+  real("numerics.freeze_distance", &Scene::numerics_freeze_distance,
        "frozen far field: particles within this many intruder diameters of its centre stay awake", above(0));
-  real("numerics.freeze_speed", &Scene::freeze_speed,
+  real("numerics.freeze_speed", &Scene::numerics_freeze_speed,
        "frozen far field: a particle slower than this may sleep; an awake contact partner faster than it wakes it",
        above(0, "", "m/s"));
-  integer("numerics.energy_check_interval", &Scene::energy_check_every, 0, 1000000000,
+  integer("numerics.energy_check_interval", &Scene::numerics_energy_check_interval, 0, 1000000000,
           "steps between energy-growth checks (0 = off)");
   return k;
 }
@@ -446,12 +451,12 @@ std::vector<SceneKey> build_keys() {
 }  // namespace
 
 double Scene::bed_density() const {
-  return explicitly_set.count("bed.material.rho") ? bed_material.rho : intruder_material.rho / psi;
+  return explicitly_set.count("bed.material.rho") ? bed_material.rho : intruder_material.rho / intruder_psi;
 }
 double Scene::release_x() const { return 0.5 * bed_width + intruder_offset; }
 
 double Scene::intruder_d() const {
-  return explicitly_set.count("intruder.diameter") ? intruder_diameter : zeta * bed_diameter;
+  return explicitly_set.count("intruder.diameter") ? intruder_diameter : intruder_zeta * bed_diameter;
 }
 
 std::string SceneKey::shown(const Scene& s) const {

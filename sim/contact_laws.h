@@ -5,7 +5,7 @@
 //   geometry -> normal elastic (Hertz | linear) -> normal damping -> clamp F_n >= 0
 //            -> tangential spring with history + Coulomb cap -> rolling resistance (optional).
 // Every piece is a pure function of its inputs; the only state is the per-contact history
-// (tangential displacement xi, rolling displacement psi) passed in and returned by reference,
+// (tangential displacement xi, rolling displacement xi_r) passed in and returned by reference,
 // owned by the ContactList (contacts.h: ContactHistory arrays for pairs and for walls). The same
 // functions serve particle-particle and particle-wall contacts (wall: R* = R_i, m* = m_i). For
 // output the kernels keep the normal and tangential force of each contact of a recorded step
@@ -92,20 +92,20 @@ inline T tangential_force(T& xi, T vt, T dt, T kt, T eta_t, T mu, T fn) {
   return ft;
 }
 
-/// Rolling resistance, spring-dashpot-slider on the rolling displacement psi (the "SDS" model of
-/// LAMMPS' rolling sds; Luding 2008, eq. 14): v_r = R* (w_i - w_j), psi += v_r dt,
-/// F_r = -k_r psi - eta_r v_r capped at mu_r F_n, torque on i = R* F_r, on j = -R* F_r.
+/// Rolling resistance, spring-dashpot-slider on the rolling displacement xi_r (the "SDS" model of
+/// LAMMPS' rolling sds; Luding 2008, eq. 14): v_r = R* (w_i - w_j), xi_r += v_r dt,
+/// F_r = -k_r xi_r - eta_r v_r capped at mu_r F_n, torque on i = R* F_r, on j = -R* F_r.
 /// k_r = k_t and eta_r = eta_t (stated choice).
 template <class T>
-inline T rolling_force(T& psi, T vr, T dt, T kr, T eta_r, T mu_r, T fn) {
-  return tangential_force(psi, vr, dt, kr, eta_r, mu_r, fn);
+inline T rolling_force(T& xi_r, T vr, T dt, T kr, T eta_r, T mu_r, T fn) {
+  return tangential_force(xi_r, vr, dt, kr, eta_r, mu_r, fn);
 }
 
 /// Full contact: composes the pieces in the fixed order. delta > 0 is the overlap, vn the normal
 /// relative velocity (negative when approaching), vt the tangential one, vr the rolling one.
 template <class T, class Normal, bool kRolling>
 inline ContactForce<T> contact_force(const PairCoeffs<T>& c, T Reff, T meff, T delta, T vn, T vt, T vr, T dt, T& xi,
-                                     T& psi) {
+                                     T& xi_r) {
   ContactForce<T> out;
   T S;
   Normal::eval(c, Reff, delta, out.fne, S);
@@ -115,7 +115,7 @@ inline ContactForce<T> contact_force(const PairCoeffs<T>& c, T Reff, T meff, T d
   const T kt = c.kt_factor * S;
   const T eta_t = c.tdr * eta_n;
   out.ft = tangential_force(xi, vt, dt, kt, eta_t, c.mu, out.fn);
-  if constexpr (kRolling) out.fr = rolling_force(psi, vr, dt, kt, eta_t, c.mu_roll, out.fn);
+  if constexpr (kRolling) out.fr = rolling_force(xi_r, vr, dt, kt, eta_t, c.mu_roll, out.fn);
   return out;
 }
 

@@ -78,10 +78,10 @@ std::vector<PairHistory<T>> ContactList<D, T>::pair_histories(const std::vector<
   std::vector<PairHistory<T>> out;
   for (std::size_t i = 0; i + 1 < start_.size(); ++i)
     for (std::uint32_t k = start_[i]; k < start_[i + 1]; ++k) {
-      const T xi = pair_.tangential[k], psi = rolling_ ? pair_.rolling[k] : T(0);
-      if (xi == 0 && psi == 0) continue;
+      const T xi = pair_.tangential[k], xi_r = rolling_ ? pair_.rolling[k] : T(0);
+      if (xi == 0 && xi_r == 0) continue;
       const std::uint32_t a = id[i], b = id[partner_[k]];
-      out.push_back(a < b ? PairHistory<T>{a, b, xi, psi} : PairHistory<T>{b, a, xi, -psi});
+      out.push_back(a < b ? PairHistory<T>{a, b, xi, xi_r} : PairHistory<T>{b, a, xi, -xi_r});
     }
   std::sort(out.begin(), out.end(), [](const PairHistory<T>& x, const PairHistory<T>& y) {
     return std::tie(x.id_a, x.id_b) < std::tie(y.id_a, y.id_b);
@@ -100,12 +100,12 @@ void ContactList<D, T>::set_pair_histories(const std::vector<PairHistory<T>>& h,
     for (std::uint32_t k = start_[a]; k < start_[a + 1]; ++k)
       if (partner_[k] == b) {
         pair_.tangential[k] = e.xi;
-        if (rolling_) pair_.rolling[k] = e.psi;  // stored oriented from id_a to id_b
+        if (rolling_) pair_.rolling[k] = e.xi_r;  // stored oriented from id_a to id_b
       }
     for (std::uint32_t k = start_[b]; k < start_[b + 1]; ++k)
       if (partner_[k] == a) {
         pair_.tangential[k] = e.xi;
-        if (rolling_) pair_.rolling[k] = -e.psi;
+        if (rolling_) pair_.rolling[k] = -e.xi_r;
       }
   }
 }
@@ -115,8 +115,8 @@ std::vector<WallHistory<T>> ContactList<D, T>::wall_histories(const std::vector<
   std::vector<WallHistory<T>> out;
   for (std::size_t i = 0; i < id.size(); ++i)
     for (std::size_t k = 0; k < nwalls_; ++k) {
-      const T xi = wall_.tangential[i * nwalls_ + k], psi = rolling_ ? wall_.rolling[i * nwalls_ + k] : T(0);
-      if (xi != 0 || psi != 0) out.push_back({id[i], static_cast<std::uint32_t>(k), xi, psi});
+      const T xi = wall_.tangential[i * nwalls_ + k], xi_r = rolling_ ? wall_.rolling[i * nwalls_ + k] : T(0);
+      if (xi != 0 || xi_r != 0) out.push_back({id[i], static_cast<std::uint32_t>(k), xi, xi_r});
     }
   std::sort(out.begin(), out.end(), [](const WallHistory<T>& a, const WallHistory<T>& b) {
     return std::tie(a.id, a.wall) < std::tie(b.id, b.wall);
@@ -132,7 +132,7 @@ void ContactList<D, T>::set_wall_histories(const std::vector<WallHistory<T>>& h,
   for (const WallHistory<T>& e : h) {
     if (e.id >= n || e.wall >= nwalls_) throw ParameterError("wall history names an unknown particle or wall");
     wall_.tangential[slot[e.id] * nwalls_ + e.wall] = e.xi;
-    if (rolling_) wall_.rolling[slot[e.id] * nwalls_ + e.wall] = e.psi;
+    if (rolling_) wall_.rolling[slot[e.id] * nwalls_ + e.wall] = e.xi_r;
   }
 }
 

@@ -31,11 +31,11 @@
 
 namespace qs {
 
-/// Contact history of one particle pair, by persistent ids (id_a < id_b); psi oriented a -> b.
+/// Contact history of one particle pair, by persistent ids (id_a < id_b); xi_r oriented a -> b.
 template <class T>
 struct PairHistory {
   std::uint32_t id_a, id_b;
-  T xi, psi;  // tangential and rolling displacement, m
+  T xi, xi_r;  // tangential and rolling displacement, m
   bool operator==(const PairHistory&) const = default;
 };
 
@@ -43,7 +43,7 @@ struct PairHistory {
 template <class T>
 struct WallHistory {
   std::uint32_t id, wall;
-  T xi, psi;  // tangential and rolling displacement, m
+  T xi, xi_r;  // tangential and rolling displacement, m
   bool operator==(const WallHistory&) const = default;
 };
 
@@ -51,7 +51,7 @@ struct WallHistory {
 template <class T>
 struct ContactHistory {
   std::vector<T> tangential;  // tangential spring displacement xi along t, m, [entries]
-  std::vector<T> rolling;     // rolling displacement psi, m, [entries]; empty when rolling is off
+  std::vector<T> rolling;     // rolling displacement xi_r, m, [entries]; empty when rolling is off
 
   void assign(std::size_t n, bool with_rolling) {
     tangential.assign(n, T(0));

@@ -139,8 +139,8 @@ typename World<D, T>::ParticleContacts World<D, T>::contacts_of(std::uint32_t id
   const std::size_t a = slot_of(id);
   ParticleContacts out;
   const double m = p_.mass[a];
-  out.fx = double(acc_[a].fx) - m * (cfg_.gravity[0] - cfg_.background_damping * double(hot_[a].vx));
-  out.fy = double(acc_[a].fy) - m * (cfg_.gravity[1] - cfg_.background_damping * double(hot_[a].vy));
+  out.fx = double(forces_[a].fx) - m * (cfg_.gravity[0] - cfg_.background_damping * double(hot_[a].vx));
+  out.fy = double(forces_[a].fy) - m * (cfg_.gravity[1] - cfg_.background_damping * double(hot_[a].vy));
   contacts_.for_each_touching(p_, walls_, [&](const Touch<T>& c) { out.count += c.i == a || (!c.wall && c.j == a); });
   return out;
 }

@@ -19,13 +19,13 @@ decltype(auto) dispatch(NormalLaw law, bool rolling, F&& f) {
 // One pair-list entry: evaluates the contact, advances its history; false when not touching.
 template <class T, class Normal, bool kRolling>
 inline bool pair_entry(const KernelParticle<T>& pi, const KernelParticle<T>& pj, const PairCoeffs<T>& c, T dt_hist,
-                       T ovl_frac, T& xi_hist, T& psi_hist, T& Fx, T& Fy, T& ti, T& tj, T& fn, T& ft, bool& over) {
+                       T ovl_frac, T& xi_hist, T& xi_r_hist, T& Fx, T& Fy, T& ti, T& tj, T& fn, T& ft, bool& over) {
   const T dx = pi.x - pj.x, dy = pi.y - pj.y;
   const T ri = pi.r, rj = pj.r, rs = ri + rj;
   const T r2 = dx * dx + dy * dy;
   if (r2 >= rs * rs) {
     xi_hist = 0;
-    if constexpr (kRolling) psi_hist = 0;
+    if constexpr (kRolling) xi_r_hist = 0;
     return false;
   }
   // geometry: n from j to i, t = perp(n)
@@ -41,7 +41,7 @@ inline bool pair_entry(const KernelParticle<T>& pi, const KernelParticle<T>& pj,
   const T vt = -dvx * ny + dvy * nx - (pi.w * ri + pj.w * rj);
   const T vr = kRolling ? Reff * (pi.w - pj.w) : T(0);
   const ContactForce<T> cf =
-      contact_force<T, Normal, kRolling>(c, Reff, meff, delta, vn, vt, vr, dt_hist, xi_hist, psi_hist);
+      contact_force<T, Normal, kRolling>(c, Reff, meff, delta, vn, vt, vr, dt_hist, xi_hist, xi_r_hist);
   Fx = cf.fn * nx - cf.ft * ny;
   Fy = cf.fn * ny + cf.ft * nx;
   ti = -ri * cf.ft + (kRolling ? Reff * cf.fr : T(0));
@@ -60,8 +60,8 @@ bool pair_serial(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
   const std::uint32_t* __restrict nbj = cl.partner().data();
   const std::uint32_t* __restrict nbs = cl.start().data();
   T* __restrict hxi = cl.pair_history().tangential.data();
-  T* __restrict hpsi = kRolling ? cl.pair_history().rolling.data() : nullptr;
-  T psi_dummy = 0;
+  T* __restrict hxi_r = kRolling ? cl.pair_history().rolling.data() : nullptr;
+  T xi_r_dummy = 0;
   bool over = false;
   for (std::size_t i = 0; i < in.n; ++i) {
     const KernelParticle<T> pi = H[i];
@@ -74,7 +74,7 @@ bool pair_serial(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
       const KernelParticle<T>& pj = H[j];
       T Fx, Fy, ti, tj, fn, ft;
       if (!pair_entry<T, Normal, kRolling>(pi, pj, crow[pj.type], in.dt_hist, in.ovl_frac, hxi[k],
-                                           kRolling ? hpsi[k] : psi_dummy, Fx, Fy, ti, tj, fn, ft, over))
+                                           kRolling ? hxi_r[k] : xi_r_dummy, Fx, Fy, ti, tj, fn, ft, over))
         continue;
       fxi += Fx;
       fyi += Fy;
@@ -107,7 +107,7 @@ bool pair_threaded(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<
   const std::uint32_t* __restrict nbj = cl.partner().data();
   const std::uint32_t* __restrict nbs = cl.start().data();
   T* __restrict hxi = cl.pair_history().tangential.data();
-  T* __restrict hpsi = kRolling ? cl.pair_history().rolling.data() : nullptr;
+  T* __restrict hxi_r = kRolling ? cl.pair_history().rolling.data() : nullptr;
   PartnerForce<T>* __restrict P = s.partner.data();
   ForceAcc<T>* __restrict Rw = s.row.data();
   bool over = false;
@@ -118,7 +118,7 @@ bool pair_threaded(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<
     const KernelParticle<T> pi = H[i];
     const PairCoeffs<T>* crow = in.coeffs + pi.type * in.nmat;
     T fxi = 0, fyi = 0, tqi = 0;
-    T psi_dummy = 0;
+    T xi_r_dummy = 0;
     bool ov = false;
     for (std::uint32_t k = nbs[i]; k < nbs[i + 1]; ++k) {
       const std::uint32_t j = nbj[k];
@@ -129,7 +129,7 @@ bool pair_threaded(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<
           continue;
         }
       if (!pair_entry<T, Normal, kRolling>(pi, H[j], crow[H[j].type], in.dt_hist, in.ovl_frac, hxi[k],
-                                           kRolling ? hpsi[k] : psi_dummy, Fx, Fy, ti, tj, fn, ft, ov)) {
+                                           kRolling ? hxi_r[k] : xi_r_dummy, Fx, Fy, ti, tj, fn, ft, ov)) {
         P[k] = {T(0), T(0), -T(0), T(0)};
         continue;
       }
@@ -228,7 +228,7 @@ bool wall_forces(const ForceInput<T>& in, ContactList<2, T>& cl, const std::vect
   }
   for (auto& wf : wall_force) wf.fill(0.0);
   T* hxi = cl.wall_history().tangential.data();
-  T* hpsi = cl.wall_history().rolling.data();
+  T* hxi_r = cl.wall_history().rolling.data();
   return dispatch<T>(in.law, in.rolling, [&](auto normal, auto rolling) {
     using Normal = decltype(normal);
     constexpr bool kRolling = decltype(rolling)::value;
@@ -243,17 +243,17 @@ bool wall_forces(const ForceInput<T>& in, ContactList<2, T>& cl, const std::vect
       const T delta = ri - w.distance(h.x, h.y);
       if (delta <= 0) {
         hxi[packed] = 0;
-        if constexpr (kRolling) hpsi[packed] = 0;
+        if constexpr (kRolling) hxi_r[packed] = 0;
         continue;
       }
       over |= delta > in.ovl_frac * ri;
       const T vn = h.vx * nx + h.vy * ny;
       const T vt = -h.vx * ny + h.vy * nx - h.w * ri;
       const T vr = kRolling ? ri * h.w : T(0);
-      T psi_dummy = 0;
-      T& psi = kRolling ? hpsi[packed] : psi_dummy;
+      T xi_r_dummy = 0;
+      T& xi_r = kRolling ? hxi_r[packed] : xi_r_dummy;
       const ContactForce<T> cf = contact_force<T, Normal, kRolling>(
-          in.coeffs[h.type * in.nmat + w.material], ri, mass[i], delta, vn, vt, vr, in.dt_hist, hxi[packed], psi);
+          in.coeffs[h.type * in.nmat + w.material], ri, mass[i], delta, vn, vt, vr, in.dt_hist, hxi[packed], xi_r);
       const T Fx = cf.fn * nx - cf.ft * ny, Fy = cf.fn * ny + cf.ft * nx;
       in.acc[i].fx += Fx;
       in.acc[i].fy += Fy;

@@ -21,7 +21,7 @@ namespace qs {
 /// particles with asleep[i] != 0 (the frozen far field, World) are skipped: they keep their
 /// position and zero velocity, and so does their kernel view.
 template <class T, bool kSleep = false>
-T kick_drift(Particles<2, T>& p, const ForceAcc<T>* acc, KernelParticle<T>* hot, T dt, int threads,
+T kick_drift(Particles<2, T>& p, const ForceAcc<T>* forces, KernelParticle<T>* hot, T dt, int threads,
              const std::uint8_t* asleep = nullptr) {
   const T half = T(0.5) * dt;
   T* __restrict X = p.x[0].data();
@@ -29,7 +29,7 @@ T kick_drift(Particles<2, T>& p, const ForceAcc<T>* acc, KernelParticle<T>* hot,
   T* __restrict VX = p.v[0].data();
   T* __restrict VY = p.v[1].data();
   T* __restrict W = p.w[0].data();
-  const ForceAcc<T>* __restrict A = acc;
+  const ForceAcc<T>* __restrict A = forces;
   const T* __restrict IM = p.inv_mass.data();
   const T* __restrict II = p.inv_inertia.data();
   const T* __restrict XB = p.x_build[0].data();
@@ -60,12 +60,12 @@ T kick_drift(Particles<2, T>& p, const ForceAcc<T>* acc, KernelParticle<T>* hot,
 
 /// Second half kick. Returns false when a velocity became non-finite (NaN or inf). kSleep as above.
 template <class T, bool kSleep = false>
-bool kick(Particles<2, T>& p, const ForceAcc<T>* acc, T dt, int threads, const std::uint8_t* asleep = nullptr) {
+bool kick(Particles<2, T>& p, const ForceAcc<T>* forces, T dt, int threads, const std::uint8_t* asleep = nullptr) {
   const T half = T(0.5) * dt;
   T* __restrict VX = p.v[0].data();
   T* __restrict VY = p.v[1].data();
   T* __restrict W = p.w[0].data();
-  const ForceAcc<T>* __restrict A = acc;
+  const ForceAcc<T>* __restrict A = forces;
   const T* __restrict IM = p.inv_mass.data();
   const T* __restrict II = p.inv_inertia.data();
   const long n = static_cast<long>(p.size());

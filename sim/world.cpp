@@ -41,7 +41,7 @@ World<D, T>::World(const WorldSpec<D>& spec) {
   if (const int forced = g_forced_threads.load(); forced > 0) cfg_.threads = forced, cfg_.parallel_grain = 1;
   build_coeffs();
   choose_time_step();
-  acc_.assign(p_.size(), ForceAcc<T>{});
+  forces_.assign(p_.size(), ForceAcc<T>{});
   if (cfg_.sleep.enabled) {
     asleep_.assign(p_.size(), 0);
     quiet_.assign(p_.size(), 0);
@@ -143,10 +143,10 @@ template <int D, class T>
 void World<D, T>::stage_integrate() {
   if (cfg_.sleep.enabled) {
     max_disp2_ =
-        kick_drift<T, true>(p_, acc_.data(), hot_.data(), static_cast<T>(dt_), active_threads(), asleep_.data());
+        kick_drift<T, true>(p_, forces_.data(), hot_.data(), static_cast<T>(dt_), active_threads(), asleep_.data());
     awake_steps_ += static_cast<double>(p_.size() - asleep_count());
   } else {
-    max_disp2_ = kick_drift(p_, acc_.data(), hot_.data(), static_cast<T>(dt_), active_threads());
+    max_disp2_ = kick_drift(p_, forces_.data(), hot_.data(), static_cast<T>(dt_), active_threads());
   }
 }
 
@@ -186,7 +186,7 @@ void World<D, T>::update_sleep() {
     }
     if (asleep_[i]) continue;
     const T vx = p_.v[0][i], vy = p_.v[1][i], wr = p_.w[0][i] * p_.radius[i];
-    const T fx = acc_[i].fx, fy = acc_[i].fy;
+    const T fx = forces_[i].fx, fy = forces_[i].fy;
     const T dv = window * std::sqrt(fx * fx + fy * fy) * p_.inv_mass[i];
     if (vx * vx + vy * vy < vs2 && wr * wr < vs2 && dv < vs) {
       if (++quiet_[i] >= c.quiet_checks) {
@@ -229,7 +229,7 @@ void World<D, T>::stage_neighbours() {
 template <int D, class T>
 ForceInput<T> World<D, T>::force_input() const {
   return {hot_.data(),
-          const_cast<ForceAcc<T>*>(acc_.data()),
+          const_cast<ForceAcc<T>*>(forces_.data()),
           p_.size(),
           coeffs_.data(),
           nmat_,
@@ -262,8 +262,8 @@ void World<D, T>::stage_walls() {
 template <int D, class T>
 void World<D, T>::stage_integrate2() {
   const bool finite = cfg_.sleep.enabled
-                          ? kick<T, true>(p_, acc_.data(), static_cast<T>(dt_), active_threads(), asleep_.data())
-                          : kick(p_, acc_.data(), static_cast<T>(dt_), active_threads());
+                          ? kick<T, true>(p_, forces_.data(), static_cast<T>(dt_), active_threads(), asleep_.data())
+                          : kick(p_, forces_.data(), static_cast<T>(dt_), active_threads());
   if (!finite) check_finite();
 }
 
@@ -314,7 +314,7 @@ void World<D, T>::permute_slots(const std::vector<std::uint32_t>& old_of_new) {
     for (std::size_t i = 0; i < old_of_new.size(); ++i) vec[i] = tmp[old_of_new[i]];
   };
   apply(hot_);
-  apply(acc_);
+  apply(forces_);
   if (cfg_.sleep.enabled) {
     apply(asleep_);
     apply(quiet_);
@@ -382,7 +382,7 @@ void World<D, T>::after_load(const Constants& by_id) {
     if (p_.x[d].size() != n || p_.v[d].size() != n || p_.x_build[d].size() != n) bad("a position field's length");
   for (int r = 0; r < R; ++r)
     if (p_.w[r].size() != n) bad("an angular velocity field's length");
-  if (acc_.size() != n) bad("the force field's length");
+  if (forces_.size() != n) bad("the force field's length");
   if (cfg_.sleep.enabled && (asleep_.size() != n || quiet_.size() != n)) bad("the frozen far field's length");
   contacts_.after_load(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -411,7 +411,7 @@ std::size_t World<D, T>::memory_bytes() const {
   }
   for (int r = 0; r < R; ++r) add(p_.w[r]);
   add(hot_);
-  add(acc_);
+  add(forces_);
   b += contacts_.memory_bytes();
   add(scratch_.partner);
   add(scratch_.row);

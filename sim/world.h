@@ -187,7 +187,7 @@ class World {
   std::size_t contact_count() const;  // overlapping pairs + wall contacts, now
   const std::vector<ContactRecord<T>>& recorded_contacts() const { return records_; }
   /// Force and torque on each slot in the last force evaluation, [N].
-  const std::vector<ForceAcc<T>>& forces() const { return acc_; }
+  const std::vector<ForceAcc<T>>& forces() const { return forces_; }
   const std::vector<std::array<double, D>>& wall_forces() const { return wall_force_; }
   const PairCoeffs<T>& coeffs(int mi, int mj) const { return coeffs_[mi * nmat_ + mj]; }
   const std::vector<Material>& materials() const { return materials_; }
@@ -250,7 +250,7 @@ class World {
     v("clock.step", s.step_);
     v("clock.time", s.time_);
     s.p_.visit_state(v);
-    v("forces", s.acc_);
+    v("forces", s.forces_);
     s.contacts_.visit_state(v);
     v("energy.reference", s.energy_ref_);
     v("energy.potential_zero", s.pe_ref_height_);
@@ -307,7 +307,7 @@ class World {
   std::vector<Wall<D>> walls_;
   Particles<D, T> p_;
   std::vector<KernelParticle<T>> hot_;  // kernel view of the particles, [N]
-  std::vector<ForceAcc<T>> acc_;        // forces of the last evaluation, [N]
+  std::vector<ForceAcc<T>> forces_;     // forces of the last evaluation, [N]
   T gravity_[2] = {};                   // m/s^2
 
   double dt_ = 0, time_ = 0;

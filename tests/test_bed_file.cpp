@@ -41,12 +41,12 @@ Scene tiny(const fs::path& cache, double psi = 100) {
   s.bed_count = 150;
   s.bed_width = 0.04;
   s.bed_material.E = s.wall_material.E = 3.37e8;
-  s.psi = psi;
+  s.intruder_psi = psi;
   s.settle_speed = 1e-3;
   s.settle_max_time = 1.0;
-  s.bed_cache = cache.string();
-  s.max_time = 0.02;
-  s.render = false;
+  s.settle_cache = cache.string();
+  s.run_max_time = 0.02;
+  s.render_enabled = false;
   return s;
 }
 

@@ -38,14 +38,14 @@ Scene tiny_scene(const fs::path& cache, double psi = 100) {
   s.bed_count = 150;
   s.bed_width = 0.04;
   s.bed_material.E = s.wall_material.E = 3.37e8;
-  s.psi = psi;
+  s.intruder_psi = psi;
   s.settle_speed = 1e-3;
   s.settle_max_time = 1.0;
-  s.bed_cache = cache.string();
-  s.max_time = 0.02;
-  s.kinematics_interval = 2e-4;
-  s.frame_interval = 2e-3;
-  s.checkpoint_interval = 5e-3;
+  s.settle_cache = cache.string();
+  s.run_max_time = 0.02;
+  s.output_kinematics_interval = 2e-4;
+  s.output_frame_interval = 2e-3;
+  s.output_checkpoint_interval = 5e-3;
   validate_scene(s, "tiny");
   return s;
 }
@@ -76,7 +76,7 @@ TEST(SceneFile, DefaultsAreThePapersValues) {
   EXPECT_DOUBLE_EQ(s.intruder_material.E, 210e9);
   EXPECT_DOUBLE_EQ(s.intruder_material.nu, 0.3);
   EXPECT_DOUBLE_EQ(s.intruder_material.rho, 4900);
-  EXPECT_DOUBLE_EQ(s.zeta, 2.0);
+  EXPECT_DOUBLE_EQ(s.intruder_zeta, 2.0);
   EXPECT_DOUBLE_EQ(s.settle_speed, 1e-5);
 }
 
@@ -170,7 +170,7 @@ TEST(Bed, SettledOnceAndReusedForEveryDensity) {
   EXPECT_EQ(c.pairs, b.pairs);
   // a different packing parameter is a different bed
   Scene other = s10;
-  other.seed = 2;
+  other.bed_seed = 2;
   EXPECT_NE(bed_key(other), a.key);
   fs::remove_all(cache);
 }
@@ -285,7 +285,7 @@ TEST(Experiment, ResumeFromCheckpointEqualsUninterrupted) {
 TEST(ExperimentRules, ALightIntruderArrestsByTheStopRuleRegime1) {
   const fs::path cache = temp_dir("arrest");
   Scene s = tiny_scene(cache, 5);
-  s.max_time = 0.5;
+  s.run_max_time = 0.5;
   validate_scene(s, "arrest");
   const PreparedBed bed = prepare_bed(s, quiet);
   Experiment e(s, bed);
@@ -299,14 +299,14 @@ TEST(ExperimentRules, ALightIntruderArrestsByTheStopRuleRegime1) {
   const auto& k = r.samples;
   std::size_t first_below = k.size();  // start of the final stretch below the threshold
   for (std::size_t i = k.size(); i-- > 0;) {
-    if (std::abs(k[i].velocity) >= s.arrest_speed) break;
+    if (std::abs(k[i].velocity) >= s.run_arrest_speed) break;
     first_below = i;
   }
   ASSERT_LT(first_below, k.size());
   ASSERT_GT(first_below, 0u) << "it moved before it stopped";
   const double stretch = k.back().time - k[first_below].time;
-  EXPECT_GE(stretch, s.arrest_time - 1e-12);
-  EXPECT_LT(k[k.size() - 2].time - k[first_below].time, s.arrest_time - 1e-12)
+  EXPECT_GE(stretch, s.run_arrest_time - 1e-12);
+  EXPECT_LT(k[k.size() - 2].time - k[first_below].time, s.run_arrest_time - 1e-12)
       << "the run went on after the rule was met";
   double zmax = 0;
   for (const auto& q : k) zmax = std::max(zmax, q.depth);
@@ -314,7 +314,7 @@ TEST(ExperimentRules, ALightIntruderArrestsByTheStopRuleRegime1) {
   EXPECT_GT(zmax, 0.0);
   EXPECT_LT(zmax, r.bed_depth);
   std::printf("[measured] ExperimentRules arrest: stopped at t = %.4f s after %.4f s below %.g m/s, Z_max = %.3f mm\n",
-              r.time, stretch, s.arrest_speed, 1e3 * zmax);
+              r.time, stretch, s.run_arrest_speed, 1e3 * zmax);
   fs::remove_all(cache);
 }
 
@@ -327,10 +327,10 @@ TEST(ExperimentRules, ALightIntruderArrestsByTheStopRuleRegime1) {
 TEST(ExperimentRules, TimeStepRulesChooseTheStepTheyShould) {
   for (const std::string rule : {"contact", "rayleigh"}) {
     Scene s = tiny_scene(fs::temp_directory_path(), 10);
-    s.dt_rule = rule;
+    s.time_rule = rule;
     const double fraction = rule == "contact" ? 0.05 : 0.1;  // 0.1 of t_c would be above the stability limit
-    s.dt_fraction = fraction;
-    s.impact_speed = 1.5;
+    s.time_dt_fraction = fraction;
+    s.time_impact_speed = 1.5;
     validate_scene(s, "dt");
     // the run's World (scene_world_spec: materials bed, intruder, wall; box walls) on a few
     // particles of the bed's size range and the intruder
@@ -353,7 +353,7 @@ TEST(ExperimentRules, TimeStepRulesChooseTheStepTheyShould) {
     const double rho_b = s.bed_density(), ri = 0.5 * s.intruder_d();
     const double mb = test::cf::sphere_mass(rmin, rho_b), mi = test::cf::sphere_mass(ri, in.rho);
     using test::cf::E_star;
-    const double v = s.impact_speed;
+    const double v = s.time_impact_speed;
     const double tc = std::min(
         {test::cf::hertz_duration(mb / 2, rmin / 2, E_star(b.E, b.nu, b.E, b.nu), v),
          test::cf::hertz_duration(mb * mi / (mb + mi), rmin * ri / (rmin + ri), E_star(b.E, b.nu, in.E, in.nu), v),
@@ -399,8 +399,8 @@ TEST(StateHash, CoversPositionsVelocitiesSpinsAndEveryHistory) {
   const auto wh = w.wall_histories();
   ASSERT_FALSE(ph.empty());
   ASSERT_FALSE(wh.empty());
-  ASSERT_NE(ph.front().psi, 0.0);
-  ASSERT_NE(wh.front().psi, 0.0);
+  ASSERT_NE(ph.front().xi_r, 0.0);
+  ASSERT_NE(wh.front().xi_r, 0.0);
   const std::uint64_t h0 = state_hash(w);
   auto changed = [&](auto&& edit) {
     World<2, double> c = w;
@@ -418,7 +418,7 @@ TEST(StateHash, CoversPositionsVelocitiesSpinsAndEveryHistory) {
   })) << "tangential pair history";
   EXPECT_TRUE(changed([&](World<2, double>& c) {
     auto h = ph;
-    h.front().psi *= 1.001;
+    h.front().xi_r *= 1.001;
     c.set_pair_histories(h);
   })) << "rolling pair history";
   EXPECT_TRUE(changed([&](World<2, double>& c) {
@@ -428,7 +428,7 @@ TEST(StateHash, CoversPositionsVelocitiesSpinsAndEveryHistory) {
   })) << "tangential wall history";
   EXPECT_TRUE(changed([&](World<2, double>& c) {
     auto h = wh;
-    h.front().psi *= 1.001;
+    h.front().xi_r *= 1.001;
     c.set_wall_histories(h);
   })) << "rolling wall history";
 }
@@ -438,7 +438,7 @@ TEST(StateHash, CoversPositionsVelocitiesSpinsAndEveryHistory) {
 TEST(Experiment, ResumeWithRollingOnEqualsUninterrupted) {
   const fs::path cache = temp_dir("resume-rolling");
   Scene s = tiny_scene(cache);
-  s.rolling = true;
+  s.contact_rolling = true;
   s.bed_material.rolling_friction = 0.1;
   s.intruder_material.rolling_friction = 0.1;
   s.wall_material.rolling_friction = 0.1;
@@ -447,8 +447,8 @@ TEST(Experiment, ResumeWithRollingOnEqualsUninterrupted) {
   Experiment whole(s, bed);
   const ExperimentResult ref = whole.run({});
   std::size_t rolling_loaded = 0;
-  for (const auto& h : whole.world().pair_histories()) rolling_loaded += h.psi != 0;
-  for (const auto& h : whole.world().wall_histories()) rolling_loaded += h.psi != 0;
+  for (const auto& h : whole.world().pair_histories()) rolling_loaded += h.xi_r != 0;
+  for (const auto& h : whole.world().wall_histories()) rolling_loaded += h.xi_r != 0;
   EXPECT_GT(rolling_loaded, 10u) << "the rolling springs are in use";
   Experiment first(s, bed);
   ExperimentOptions o;

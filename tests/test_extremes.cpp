@@ -230,14 +230,14 @@ void preset_case(const std::string& preset) {
   validate_scene(s, "test");
   const Scene r = run_scene(s);
   const WorldSpec<2> ws = scene_world_spec(r, {}, s.bed_density(), 0.0);
-  Extreme x{"Preset" + preset, s.bed_density(), s.zeta, s.stiffness_scale};
+  Extreme x{"Preset" + preset, s.bed_density(), s.intruder_zeta, s.numerics_stiffness_scale};
   first_impact(x);
   SimConfig<2> c = ws.config;
   c.threads = 1;
-  if (s.frozen_far_field) {
+  if (s.numerics_frozen_far_field) {
     c.sleep.enabled = true;
-    c.sleep.awake_distance = s.freeze_distance * s.intruder_d();
-    c.sleep.speed = s.freeze_speed;
+    c.sleep.awake_distance = s.numerics_freeze_distance * s.intruder_d();
+    c.sleep.speed = s.numerics_freeze_speed;
   }
   const std::vector<Material> mats = {ws.materials[0], ws.materials[1]};
   EXPECT_EQ(bed_impact(x, mats, &c), "ran") << preset;

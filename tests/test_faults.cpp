@@ -256,7 +256,7 @@ TEST_F(Faults, ReequilibrationAndSedimentationInterruptedAtAnyStepContinueBitwis
   EXPECT_TRUE(fs::exists(dir / "beds" / (bed_key(s) + ".bed")));
   const PreparedBed cont = prepare_bed(s, quiet);
   Scene s2 = s;
-  s2.bed_cache = (dir / "ref").string();
+  s2.settle_cache = (dir / "ref").string();
   const PreparedBed ref = prepare_bed(s2, quiet);
   ASSERT_EQ(cont.particles.size(), ref.particles.size());
   for (std::size_t i = 0; i < ref.particles.size(); ++i) {

@@ -109,10 +109,10 @@ TEST(Neighbours, EveryOverlappingPairGetsAForce) {
   EXPECT_GT(intruder_contacts, 10u) << "the largest-smallest pairs were exercised";
 }
 
-// wall histories as comparable tuples (id, wall, xi, psi), sorted by (id, wall)
+// wall histories as comparable tuples (id, wall, xi, xi_r), sorted by (id, wall)
 std::vector<std::tuple<std::uint32_t, std::uint32_t, double, double>> walls_of(const World<2, double>& w) {
   std::vector<std::tuple<std::uint32_t, std::uint32_t, double, double>> out;
-  for (const auto& h : w.wall_histories()) out.emplace_back(h.id, h.wall, h.xi, h.psi);
+  for (const auto& h : w.wall_histories()) out.emplace_back(h.id, h.wall, h.xi, h.xi_r);
   return out;
 }
 

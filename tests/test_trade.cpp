@@ -25,20 +25,20 @@ TEST(Preset, SetsItsValuesAndExplicitKeysWinInAnyOrder) {
   Scene s = quick_scene();
   apply_setting(s, "preset=fast");
   EXPECT_EQ(s.preset, "fast");
-  EXPECT_EQ(s.stiffness_scale, 0.01);
-  EXPECT_EQ(s.run_dt_fraction, 0.0) << "fast keeps the 0.2 t_R step (0.5 t_R made the intruder creep)";
-  EXPECT_FALSE(s.frozen_far_field);
+  EXPECT_EQ(s.numerics_stiffness_scale, 0.01);
+  EXPECT_EQ(s.numerics_dt_fraction, 0.0) << "fast keeps the 0.2 t_R step (0.5 t_R made the intruder creep)";
+  EXPECT_FALSE(s.numerics_frozen_far_field);
   apply_setting(s, "preset=balanced");  // another preset replaces the first one's values
-  EXPECT_EQ(s.stiffness_scale, 0.03);
+  EXPECT_EQ(s.numerics_stiffness_scale, 0.03);
   apply_setting(s, "numerics.stiffness_scale=0.5");  // after the preset
-  EXPECT_EQ(s.stiffness_scale, 0.5);
+  EXPECT_EQ(s.numerics_stiffness_scale, 0.5);
   apply_setting(s, "preset=fast");  // an explicit key stays
-  EXPECT_EQ(s.stiffness_scale, 0.5);
+  EXPECT_EQ(s.numerics_stiffness_scale, 0.5);
   // in a file, before the preset
   const Scene f = parse_scene("numerics.stiffness_scale = 0.2\npreset = \"fast\"\n", "t.toml");
-  EXPECT_EQ(f.stiffness_scale, 0.2);
+  EXPECT_EQ(f.numerics_stiffness_scale, 0.2);
   const Scene f2 = parse_scene("preset = \"fast\"\n", "t.toml");
-  EXPECT_EQ(f2.stiffness_scale, 0.01);
+  EXPECT_EQ(f2.numerics_stiffness_scale, 0.01);
   EXPECT_FALSE(f2.explicitly_set.count("numerics.stiffness_scale")) << "a preset's value is not explicit";
   try {
     apply_setting(s, "preset=quick");
@@ -58,7 +58,7 @@ TEST(Preset, AccurateIsTheReferenceAndTheParametersSayWhatAPresetUsed) {
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << a[i].first;  // "accurate" is the default
   const Scene r = run_scene(acc);
   EXPECT_EQ(r.bed_material.E, ref.bed_material.E);
-  EXPECT_EQ(r.dt_fraction, ref.dt_fraction);
+  EXPECT_EQ(r.time_dt_fraction, ref.time_dt_fraction);
   Scene fast = quick_scene();
   apply_setting(fast, "preset=fast");
   const auto params = scene_parameters(fast);
@@ -67,7 +67,7 @@ TEST(Preset, AccurateIsTheReferenceAndTheParametersSayWhatAPresetUsed) {
   EXPECT_EQ(p["numerics.stiffness_scale"], "0.01");
   EXPECT_EQ(p["numerics.frozen_far_field"], "false");
   EXPECT_EQ(run_scene(fast).bed_material.E, 0.01 * ref.bed_material.E);
-  EXPECT_EQ(run_scene(fast).dt_fraction, ref.dt_fraction);
+  EXPECT_EQ(run_scene(fast).time_dt_fraction, ref.time_dt_fraction);
 }
 
 std::string slurp(const fs::path& p) {

@@ -36,7 +36,7 @@ qs::Scene small_scene() {
   qs::Scene s = qs::quick_scene();
   s.bed_count = 30;
   s.bed_width = 0.03;
-  s.render = false;
+  s.render_enabled = false;
   return s;
 }
 
