@@ -7,7 +7,7 @@ add_library(qs_app STATIC
   faults.cpp estimate.cpp scene.cpp scene_keys.cpp preset.cpp trade_cmd.cpp lammps_data.cpp lammps_dump.cpp
   cmd_util.cpp run_cmd.cpp bed_cmd.cpp info_cmd.cpp export_cmd.cpp render_cmd.cpp bench_cmd.cpp keys_cmd.cpp paths.cpp
   h5md_hdf5.cpp h5md_layout.cpp h5md_writer.cpp h5md_reader.cpp xdmf.cpp export.cpp export_mda.cpp bed_prep.cpp
-  experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp
+  experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp model_keys.cpp fit_cmd.cpp compare_cmd.cpp
   sweep_spec.cpp sweep_run.cpp sweep_folder.cpp sweep_summary.cpp sweep_slurm.cpp figures_cmd.cpp lammps_engine.cpp lammps_deck3d.cpp)
 if(NOT QS_WITH_GL)
   # a build without GL: the live renderer and the plot command are replaced by stand-ins that

@@ -115,4 +115,16 @@ int replacing(bool overwrite, const std::vector<std::string>& paths, const std::
   }
 }
 
+void prepare_output(const std::string& path, bool overwrite) {
+  namespace fs = std::filesystem;
+  if (fs::exists(path) && !overwrite)
+    throw ParameterError("output file " + path + " exists; refusing to overwrite it (pass --overwrite)");
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty()) fs::create_directories(parent);
+}
+
+void check_plot(bool plot) {
+  if (plot && !kWithGl) no_gl("pass --no-plot for the numbers alone, or rebuild with GL");
+}
+
 }  // namespace qs

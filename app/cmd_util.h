@@ -3,7 +3,6 @@
 // messages and for /result, the stage-timing line. No state.
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -46,6 +45,12 @@ std::string run_file_of(const std::string& path);
 /// write() (which refuses); with it, each existing path is moved aside (PATH.replaced~), write()
 /// runs, and the old files are removed when it returns or put back when it throws.
 int replacing(bool overwrite, const std::vector<std::string>& paths, const std::function<int()>& write);
+
+/// Refuses an existing file unless overwrite ("output file PATH exists; refusing to overwrite it
+/// (pass --overwrite)"); creates the parent folder.
+void prepare_output(const std::string& path, bool overwrite);
+/// In a build without GL a plot is refused before anything is computed or written.
+void check_plot(bool plot);
 
 /// "stage timings (s, share of stepping): ..." of a world after `wall` seconds of stepping.
 template <class W>

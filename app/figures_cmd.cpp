@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "app/fit_cmd.h"
 #include "app/model_cmd.h"
 #include "app/plot_cmd.h"
 #include "render/gl_build.h"

@@ -12,8 +12,10 @@
 
 #include "app/cmd_util.h"
 #include "app/commands.h"
+#include "app/compare_cmd.h"
 #include "app/faults.h"
 #include "app/figures_cmd.h"
+#include "app/fit_cmd.h"
 #include "app/lammps_engine.h"
 #include "app/model_cmd.h"
 #include "app/plot_cmd.h"

@@ -31,7 +31,6 @@ struct PairCoeffs {
   T tdr = 1;        // tangential damping ratio eta_t / eta_n
   T mu = 0;         // Coulomb friction coefficient
   T mu_roll = 0;    // rolling resistance coefficient
-  T e = 1;          // coefficient of restitution this pair was calibrated for
 };
 
 /// Result of one contact evaluation, forces on particle i in the contact frame (n from j to i).
