@@ -355,9 +355,9 @@ std::vector<SceneKey> build_keys() {
        at_least(0, "", "s"), Extra{"0 = off"});
   boolean("render.enabled", &Scene::render_enabled,
           "draw every output frame to OUTDIR/frames/frame_NNNNNN.png while running");
-  integer("render.width", &Scene::render_width, 0, 16384,
+  integer("render.width", &Scene::render_width, 0, kMaxImageSize,
           "image width, pixels; 0 = auto: the bed's aspect at render.height (bed camera), 16:9 (follow)");
-  integer("render.height", &Scene::render_height, 16, 16384, "image height, pixels");
+  integer("render.height", &Scene::render_height, 16, kMaxImageSize, "image height, pixels");
   integer("run.threads", &Scene::run_threads, 0, 1024,
           "stepping threads (0 = all cores); the results are bitwise the same for any number");
   integer("run.parallel_grain", &Scene::run_parallel_grain, 1, 1000000000,
@@ -366,11 +366,10 @@ std::vector<SceneKey> build_keys() {
   choice("render.color_by", &Scene::render_color_by, {"speed", "vy", "contacts", "layer", "flat"},
          "bed particle colour: speed | vy | contacts | layer (depth of origin, striped) | flat");
   choice("render.camera", &Scene::render_camera, {"bed", "follow"}, "bed (whole box) | follow (the intruder)");
-  real("render.zoom", &Scene::render_zoom, "follow camera: the view spans box width / zoom (> 0)", std::nullopt,
-       Extra{"checked by the renderer's options"});
+  real("render.zoom", &Scene::render_zoom, "follow camera: the view spans box width / zoom", render_ranges::zoom);
   real("render.chain_threshold", &Scene::render_chain_threshold,
-       "draw contacts with |Fn| / F_ref at least this (>= 0); F_ref = <Fn> of the frame, or render.chain_force",
-       std::nullopt, Extra{"checked by the renderer's options"});
+       "draw contacts with |Fn| / F_ref at least this; F_ref = <Fn> of the frame, or render.chain_force",
+       render_ranges::chain_threshold);
   row(
       "render.color_range", SceneKey::text,
       "[lo, hi] in color_by's unit (m/s for speed and vy), or \"auto\": speed 0 .. the intruder's peak "
@@ -392,7 +391,7 @@ std::vector<SceneKey> build_keys() {
       nullptr, {});
   real("render.chain_force", &Scene::render_chain_force,
        "fixed chain force scale F_ref: width and colour from |Fn| / F_ref, comparable across frames",
-       at_least(0, "", "N"), Extra{"0 = <Fn> of each frame"});
+       render_ranges::chain_force, Extra{"0 = <Fn> of each frame"});
   choice("render.chain_scale", &Scene::render_chain_scale, {"mean", "fixed", "lithostatic"},
          "F_ref of the chains: mean (<Fn> of each frame) | fixed (render.chain_force) | lithostatic (the weight "
          "a contact bears at its depth, sigma_b g z d_p: the excess around the intruder stands out)");

@@ -77,7 +77,7 @@ RenderOptions fitted_size(const RenderOptions& opt, double box_width, double box
       W = std::clamp(b.left + static_cast<int>(std::ceil(sw)) + b.right, min_w, 3 * H);
     }
   }
-  o.width = std::min(16384, W + (W % 2));  // even: H.264 wants it
+  o.width = std::min(kMaxImageSize, W + (W % 2));  // even: H.264 wants it
   return o;
 }
 

@@ -9,11 +9,12 @@
 #include <utility>
 
 #include "render/gl_backends.h"
+#include "render/render_options.h"
 
 namespace qs {
 
 namespace {
-constexpr int kMaxSize = 16384;
+constexpr int kMaxSize = kMaxImageSize;  // render/render_options.h
 constexpr const char* kAllowed = "osmesa, egl";
 }  // namespace
 

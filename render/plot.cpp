@@ -231,9 +231,10 @@ std::vector<Placed> place(const std::vector<Axes>& panels, const PlotOptions& op
 }
 
 void check_options(const PlotOptions& opt) {
-  if (opt.width < 1 || opt.width > 16384 || opt.height < 1 || opt.height > 16384) {
+  if (opt.width < 1 || opt.width > kMaxImageSize || opt.height < 1 || opt.height > kMaxImageSize) {
     throw ParameterError("plot options width x height = " + std::to_string(opt.width) + "x" +
-                         std::to_string(opt.height) + " is out of range; allowed: 1 .. 16384 each");
+                         std::to_string(opt.height) + " is out of range; allowed: 1 .. " +
+                         std::to_string(kMaxImageSize) + " each");
   }
 }
 

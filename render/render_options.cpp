@@ -61,8 +61,9 @@ void check_render_options(const RenderOptions& o) {
   const auto bad = [](const std::string& name, const std::string& value, const std::string& allowed) {
     throw ParameterError("render option " + name + " = " + value + " is not allowed; allowed: " + allowed);
   };
-  if (o.width < 0 || o.width > 16384) bad("width", std::to_string(o.width), "1 .. 16384, or 0 (auto: fitted_size)");
-  if (o.height < 1 || o.height > 16384) bad("height", std::to_string(o.height), "1 .. 16384");
+  const std::string sizes = "1 .. " + std::to_string(kMaxImageSize);
+  if (o.width < 0 || o.width > kMaxImageSize) bad("width", std::to_string(o.width), sizes + ", or 0 (auto: fitted_size)");
+  if (o.height < 1 || o.height > kMaxImageSize) bad("height", std::to_string(o.height), sizes);
   if (o.color_by != "speed" && o.color_by != "vy" && o.color_by != "contacts" && o.color_by != "layer" &&
       o.color_by != "flat") {
     bad("color_by", "'" + o.color_by + "'", "speed, vy, contacts, layer, flat");
@@ -78,13 +79,12 @@ void check_render_options(const RenderOptions& o) {
         "a range with speed, vy or contacts (layer is two categories, flat one colour), or none (auto)");
   }
   if (o.camera != "bed" && o.camera != "follow") bad("camera", "'" + o.camera + "'", "bed, follow");
-  if (!(o.zoom > 0) || !std::isfinite(o.zoom)) bad("zoom", format_number(o.zoom), "zoom > 0 (finite)");
-  if (!(o.chain_threshold >= 0) || !std::isfinite(o.chain_threshold)) {
-    bad("chain_threshold", format_number(o.chain_threshold), ">= 0 (finite)");
-  }
-  if (!(o.chain_force >= 0) || !std::isfinite(o.chain_force)) {
-    bad("chain_force", format_number(o.chain_force), "> 0 (N, a fixed scale), or 0 (the mean <Fn> of each frame)");
-  }
+  const auto in = [&](const char* name, double v, const Range& r, const std::string& note = "") {
+    if (!r.contains(v)) bad(name, format_number(v), r.text() + note);
+  };
+  in("zoom", o.zoom, render_ranges::zoom);
+  in("chain_threshold", o.chain_threshold, render_ranges::chain_threshold);
+  in("chain_force", o.chain_force, render_ranges::chain_force, "; > 0 a fixed scale, 0 the mean <Fn> of each frame");
   if (o.chain_scale != "mean" && o.chain_scale != "fixed" && o.chain_scale != "lithostatic")
     bad("chain_scale", "'" + o.chain_scale + "'", "mean, fixed, lithostatic");
   if (o.chain_scale == "fixed" && !(o.chain_force > 0))
@@ -92,14 +92,11 @@ void check_render_options(const RenderOptions& o) {
   if (o.chain_scale == "lithostatic" && o.chain_force > 0)
     bad("chain_scale", "'lithostatic' with chain_force = " + format_number(o.chain_force),
         "lithostatic with chain_force = 0, or fixed");
-  if (!(o.bed_density >= 0) || !std::isfinite(o.bed_density))
-    bad("bed_density", format_number(o.bed_density), ">= 0 (kg/m^3; 0 = unknown)");
+  in("bed_density", o.bed_density, render_ranges::bed_density, "; 0 = unknown");
   if (o.chain_scale == "lithostatic" && !(o.bed_density > 0))
     bad("chain_scale", "'lithostatic' without the bed particles' density",
         "lithostatic with bed_density > 0 (kg/m^3), or mean, fixed");
-  if (!(o.chain_width > 0) || !std::isfinite(o.chain_width)) {
-    bad("chain_width", format_number(o.chain_width), "> 0 (finite)");
-  }
+  in("chain_width", o.chain_width, render_ranges::chain_width);
   if (std::isinf(o.range_min)) bad("range_min", format_number(o.range_min), "a finite number, or NaN (from the frame)");
   if (std::isinf(o.range_max)) bad("range_max", format_number(o.range_max), "a finite number, or NaN (from the frame)");
   if (std::isfinite(o.range_min) && std::isfinite(o.range_max) && !(o.range_min < o.range_max)) {

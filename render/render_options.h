@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "sim/frame.h"
+#include "sim/ranges.h"
 
 namespace qs {
 
@@ -39,6 +40,20 @@ struct RenderOptions {
   std::string caption;         // overlays: a line in the top band, e.g. "quick, psi = 10, zeta = 2"
   std::string font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";  // read only with overlays
 };
+
+/// The largest image side, pixels: the off-screen GL contexts' limit (render/gl_context.h), and
+/// so of the frame renderer's, the plots' and the scene's render.width and render.height.
+inline constexpr int kMaxImageSize = 16384;
+
+/// Allowed ranges of the numeric options, declared once: check_render_options checks them and
+/// the scene key table (app/scene_keys.cpp) refers to them for the render.* keys that feed them.
+namespace render_ranges {
+inline constexpr Range zoom = above(0, "zoom");
+inline constexpr Range chain_threshold = at_least(0, "chain_threshold");
+inline constexpr Range chain_force = at_least(0, "chain_force", "N");  // 0: <Fn> of each frame
+inline constexpr Range chain_width = above(0, "chain_width");
+inline constexpr Range bed_density = at_least(0, "bed_density", "kg/m^3");  // 0: unknown
+}  // namespace render_ranges
 
 /// The chain threshold of a run's pictures and of `quicksand render` (render.chain_threshold): only
 /// the strong network, |Fn| >= 1.5 F_ref, is drawn (at rest about a quarter of the contacts of the

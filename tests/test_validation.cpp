@@ -172,6 +172,10 @@ TEST(Validation, KeyTableHoldsEveryRangeAndShowsUnsetKeys) {
   EXPECT_EQ(row("contact.skin").range->text(), ranges::skin.text());
   EXPECT_EQ(row("bed.material.nu").range->text(), ranges::nu.text());
   EXPECT_EQ(row("regime.min_speed").range->text(), ranges::min_speed.text());
+  // and so are the renderer's (render/render_options.h)
+  EXPECT_EQ(row("render.zoom").range->text(), render_ranges::zoom.text());
+  EXPECT_EQ(row("render.chain_threshold").range->text(), render_ranges::chain_threshold.text());
+  EXPECT_EQ(row("render.chain_force").range->text(), render_ranges::chain_force.text());
   EXPECT_EQ(row("intruder.diameter").shown(def), "unset");
   EXPECT_EQ(row("time.dt").shown(def), "unset");
   Scene given = def;
@@ -182,7 +186,12 @@ TEST(Validation, KeyTableHoldsEveryRangeAndShowsUnsetKeys) {
            {"contact.skin=0", "key 'contact.skin' = 0 is out of range; allowed: skin > 0 (m)"},
            {"settle.lattice_gap=0.0001", "key 'settle.lattice_gap' = 0.0001 is out of range; allowed: >= 0.001"},
            {"output.checkpoint_interval=-1", "allowed: >= 0 (s)"},
-           {"regime.plateau_fraction=1.5", "allowed: 0 < plateau_fraction <= 1"}}) {
+           {"regime.plateau_fraction=1.5", "allowed: 0 < plateau_fraction <= 1"},
+           {"render.zoom=0", "key 'render.zoom' = 0 is out of range; allowed: zoom > 0"},
+           {"render.zoom=-2", "key 'render.zoom' = -2 is out of range; allowed: zoom > 0"},
+           {"render.chain_threshold=-0.5",
+            "key 'render.chain_threshold' = -0.5 is out of range; allowed: chain_threshold >= 0"},
+           {"render.chain_force=-1", "key 'render.chain_force' = -1 is out of range; allowed: chain_force >= 0 (N)"}}) {
     Scene s = quick_scene();
     apply_setting(s, set);
     try {
