@@ -62,7 +62,8 @@ void check_render_options(const RenderOptions& o) {
     throw ParameterError("render option " + name + " = " + value + " is not allowed; allowed: " + allowed);
   };
   const std::string sizes = "1 .. " + std::to_string(kMaxImageSize);
-  if (o.width < 0 || o.width > kMaxImageSize) bad("width", std::to_string(o.width), sizes + ", or 0 (auto: fitted_size)");
+  if (o.width < 0 || o.width > kMaxImageSize)
+    bad("width", std::to_string(o.width), sizes + ", or 0 (auto: fitted_size)");
   if (o.height < 1 || o.height > kMaxImageSize) bad("height", std::to_string(o.height), sizes);
   if (o.color_by != "speed" && o.color_by != "vy" && o.color_by != "contacts" && o.color_by != "layer" &&
       o.color_by != "flat") {
