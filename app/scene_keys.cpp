@@ -2,6 +2,7 @@
 // default Scene), unit, range and consistency rule; ranges of fields sim/ validates are sim's
 // (sim/ranges.h). Every key of a scene is listed here once.
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <sstream>
@@ -75,6 +76,35 @@ struct Extra {
   std::function<std::string(const Scene&)> rule = nullptr;
   bool checked_by_sim = false;
 };
+
+// numerics.stiffness_scale < 1 on a deep, heavy bed: the bed's own weight on a floor grain, F =
+// (the bed's weight per unit width) x d_p, gives a Hertz overlap delta = (3 F / (4 E* sqrt(R*)))^(2/3)
+// between two grains (E* = E / (2 (1 - nu^2)), R* = d_p / 4) at the softened E; about twice that
+// while the bed is re-equilibrated. Refused above 2 % of a radius, so the 5 % overlap guard is not
+// met before the release (E x 0.01 at psi = 1 on the 0.82 m deep 8k bed: 2.9 %, stopped at 5 %).
+std::string softening_complaint(const Scene& s) {
+  const double scale = s.numerics_stiffness_scale;
+  if (!(scale > 0 && scale < 1) || !(s.bed_count > 0) || !(s.bed_width > 0) || !(s.bed_diameter > 0)) return "";
+  const double d = s.bed_diameter, rho = s.bed_density(), E = s.bed_material.E, nu = s.bed_material.nu;
+  if (!(rho > 0) || !(E > 0) || !(nu > -1 && nu < 0.5)) return "";  // their own rows refuse those
+  const double m = rho * M_PI * d * d * d / 6;
+  const double F = static_cast<double>(s.bed_count) * m * 9.81 / s.bed_width * d;
+  auto overlap = [&](double sc) {
+    const double Es = sc * E / (2 * (1 - nu * nu));
+    return std::pow(3 * F / (4 * Es * std::sqrt(d / 4)), 2.0 / 3.0) / (d / 2);
+  };
+  const double at = overlap(scale), limit = 0.02;
+  if (at <= limit) return "";
+  const double s_min = std::pow(overlap(1) / limit, 1.5);
+  char b[512];
+  std::snprintf(b, sizeof b,
+                "key 'numerics.stiffness_scale' = %g is too soft for this bed: its weight (about %.3g N on a floor "
+                "grain at rho_p = %.4g kg/m^3) would press two grains %.2g %% of a radius into each other, about "
+                "twice that while the bed is re-equilibrated, past the 5 %% overlap guard; allowed here: "
+                "numerics.stiffness_scale >= %.3g (a lithostatic overlap of 2 %%)",
+                scale, F, rho, 100 * at, s_min);
+  return b;
+}
 
 std::vector<SceneKey> build_keys() {
   std::vector<SceneKey> k;
@@ -424,7 +454,7 @@ std::vector<SceneKey> build_keys() {
                    (s.numerics_time_rule != "same" || s.numerics_dt_fraction > 0 || s.numerics_stiffness_scale != 1))
                  return "time.rule = \"fixed\" fixes the run's step too: numerics.time_rule, numerics.dt_fraction "
                         "and numerics.stiffness_scale need time.rule = rayleigh or contact";
-               return "";
+               return softening_complaint(s);
              }});
   real("numerics.dt_fraction", &Scene::numerics_dt_fraction,
        "time-step fraction of the run, of t_R or of the contact duration; 0 = time.dt_fraction",

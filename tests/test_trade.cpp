@@ -49,6 +49,33 @@ TEST(Preset, SetsItsValuesAndExplicitKeysWinInAnyOrder) {
   }
 }
 
+TEST(Preset, ASofteningThatTheBedsOwnWeightWouldCrushIsRefusedUpFrontWithTheStiffnessAllowed) {
+  // the 8k bed (8000 grains, 0.24 m: 0.82 m deep) at psi = 1 (rho_p = 4900): a floor grain carries
+  // F = 8000 m g / 0.24 m x d_p = 0.524 N; at E x 0.01 two grains overlap by 2.99 % of a radius
+  // (Hertz), so E x 0.01 is refused and E x (2.99 / 2)^1.5 = 0.0183 is the least allowed
+  Scene s = quick_scene();
+  apply_setting(s, "bed.count=8000");
+  apply_setting(s, "bed.width=0.24");
+  apply_setting(s, "intruder.psi=1");
+  apply_setting(s, "preset=fast");
+  try {
+    validate_scene(s, "t.toml");
+    FAIL() << "E x 0.01 at psi = 1 on the 8k bed was accepted";
+  } catch (const ParameterError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("key 'numerics.stiffness_scale' = 0.01 is too soft for this bed"), std::string::npos) << w;
+    EXPECT_NE(w.find("0.524 N"), std::string::npos) << w;
+    EXPECT_NE(w.find("3 % of a radius"), std::string::npos) << w;
+    EXPECT_NE(w.find(">= 0.0183"), std::string::npos) << w;
+  }
+  apply_setting(s, "preset=balanced");  // E x 0.03: 1.44 %
+  EXPECT_NO_THROW(validate_scene(s, "t.toml"));
+  apply_setting(s, "preset=fast");
+  apply_setting(s, "intruder.psi=3");  // rho_p / 3: 1.44 %
+  EXPECT_NO_THROW(validate_scene(s, "t.toml"));
+  EXPECT_NO_THROW(validate_scene(quick_scene(), "t.toml"));  // the real stiffness is never refused
+}
+
 TEST(Preset, AccurateIsTheReferenceAndTheParametersSayWhatAPresetUsed) {
   const Scene ref = quick_scene();
   Scene acc = quick_scene();
