@@ -215,14 +215,26 @@ std::vector<Axes> zmax_panels(const std::vector<FigureCase>& cases, const SweepF
   }
   auto panel = [&](Model which) {
     Axes a;
-    a.title = which == per_zeta ? "Eq. 8, C_D fitted per zeta"
-              : which == shared
-                  ? (fits.have_shared ? "Eq. 8, one C_D = " + g(fits.C_D_shared, 3) + " for every zeta" + " (rms " +
-                                            g(100 * fits.rms_shared, 2) + " %); psi_c"
-                                      : std::string("Eq. 8, one C_D for every zeta"))
-                  : (fits.have_drag ? "drag-extended model from the curves: C_D = " + g(fits.C_D_drag, 3) +
-                                          ", k = " + g(fits.k_drag, 2) + " kg/m"
-                                    : std::string("drag-extended model"));
+    switch (which) {
+      case per_zeta:
+        a.title = "Eq. 8, C_D fitted per zeta";
+        break;
+      case shared:
+        a.title = fits.have_shared ? "Eq. 8, one C_D = " + g(fits.C_D_shared, 3) + " for every zeta (rms " +
+                                         g(100 * fits.rms_shared, 2) + " %); psi_c"
+                                   : std::string("Eq. 8, one C_D for every zeta");
+        break;
+      case drag:
+        a.title = fits.have_drag
+                      ? "drag-extended model: C_D = " + g(fits.C_D_drag, 3) + ", k = " + g(fits.k_drag, 2) + " kg/m"
+                      : std::string("drag-extended model");
+        break;
+      case slab:
+        a.title = fits.have_slab ? "slab area A = d_i d_p: one C = " + g(fits.C_slab, 3) + " (rms " +
+                                       g(100 * fits.rms_slab, 2) + " %); psi_c"
+                                 : std::string("slab area A = d_i d_p");
+        break;
+    }
     a.xlabel = "psi = rho_i / rho_p (log scale)";
     a.ylabel = "Z_max / d_i";
     a.x_log10 = true;
@@ -486,7 +498,7 @@ int cmd_figures(const FiguresOptions& o) {
   std::size_t k = 0;
   for (double z : zetas)
     write_plot_png(fig2_panels(cases, z), files[k++], o.gl, o.width, o.height, "quicksand figures");
-  write_plot_png(zmax_panels(cases, fits), files[k++], o.gl, std::max(o.width, 2400), o.height, "quicksand figures");
+  write_plot_png(zmax_panels(cases, fits), files[k++], o.gl, std::max(o.width, 3200), o.height, "quicksand figures");
   write_plot_png({regime_map_panel(cases, fits)}, files[k++], o.gl, o.width, o.height, "quicksand figures");
   for (const auto& f : files) std::printf("wrote %s\n", f.c_str());
   return 0;

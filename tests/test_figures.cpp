@@ -171,6 +171,9 @@ TEST(Figures, TheSlabAreaModelIsFittedBackFromItsOwnZmaxWithOneCForBothZetas) {
   EXPECT_NEAR(f.C_D_zeta.at(2.0), 30 / (M_PI * 2.0), 2e-6);
   EXPECT_NEAR(f.C_D_zeta.at(3.5), 30 / (M_PI * 3.5), 2e-6);
   EXPECT_GT(f.rms_shared, 0.05) << "one paper C_D cannot fit both zetas here";
+  const auto panels = zmax_panels(cases, f);
+  ASSERT_EQ(panels.size(), 4u);
+  EXPECT_EQ(panels[3].title.rfind("slab area A = d_i d_p: one C = 30 (rms ", 0), 0u) << panels[3].title;
   // the shallow limit of the slab model: Z_max = (pi / 3) psi d_i^2 / (C d_p (1 - eps)) (Eq. 10 with A = d_i d_p)
   model::Params p = cases.front().p;
   p.rho_p = p.rho_i / 0.01;  // psi = 0.01: far below psi_c
