@@ -168,6 +168,10 @@ class H5mdReader {
 
   /// Throws ParameterError naming the file and what is missing if it is not readable quicksand output.
   explicit H5mdReader(const std::string& path);
+  /// The same checks on an HDF5 file already open (e.g. a file image in memory, HDF5's core
+  /// driver: the H5MD fuzz target), taking ownership of `file_id` (an hid_t); `name` stands for the
+  /// path in messages. Not SWMR: the file is read as it is.
+  static H5mdReader from_open_file(std::int64_t file_id, const std::string& name);
   H5mdReader(H5mdReader&&) noexcept;
   H5mdReader& operator=(H5mdReader&&) noexcept;
   H5mdReader(const H5mdReader&) = delete;
@@ -192,6 +196,7 @@ class H5mdReader {
  private:
   friend void write_xdmf(const std::string& h5_path, const std::string& xdmf_path);
   struct Impl;
+  explicit H5mdReader(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
 

@@ -1,7 +1,9 @@
 // H5mdReader (app/h5md.h): reads run.h5 (also while it is written, SWMR, or after a kill) through
 // the layout (app/h5md_layout.h); write_xdmf rewrites the sidecar of an existing file.
+#include <cstdint>
 #include <filesystem>
 #include <system_error>
+#include <type_traits>
 
 #include "app/h5md.h"
 #include "app/h5md_hdf5.h"
@@ -13,6 +15,8 @@ namespace qs {
 
 using namespace h5;
 using namespace layout;
+
+static_assert(std::is_same_v<hid_t, std::int64_t>, "from_open_file takes an hid_t as std::int64_t");
 
 struct H5mdReader::Impl {
   std::string path;
@@ -37,6 +41,18 @@ struct H5mdReader::Impl {
       unreadable(std::string("cannot read the quicksand output: ") + e.what());
     }
   }
+
+  // every object there, the metadata read, every dataset's shape against the others
+  void check() {
+    guard([&] {
+      const std::string missing = missing_object(file.get());
+      if (!missing.empty()) unreadable("not a quicksand output file: missing " + missing);
+      meta = read_meta(file.get());
+      const std::string bad_shape = shape_mismatch(file.get(), meta);
+      if (!bad_shape.empty()) unreadable(bad_shape);
+      return 0;
+    });
+  }
 };
 
 H5mdReader::H5mdReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
@@ -58,15 +74,19 @@ H5mdReader::H5mdReader(const std::string& path) : impl_(std::make_unique<Impl>()
   }
   if (f < 0) m.unreadable("cannot open the HDF5 file (" + hdf5_message() + ")");
   m.file = Handle(f, H5Fclose);
-  m.guard([&] {
-    const std::string missing = missing_object(f);
-    if (!missing.empty()) m.unreadable("not a quicksand output file: missing " + missing);
-    m.meta = read_meta(f);
-    const std::string bad_shape = shape_mismatch(f, m.meta);
-    if (!bad_shape.empty()) m.unreadable(bad_shape);
-    return 0;
-  });
+  m.check();
 }
+
+H5mdReader H5mdReader::from_open_file(std::int64_t file_id, const std::string& name) {
+  QuietErrors q;
+  auto m = std::make_unique<Impl>();
+  m->path = name;
+  m->file = Handle(file_id, H5Fclose);
+  m->check();
+  return H5mdReader(std::move(m));
+}
+
+H5mdReader::H5mdReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
 H5mdReader::H5mdReader(H5mdReader&&) noexcept = default;
 H5mdReader& H5mdReader::operator=(H5mdReader&&) noexcept = default;

@@ -10,10 +10,14 @@
 #   FUZZ_OUT    where the seeds, corpora, logs, the summary and crash reproducers go (default FUZZ_BUILD)
 #   FUZZ_TARGETS  which targets (default: all seven)
 #   FUZZ_MAX_LEN  the largest input (default 65536; the PNG target takes at most 16384: see below)
+#   FUZZ_SEED   libFuzzer's -seed (default 1: the same inputs in the same order on every run of the
+#               same code, so that CI cannot turn red by luck on an unrelated change; 0 lets libFuzzer
+#               pick one, for the long runs that look for crashes: docs/faults.md, "Fuzzing")
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=${FUZZ_RUNS:-20000}
 secs=${FUZZ_SECONDS:-120}
+seed=${FUZZ_SEED:-1}
 qs=${QUICKSAND:-build/bin/quicksand}
 bt=${FUZZ_BUILD:-build-fuzz}
 targets=${FUZZ_TARGETS:-scene sweep state lammps dump h5md png}
@@ -94,12 +98,12 @@ for t in $targets; do
   # zlib paths are all reachable below it)
   if [ "$t" = png ] && [ "$max_len" -gt 16384 ]; then max_len=16384; fi
   t0=$(date +%s)
-  if ! "$bt/bin/fuzz_$t" -runs="$runs" -max_total_time="$secs" -timeout=20 -rss_limit_mb=3072 -max_len="$max_len" \
+  if ! "$bt/bin/fuzz_$t" -seed="$seed" -runs="$runs" -max_total_time="$secs" -timeout=20 -rss_limit_mb=3072 -max_len="$max_len" \
       -close_fd_mask=1 -print_final_stats=1 -artifact_prefix="$out/" "$out/corpus/$t" "$seeds/$t" > "$log" 2>&1; then
     tail -60 "$log"
     echo "fuzz_$t: CRASH (reproducer in $out/)" >&2
     exit 1
   fi
   n=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$')
-  echo "fuzz_$t: $n executions in $(($(date +%s) - t0)) s, no crash" | tee -a "$summary"
+  echo "fuzz_$t: $n executions in $(($(date +%s) - t0)) s (seed $seed), no crash" | tee -a "$summary"
 done
