@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -21,6 +22,20 @@ namespace {
 
 constexpr const char* kMagic = "quicksand-bed-v1";
 constexpr double kSettlingSaveSeconds = 120;  // wall time between saves of a settling in progress
+
+// The wall time between saves of a settling in progress and between its progress lines (10 s,
+// 0.5 s on a terminal). QS_TEST_SETTLE_SECONDS (tests only, tests/test_faults.cpp) sets both, so
+// that a test sees a periodic save and progress lines within a second.
+struct SettleIntervals {
+  double save, progress;
+};
+SettleIntervals settle_intervals(bool tty) {
+  if (const char* e = std::getenv("QS_TEST_SETTLE_SECONDS")) {
+    const double v = std::strtod(e, nullptr);
+    if (v > 0 && std::isfinite(v)) return {v, v};
+  }
+  return {kSettlingSaveSeconds, tty ? 0.5 : 10.0};
+}
 
 std::string fmt(const char* f, double v) {
   char buf[64];
@@ -171,22 +186,28 @@ PreparedBed settle_world(const Scene& s, std::vector<ParticleSpec<2>> particles,
     ctl.require_motion = true;
   }
   const auto t0 = std::chrono::steady_clock::now();
+  // the rate and the ETA count from where this process began: a continued settling's report
+  // counts its steps and time from the settling's start, its wall time from the continuation
+  const std::int64_t steps0 = w.step_count();
+  const double time0 = w.time();
   PreparedBed b;
   b.density = density;
   auto last = t0, last_save = t0;
   const bool tty = isatty(STDOUT_FILENO);
+  const SettleIntervals every = settle_intervals(tty);
   const auto progress = [&](const SettleReport& r) {
     const auto now = std::chrono::steady_clock::now();
-    if (std::chrono::duration<double>(now - last_save).count() > kSettlingSaveSeconds) {
+    if (std::chrono::duration<double>(now - last_save).count() > every.save) {
       save_settling(ck, key, density, r.peak_speed, w);  // a kill -9 loses at most this much
       last_save = now;
     }
-    if (std::chrono::duration<double>(now - last).count() < (tty ? 0.5 : 10.0)) return;
+    if (std::chrono::duration<double>(now - last).count() < every.progress) return;
     last = now;
     const double wall = std::chrono::duration<double>(last - t0).count();
-    const double eta = (max_time - r.time) / std::max(r.time, 1e-12) * wall;
-    log(std::string(tty ? "\r" : "") + "  settling: t = " + fmt("%.4f", r.time) + " s, max speed " +
-        fmt("%.3g", r.max_speed) + " m/s, mean " + fmt("%.3g", r.mean_speed) + " m/s, " + fmt("%.3g", r.steps / wall) +
+    const double eta = (max_time - r.time) / std::max(r.time - time0, 1e-12) * wall;
+    log(std::string(tty ? "\r" : "") + "  settling: t = " + fmt("%.4f", r.time) + " s (step " +
+        std::to_string(r.steps) + "), max speed " + fmt("%.3g", r.max_speed) + " m/s, mean " +
+        fmt("%.3g", r.mean_speed) + " m/s, " + fmt("%.3g", double(r.steps - steps0) / wall) +
         " steps/s, ETA <= " + fmt("%.0f", eta) + " s");
   };
   b.report =

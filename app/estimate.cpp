@@ -3,10 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include "app/bed_prep.h"
 #include "app/faults.h"
+#include "app/scene.h"
+#include "render/gl_build.h"
 #include "sim/world.h"
+#if QS_WITH_GL
+#include "render/frame_scene.h"
+#endif
 
 namespace qs {
 
@@ -52,6 +58,23 @@ double probe_dt(const Scene& s, double density, double damping, bool with_intrud
 
 }  // namespace
 
+int estimated_render_width(const Scene& s) {
+  if (s.render_width > 0) return s.render_width;
+#if QS_WITH_GL
+  // width 0: the renderer fits the picture to the bed (fitted_size) when it starts, on the settled
+  // bed's top; before the bed exists, its depth at a random close packing (2D discs 0.82, 3D
+  // spheres 0.64) stands for it
+  const double d = s.bed_diameter, spread2 = s.bed_spread * s.bed_spread;
+  const double depth =
+      s.bed_dimension == 3 && s.bed_depth > 0
+          ? s.bed_count * std::numbers::pi / 6 * d * d * d * (1 + spread2) / (0.64 * s.bed_width * s.bed_depth)
+          : s.bed_count * std::numbers::pi * 0.25 * d * d * (1 + spread2 / 3) / (0.82 * s.bed_width);
+  return fitted_size(render_options(s), s.bed_width, std::max(depth, d)).width;
+#else
+  return static_cast<int>(std::lround(s.render_height * 16.0 / 9.0));  // no pictures in this build
+#endif
+}
+
 std::string WorkEstimate::text() const {
   std::string t = "estimate: ";
   if (settle_steps > 0) t += "sedimentation <= " + g(double(settle_steps)) + " steps (dt = " + g(dt_settle) + " s), ";
@@ -92,7 +115,8 @@ WorkEstimate estimate_work(const Scene& s, bool run, const std::string& source) 
                     double(e.particles) * double(e.run_steps);
   e.wall_seconds = ps / kParticleStepsPerSecond;
   e.memory_bytes = kBytesPerParticle * double(e.particles) + 64.0 * 1048576.0;
-  if (run && s.render_enabled) e.memory_bytes += 8.0 * 4.0 * s.render_width * s.render_height;  // a queue of 8 frames
+  if (run && s.render_enabled)  // a queue of 8 RGBA frames of the size the renderer will choose
+    e.memory_bytes += 8.0 * 4.0 * estimated_render_width(s) * s.render_height;
   return e;
 }
 

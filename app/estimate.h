@@ -6,8 +6,8 @@
 // Design note: the wall time is steps x particles / kParticleStepsPerSecond, the single-thread
 // rate measured on the paper-size runs (README, 1.4e7 .. 2.4e7 particle-steps/s; the low end is
 // taken). The memory is kBytesPerParticle per particle (the bench measures about 0.9 KiB on the
-// 8k bed; 1 KiB is taken) plus the render queue. Sedimentation is counted at its cap
-// settle.max_time (it usually settles sooner); a cached bed is counted as free.
+// 8k bed; 1 KiB is taken) plus the render queue (8 frames of the width the renderer will choose). Sedimentation is
+// counted at its cap settle.max_time (it usually settles sooner); a cached bed is counted as free.
 
 #include <cstdint>
 #include <string>
@@ -39,6 +39,10 @@ struct WorkEstimate {
 WorkEstimate estimate_work(const Scene& s, bool run, const std::string& source);
 
 inline constexpr std::int64_t kMinCheckSteps = 10;
+
+/// The picture width (pixels) the renderer will use: render.width, or with 0 (auto) the width
+/// fitted_size (render/frame_scene.h) gives the bed's aspect, on its depth estimated from the count.
+int estimated_render_width(const Scene& s);
 
 /// Refuses (ParameterError, with the figures) what cannot fit the machine's memory, and
 /// beyond a week of estimated wall time unless `force`.

@@ -72,11 +72,24 @@ void World<D, T>::check_overlap_failure() {
   const WorstOverlap<T> w = worst_overlap(p_, contacts_, walls_, static_cast<T>(cfg_.max_overlap_fraction));
   if (!w.found) return;
   const std::string other = w.wall ? "wall '" + walls_[w.j].name + "'" : "particle " + std::to_string(p_.id[w.j]);
+  // name what was seen: a step above its stability limit (allow_unstable), or, with the step within
+  // it, a contact too soft for the load or impact it carries (the softer side's material named)
+  std::string cause;
+  if (dt_ > limits_.dt_limit) {
+    cause = "likely cause: time step too large: dt = " + fmt_g(dt_) + " s is above the stability limit " +
+            fmt_g(limits_.dt_limit) + " s (" + limits_.limit_reason + ")";
+  } else {
+    const Material& a = materials_[p_.type[w.i]];
+    const Material& b = materials_[w.wall ? walls_[w.j].material : p_.type[w.j]];
+    const Material& soft = b.E < a.E ? b : a;
+    cause = "the time step is within its stability limit (dt = " + fmt_g(dt_) + " s, " + fmt_g(dt_ / limits_.dt_limit) +
+            " of the limit " + fmt_g(limits_.dt_limit) +
+            " s), so likely cause: a contact too soft for the load or impact it carries (material '" + soft.name +
+            "', E = " + fmt_g(soft.E) + " Pa: a soft intruder or a crushed grain), or particles created overlapping";
+  }
   fail("overlap", w.i,
        "particle " + std::to_string(p_.id[w.i]) + " overlaps " + other + " by " + fmt_g(w.ratio) +
-           " of the smaller radius (limit max_overlap_fraction = " + fmt_g(cfg_.max_overlap_fraction) +
-           "); likely cause: time step too large for this stiffness or impact speed (dt = " + fmt_g(dt_) +
-           " s, stability limit " + fmt_g(limits_.dt_limit) + " s), or particles created overlapping");
+           " of the smaller radius (limit max_overlap_fraction = " + fmt_g(cfg_.max_overlap_fraction) + "); " + cause);
 }
 
 template <int D, class T>

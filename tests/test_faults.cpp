@@ -15,6 +15,8 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <regex>
+#include <sstream>
 #include <thread>
 
 #include "app/bed_prep.h"
@@ -26,7 +28,11 @@
 #include "app/h5md.h"
 #include "app/h5md_layout.h"
 #include "app/scene.h"
+#include "render/gl_build.h"
 #include "render/png.h"
+#if QS_WITH_GL
+#include "render/frame_scene.h"
+#endif
 #include "sim/bed.h"
 #include "sim/restitution.h"
 #include "sim/timestep.h"
@@ -290,6 +296,188 @@ TEST_F(Faults, ExportAndRenderStopOnASignalWithWholeFiles) {
   EXPECT_EQ(cmd_render(ro), 130);
 #endif
   reset_stop_flag();
+}
+
+// A run file long enough that export and render take seconds: the reference run's 151 frames
+// repeated `times` times (steps and times continued), its metadata kept.
+void write_long_run(const fs::path& src, const fs::path& dst, int times) {
+  const H5mdReader r(src.string());
+  const auto c = r.counts();
+  auto w = H5mdWriter::create(dst.string(), r.meta());
+  std::int64_t k = 0;
+  for (int t = 0; t < times; ++t)
+    for (std::int64_t f = 0; f < c.frames; ++f, ++k) {
+      Frame fr = r.frame(f);
+      fr.step = 1000 * k;
+      fr.time = 1e-3 * static_cast<double>(k);
+      w.write_frame(fr);
+    }
+  w.close();
+}
+
+// the frames of a LAMMPS dump that are whole (header, then as many atom lines as it says), and
+// whether anything follows the last whole one
+std::pair<int, bool> whole_dump_frames(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  int frames = 0;
+  while (std::getline(in, line)) {
+    if (line != "ITEM: TIME" && line != "ITEM: TIMESTEP") return {frames, true};
+    std::string item = line;
+    // header lines up to ITEM: ATOMS / ITEM: ENTRIES, with the count after NUMBER OF ...
+    long n = -1;
+    bool ok = false;
+    while (std::getline(in, line)) {
+      if (line.rfind("ITEM: NUMBER OF", 0) == 0) {
+        if (!std::getline(in, line)) return {frames, true};
+        n = std::stol(line);
+      } else if (line.rfind("ITEM: ATOMS", 0) == 0 || line.rfind("ITEM: ENTRIES", 0) == 0) {
+        ok = true;
+        break;
+      }
+    }
+    if (!ok || n < 0) return {frames, true};
+    for (long i = 0; i < n; ++i)
+      if (!std::getline(in, line) || line.empty() || line.rfind("ITEM:", 0) == 0) return {frames, true};
+    ++frames;
+  }
+  return {frames, false};
+}
+
+TEST_F(Faults, SigtermAndSigintDuringExportAndRenderExitWithWholeFilesNothingHalfWritten) {
+  // What to build / Checks: SIGINT and SIGTERM in render and export, as real processes: exit 143 /
+  // 130 within a second, what is written so far whole and readable (the dumps end with whole
+  // frames; every PNG of the frames folder decodes, none is left under a temporary name)
+  const fs::path h5 = dir / "long.h5";
+  write_long_run(root / "whole" / "run.h5", h5, 20);  // 3,020 frames of 151 particles
+  const std::int64_t frames = H5mdReader(h5.string()).counts().frames;
+  int k = 0;
+  for (const int sig : {SIGTERM, SIGINT}) {
+    const fs::path prefix = dir / ("x" + std::to_string(k)), log = dir / ("export" + std::to_string(k++) + ".txt");
+    const fs::path dump = prefix.string() + ".dump", cdump = prefix.string() + ".contacts.dump";
+    const pid_t pid = spawn({"export", h5.string(), "--format", "lammps-dump", "-o", prefix.string()}, log);
+    // the 1 MiB output buffer was drained at least once: well inside the export
+    ASSERT_TRUE(wait_for([&] { return fs::exists(dump) && fs::file_size(dump) > 0; }, 60s)) << slurp(log);
+    const auto t0 = std::chrono::steady_clock::now();
+    kill(pid, sig);
+    const int code = wait_exit(pid);
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::string o = slurp(log);
+    if (code == 0) GTEST_SKIP() << "the export ended before the signal came: " << o;
+    EXPECT_EQ(code, 128 + sig) << o;
+    EXPECT_LT(took, 1.0) << "the signal is honoured within a second";
+    EXPECT_NE(o.find("export interrupted by " + std::string(sig == SIGTERM ? "SIGTERM" : "SIGINT")), std::string::npos)
+        << o;
+    const auto [n, trailing] = whole_dump_frames(dump);
+    EXPECT_FALSE(trailing) << dump << " ends inside a frame";
+    EXPECT_GT(n, 0);
+    EXPECT_LT(n, frames) << "interrupted before the end";
+    EXPECT_NE(o.find("after " + std::to_string(n) + " of " + std::to_string(frames) + " frames"), std::string::npos)
+        << o;
+    if (fs::exists(cdump)) {
+      const auto [nc, ct] = whole_dump_frames(cdump);
+      EXPECT_FALSE(ct) << cdump << " ends inside a frame";
+      EXPECT_EQ(nc, n) << "the contact dump holds the same frames";
+    }
+  }
+#if QS_WITH_GL
+  k = 0;
+  for (const int sig : {SIGTERM, SIGINT}) {
+    const fs::path out = dir / ("frames" + std::to_string(k)), log = dir / ("render" + std::to_string(k++) + ".txt");
+    const pid_t pid =
+        spawn({"render", h5.string(), "-o", out.string(), "--width", "64", "--height", "48", "--no-overlays"}, log);
+    auto pngs = [&] {
+      int c = 0;
+      if (fs::exists(out))
+        for (const auto& e : fs::directory_iterator(out)) c += e.path().extension() == ".png";
+      return c;
+    };
+    ASSERT_TRUE(wait_for([&] { return pngs() >= 3; }, 60s)) << slurp(log);
+    const auto t0 = std::chrono::steady_clock::now();
+    kill(pid, sig);
+    const int code = wait_exit(pid);
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::string o = slurp(log);
+    EXPECT_EQ(code, 128 + sig) << o;
+    EXPECT_LT(took, 1.0) << "the signal is honoured within a second";
+    int whole = 0;
+    for (const auto& e : fs::directory_iterator(out)) {
+      EXPECT_EQ(e.path().extension(), ".png") << e.path() << ": nothing but whole PNGs (no temporary file left)";
+      EXPECT_NO_THROW(read_png(e.path().string())) << e.path();
+      ++whole;
+    }
+    EXPECT_LT(whole, frames);
+    EXPECT_NE(o.find("rendered " + std::to_string(whole) + " frames"), std::string::npos) << o;
+    EXPECT_NE(o.find("interrupted by " + std::string(sig == SIGTERM ? "SIGTERM" : "SIGINT")), std::string::npos) << o;
+  }
+#endif
+}
+
+TEST_F(Faults, APeriodicSettlingSaveSurvivesAKillNineAndTheRerunContinuesItBitwiseWithASaneRate) {
+  // Found 1 (paper beds settle for 19 min): a settling in progress is saved every 2 min of wall
+  // time (QS_TEST_SETTLE_SECONDS shortens that, and the progress lines' interval, for this test),
+  // so a kill -9 loses at most that; the next `bed` continues it to the bitwise same bed. And the
+  // continued settling's progress line: it divided the steps since the settling's start by the
+  // wall time since the continuation ("8.47e+04 steps/s, ETA <= 16 s" on a bed doing 100 steps/s).
+  const fs::path cache = dir / "beds";
+  const std::string sc = (dir / "s.toml").string();
+  std::ofstream(sc) << tiny_scene(cache);
+  const fs::path settling = cache / (bed_key(parse_scene(tiny_scene(cache), "tiny")) + ".bed.settling");
+  const double every = 0.3;
+  auto lines_of = [](const std::string& text) {
+    std::vector<std::string> v;
+    std::istringstream in(text);
+    for (std::string l; std::getline(in, l);)
+      if (l.find("  settling: t = ") != std::string::npos) v.push_back(l);
+    return v;
+  };
+  setenv("QS_TEST_SETTLE_SECONDS", "0.3", 1);
+  const fs::path log = dir / "bed0.txt";
+  const pid_t pid = spawn({"bed", sc}, log);
+  unsetenv("QS_TEST_SETTLE_SECONDS");
+  // no signal: the periodic save made the file; four progress lines (1.2 s) into the settling
+  ASSERT_TRUE(wait_for([&] { return fs::exists(settling) && lines_of(slurp(log)).size() >= 4; }, 120s)) << slurp(log);
+  kill(pid, SIGKILL);
+  ASSERT_EQ(wait_exit(pid), 1000 + SIGKILL) << slurp(log);
+  ASSERT_TRUE(fs::exists(settling)) << slurp(log);
+  EXPECT_TRUE(beds_in(cache).empty()) << "killed before it settled: " << slurp(log);
+  ASSERT_EQ(run("bed " + sc, "QS_TEST_SETTLE_SECONDS=0.3 "), 0) << output();
+  const std::string o = output();
+  const std::smatch m0 = [&] {
+    std::smatch m;
+    std::regex_search(
+        o, m, std::regex(R"(continuing the interrupted settling saved in .* \(t = ([0-9.e+-]+) s, ([0-9]+) steps\))"));
+    return m;
+  }();
+  ASSERT_EQ(m0.size(), 3u) << o;
+  const double t_from = std::stod(m0[1]);
+  const long long steps_from = std::stoll(m0[2]);
+  EXPECT_GT(steps_from, 0);
+  // line j (1, 2, ...) comes at least j * every after the continuation began: its rate is at most
+  // the steps done since then over j * every, and its ETA at least the time left at that pace
+  const std::regex fig(R"(t = ([0-9.]+) s \(step ([0-9]+)\), .* ([0-9.e+-]+) steps/s, ETA <= ([0-9]+) s)");
+  const auto lines = lines_of(o);
+  ASSERT_FALSE(lines.empty()) << "the continued settling printed no progress line: " << o;
+  for (std::size_t j = 0; j < lines.size(); ++j) {
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(lines[j], m, fig)) << lines[j];
+    const double t = std::stod(m[1]), rate = std::stod(m[3]), eta = std::stod(m[4]);
+    const long long step = std::stoll(m[2]);
+    const double wall_min = static_cast<double>(j + 1) * every;
+    EXPECT_GT(step, steps_from) << lines[j];
+    EXPECT_GT(rate, 0) << lines[j];
+    EXPECT_LE(rate, 1.01 * static_cast<double>(step - steps_from) / wall_min)
+        << lines[j] << " (continued from step " << steps_from << ")";
+    if (t > t_from) {
+      EXPECT_GE(eta + 1, 0.9 * (1.0 - t) / (t - t_from) * wall_min) << lines[j];
+    }
+  }
+  const auto a = beds_in(cache), b = beds_in(root / "beds");
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_TRUE(slurp(a[0]) == slurp(b[0]))
+      << "the bed continued from the periodic save is bitwise the uninterrupted one";
+  EXPECT_FALSE(fs::exists(settling));
 }
 
 // ---- kill -9 at random moments ------------------------------------------------------------------
@@ -737,6 +925,14 @@ TEST_F(Faults, NumericalFailureInTheRunSaysFailedInTheResultWithExitThree) {
   const std::string o = output();
   EXPECT_NE(o.find("quicksand: numerical failure: "), std::string::npos) << o;
   EXPECT_EQ(o.find("sedimenting"), std::string::npos) << "the failure is in the run, on the cached bed: " << o;
+  // the message names what was seen: an overlap with the step within its stability limit, so a
+  // contact too soft for its load (the soft intruder named), not "time step too large"
+  EXPECT_NE(o.find("of the smaller radius"), std::string::npos) << o;
+  EXPECT_NE(o.find("the time step is within its stability limit"), std::string::npos) << o;
+  EXPECT_NE(o.find("a contact too soft for the load or impact it carries (material 'intruder', E = 1000 Pa"),
+            std::string::npos)
+      << o;
+  EXPECT_EQ(o.find("time step too large"), std::string::npos) << o;
   ASSERT_TRUE(fs::exists(out / "run.h5")) << o;
   std::map<std::string, std::string> res;
   for (const auto& [key, v] : H5mdReader((out / "run.h5").string()).result()) res[key] = v;
@@ -806,6 +1002,38 @@ TEST(Estimate, WhatCannotFitTheMemoryOrTakesOverAWeekIsRefusedWithTheFigures) {
   const std::string t = w.text();
   for (const char* part : {"sedimentation <= ", "run <= ", "151 particles", "MiB", "wall <="})
     EXPECT_NE(t.find(part), std::string::npos) << part << ": " << t;
+}
+
+TEST_F(Faults, EstimateCountsTheRenderQueueAtTheWidthTheRendererWillChoose) {
+  // bug: with render.width = 0 (auto, the default) the render queue was estimated at 0 bytes
+  Scene s = parse_scene(tiny_scene(root / "beds"), "tiny");
+  apply_setting(s, "render.enabled=true");
+  ASSERT_TRUE(s.render_enabled);
+  ASSERT_EQ(s.render_width, 0);
+  const int w = estimated_render_width(s);
+  EXPECT_GT(w, 0);
+  Scene off = s;
+  off.render_enabled = false;
+  const double queue = estimate_work(s, true, "tiny").memory_bytes - estimate_work(off, true, "tiny").memory_bytes;
+  EXPECT_EQ(queue, 8.0 * 4.0 * w * s.render_height) << "8 RGBA frames of " << w << " x " << s.render_height;
+  Scene given = s;
+  given.render_width = 1000;
+  EXPECT_EQ(estimated_render_width(given), 1000);
+#if QS_WITH_GL
+  // the width the renderer chooses on the settled bed (its top, as the run starts the renderer),
+  // within 10 % of the estimate made before the bed existed
+  const PreparedBed bed = prepare_bed(s, [](const std::string&) {});
+  ASSERT_TRUE(bed.from_cache);
+  double top = 0;
+  for (const auto& p : bed.particles) top = std::max(top, p.x[1] + p.radius);
+  const int real = fitted_size(render_options(s), s.bed_width, top).width;
+  EXPECT_NEAR(w, real, 0.1 * real) << "top " << top << " m";
+  // a wide bed (the paper's 24,000 particles, 0.72 m): a picture about as wide as high, not 0
+  Scene paper = parse_scene("name = \"p\"\n[render]\nenabled = true\n", "paper");
+  const int wp = estimated_render_width(paper);
+  EXPECT_GT(wp, paper.render_height / 2);
+  EXPECT_LT(wp, 3 * paper.render_height);
+#endif
 }
 
 TEST_F(Faults, DiskFullIsOneLineNamingThePathWithExitFour) {
