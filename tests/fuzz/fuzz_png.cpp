@@ -1,10 +1,9 @@
 // libFuzzer target: the PNG reader (render/png.h) on arbitrary bytes.
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -12,28 +11,27 @@
 #include "sim/core.h"
 
 namespace {
-// the per-input files live in memory (/dev/shm, a tmpfs) when there is one: no disk I/O per input
-// (removed when the fuzzer exits)
-struct Scratch {
-  std::string path;
-  ~Scratch() {
-    std::error_code ec;
-    std::filesystem::remove(path, ec);
-  }
-};
-std::string scratch(const std::string& name, const std::string& ext) {
-  const std::string dir = std::filesystem::is_directory("/dev/shm") ? "/dev/shm/" : "/tmp/";
-  static std::vector<Scratch> made;  // reserved: no reallocation
-  if (made.capacity() == 0) made.reserve(4);
-  made.push_back({dir + name + std::to_string(getpid()) + ext});
-  return made.back().path;
+// the per-input file is an anonymous file in memory (memfd_create), read by its /proc/self/fd
+// path: no disk I/O per input, and nothing is left behind when the fuzzer exits or crashes
+int scratch_fd() {
+  static const int fd = [] {
+    const int f = memfd_create("qs-fuzz-png", 0);
+    if (f < 0) __builtin_trap();
+    return f;
+  }();
+  return fd;
 }
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const std::string path = scratch("qs-fuzz-png-", ".png");
-  std::ofstream(path, std::ios::binary | std::ios::trunc)
-      .write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  const int fd = scratch_fd();
+  static const std::string path = "/proc/self/fd/" + std::to_string(fd);
+  if (ftruncate(fd, 0) != 0) __builtin_trap();
+  for (std::size_t done = 0; done < size;) {
+    const ssize_t n = pwrite(fd, data + done, size - done, static_cast<off_t>(done));
+    if (n <= 0) __builtin_trap();
+    done += static_cast<std::size_t>(n);
+  }
   try {
     const qs::Image img = qs::read_png(path);
     (void)qs::read_png_text(path);
