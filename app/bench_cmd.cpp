@@ -12,6 +12,7 @@
 #include "render/bundled.h"
 #include "sim/bed.h"
 #include "sim/core.h"
+#include "sim/forces.h"
 #include "sim/timestep.h"
 #include "sim/world.h"
 
@@ -91,10 +92,12 @@ int cmd_bench(const BenchOptions& o) {
   // shared machine spreads over all of them)
   const std::vector<int> counts = thread_counts(o.threads);
   const std::size_t n = spec.particles.size();
-  std::printf("bench: %zu particles (%s x %d, W = %.3f m), dt = %.5g s, %lld steps, %s%s, %s, threads %s, %d repeats\n",
-              n, bed.c_str(), o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(),
-              o.rolling ? "+rolling" : "", o.single ? "float" : "double", o.threads.empty() ? "all" : o.threads.c_str(),
-              o.repeat);
+  std::printf(
+      "bench: %zu particles (%s x %d, W = %.3f m), dt = %.5g s, %lld steps, %s%s, %s, threads %s, %d repeats, pair "
+      "kernel %s\n",
+      n, bed.c_str(), o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(),
+      o.rolling ? "+rolling" : "", o.single ? "float" : "double", o.threads.empty() ? "all" : o.threads.c_str(),
+      o.repeat, o.single || o.frozen ? "scalar" : pair_kernel_name());
   std::vector<std::vector<double>> rates(counts.size()), cpu_rates(counts.size());
   auto one = [&](auto tag, int r, std::size_t c) {
     using Real = decltype(tag);

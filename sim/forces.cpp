@@ -1,12 +1,33 @@
 #include "sim/forces.h"
 
+#include <omp.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
 #include <type_traits>
+
+#include "sim/pair_lanes.h"
 
 namespace qs {
 
 namespace {
+
+// QS_KERNEL=scalar in the environment (or force_scalar_kernels) turns the lane kernel off.
+std::atomic<int> g_scalar_forced{-1};  // -1: not decided yet
+
+bool use_lanes() {
+  int forced = g_scalar_forced.load(std::memory_order_relaxed);
+  if (forced < 0) {
+    const char* e = std::getenv("QS_KERNEL");
+    forced = e && std::strcmp(e, "scalar") == 0;
+    g_scalar_forced.store(forced, std::memory_order_relaxed);
+  }
+  return !forced && lanes::cpu_has_lanes();
+}
 
 // Calls f(Normal{}, integral_constant<bool, rolling>{}) for the configured law.
 template <class T, class F>
@@ -95,6 +116,43 @@ bool pair_serial(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
   return over;
 }
 
+// Every particle gathers its partner slots and its row sum in the one-thread kernel's order.
+template <class T>
+void gather_partner_forces(const ForceInput<T>& in, const ContactList<2, T>& cl, const ForceScratch<T>& s) {
+  const long nl = static_cast<long>(in.n);
+  const PartnerForce<T>* __restrict P = s.partner.data();
+  const ForceAcc<T>* __restrict Rw = s.row.data();
+  const std::uint32_t* __restrict rs = cl.rev_start().data();
+  const std::uint32_t* __restrict re = cl.rev_entry().data();
+  const std::uint32_t* __restrict rr = cl.rev_row().data();
+  ForceAcc<T>* __restrict A = in.acc;
+#pragma omp parallel for schedule(static) num_threads(in.threads)
+  for (long al = 0; al < nl; ++al) {
+    const std::uint32_t a = static_cast<std::uint32_t>(al);
+    T fx = A[a].fx, fy = A[a].fy, tq = A[a].tq;
+    std::uint32_t q = rs[a];
+    const std::uint32_t q_end = rs[a + 1];
+    for (; q < q_end && rr[q] < a; ++q) {
+      const PartnerForce<T>& f = P[re[q]];
+      fx -= f.fx;
+      fy -= f.fy;
+      tq += f.tj;
+    }
+    fx += Rw[a].fx;
+    fy += Rw[a].fy;
+    tq += Rw[a].tq;
+    for (; q < q_end; ++q) {
+      const PartnerForce<T>& f = P[re[q]];
+      fx -= f.fx;
+      fy -= f.fy;
+      tq += f.tj;
+    }
+    A[a].fx = fx;
+    A[a].fy = fy;
+    A[a].tq = tq;
+  }
+}
+
 // Several threads: per-entry slots and row sums in parallel, then a gather per particle in the
 // one-thread kernel's order.
 template <class T, class Normal, bool kRolling, bool kRecord, bool kSleep>
@@ -145,39 +203,168 @@ bool pair_threaded(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<
     Rw[i] = {fxi, fyi, tqi, T(0)};
     over = over || ov;
   }
-  const std::uint32_t* __restrict rs = cl.rev_start().data();
-  const std::uint32_t* __restrict re = cl.rev_entry().data();
-  const std::uint32_t* __restrict rr = cl.rev_row().data();
-  ForceAcc<T>* __restrict A = in.acc;
-#pragma omp parallel for schedule(static) num_threads(in.threads)
-  for (long al = 0; al < nl; ++al) {
-    const std::uint32_t a = static_cast<std::uint32_t>(al);
-    T fx = A[a].fx, fy = A[a].fy, tq = A[a].tq;
-    std::uint32_t q = rs[a];
-    const std::uint32_t q_end = rs[a + 1];
-    for (; q < q_end && rr[q] < a; ++q) {
-      const PartnerForce<T>& f = P[re[q]];
-      fx -= f.fx;
-      fy -= f.fy;
-      tq += f.tj;
-    }
-    fx += Rw[a].fx;
-    fy += Rw[a].fy;
-    tq += Rw[a].tq;
-    for (; q < q_end; ++q) {
-      const PartnerForce<T>& f = P[re[q]];
-      fx -= f.fx;
-      fy -= f.fy;
-      tq += f.tj;
-    }
-    A[a].fx = fx;
-    A[a].fy = fy;
-    A[a].tq = tq;
-  }
+  gather_partner_forces(in, cl, s);
   return over;
 }
 
+#if QS_HAVE_LANES
+// Evaluates the pair-list entries of rows [i_begin, i_end) a chunk of whole rows ahead with the
+// lane kernel (pair_lanes.h); rows are asked for in increasing order.
+template <class Normal, bool kRolling>
+struct LaneFeeder {
+  const ForceInput<double>& in;
+  const std::uint32_t* nbs;
+  const std::uint32_t* nbj;
+  double* hxi;
+  double* hpsi;
+  std::size_t i_end;
+  lanes::ChunkForces& b;
+  std::uint32_t c0 = 0, c1 = 0;  // the entries [c0, c1) are in b
+  bool over = false;
+
+  // Makes row i's entries available in b (at entry - c0); false when the row is longer than a
+  // chunk: the caller evaluates it with the scalar kernel.
+  bool row(std::size_t i) {
+    if (nbs[i + 1] <= c1) return true;
+    const std::uint32_t k0 = nbs[i];
+    if (nbs[i + 1] - k0 > lanes::kChunk) return false;
+    std::size_t r = i;
+    while (r < i_end && nbs[r + 1] - k0 <= lanes::kChunk) ++r;
+    c0 = k0;
+    c1 = nbs[r];
+    for (std::size_t q = i; q < r; ++q)
+      for (std::uint32_t k = nbs[q]; k < nbs[q + 1]; ++k) b.row[k - c0] = static_cast<std::uint32_t>(q);
+    const std::uint32_t cnt = c1 - c0, groups_end = cnt & ~std::uint32_t(3);
+    over |= lanes::eval_groups<Normal, kRolling>(in.hot, nbj, in.coeffs, in.nmat, in.dt_hist, in.ovl_frac, hxi, hpsi,
+                                                 c0, 0, groups_end, b);
+    double psi_dummy = 0;
+    for (std::uint32_t q = groups_end; q < cnt; ++q) {  // the rest one by one, as the scalar kernel
+      const std::uint32_t k = c0 + q;
+      const KernelParticle<double>& pi = in.hot[b.row[q]];
+      const KernelParticle<double>& pj = in.hot[nbj[k]];
+      double Fx = 0, Fy = 0, ti = 0, tj = 0, fn = 0, ft = 0;
+      const bool touch =
+          pair_entry<double, Normal, kRolling>(pi, pj, in.coeffs[pi.type * in.nmat + pj.type], in.dt_hist, in.ovl_frac,
+                                               hxi[k], kRolling ? hpsi[k] : psi_dummy, Fx, Fy, ti, tj, fn, ft, over);
+      lanes::put_scalar(b, q, touch, Fx, Fy, ti, tj, fn, ft);
+    }
+    return true;
+  }
+
+  // The scalar kernel on one long row, into the same layout (b is refilled by the next row).
+  template <class Entry>
+  void scalar_row(std::size_t i, Entry&& entry) {
+    const KernelParticle<double>& pi = in.hot[i];
+    double psi_dummy = 0;
+    for (std::uint32_t k = nbs[i]; k < nbs[i + 1]; ++k) {
+      const KernelParticle<double>& pj = in.hot[nbj[k]];
+      double Fx = 0, Fy = 0, ti = 0, tj = 0, fn = 0, ft = 0;
+      const bool touch =
+          pair_entry<double, Normal, kRolling>(pi, pj, in.coeffs[pi.type * in.nmat + pj.type], in.dt_hist, in.ovl_frac,
+                                               hxi[k], kRolling ? hpsi[k] : psi_dummy, Fx, Fy, ti, tj, fn, ft, over);
+      lanes::put_scalar(b, 0, touch, Fx, Fy, ti, tj, fn, ft);
+      entry(k, 0u);
+    }
+    c0 = c1 = 0;
+  }
+};
+
+// pair_serial with the lane kernel: the same sums in the same order (a non-touching entry adds
+// -0 and subtracts +0, pair_lanes.h).
+template <class Normal, bool kRolling, bool kRecord>
+bool pair_serial_lanes(const ForceInput<double>& in, ContactList<2, double>& cl, ForceScratch<double>& s) {
+  ForceAcc<double>* __restrict A = in.acc;
+  const std::uint32_t* __restrict nbj = cl.partner().data();
+  const std::uint32_t* __restrict nbs = cl.start().data();
+  auto buf = std::make_unique<lanes::ChunkForces>();
+  lanes::ChunkForces& b = *buf;
+  LaneFeeder<Normal, kRolling> f{
+      in,   nbs, nbj, cl.pair_history().tangential.data(), kRolling ? cl.pair_history().rolling.data() : nullptr,
+      in.n, b};
+  for (std::size_t i = 0; i < in.n; ++i) {
+    double fxi = 0, fyi = 0, tqi = 0;
+    auto entry = [&](std::uint32_t k, std::uint32_t q) {
+      fxi += b.fx_row[q];
+      fyi += b.fy_row[q];
+      tqi += b.ti_row[q];
+      ForceAcc<double>& aj = A[nbj[k]];
+      aj.fx -= b.fx_par[q];
+      aj.fy -= b.fy_par[q];
+      aj.tq += b.tj_par[q];
+      if constexpr (kRecord)
+        if (b.touch[q]) {
+          s.fn[k] = b.fn[q];
+          s.ft[k] = b.ft[q];
+        }
+    };
+    if (f.row(i)) {
+      const std::uint32_t c0 = f.c0;
+      for (std::uint32_t k = nbs[i]; k < nbs[i + 1]; ++k) entry(k, k - c0);
+    } else {
+      f.scalar_row(i, entry);
+    }
+    A[i].fx += fxi;
+    A[i].fy += fyi;
+    A[i].tq += tqi;
+  }
+  return f.over;
+}
+
+// pair_threaded's first loop with the lane kernel (each thread its block of rows), then the same
+// gather.
+template <class Normal, bool kRolling, bool kRecord>
+bool pair_threaded_lanes(const ForceInput<double>& in, ContactList<2, double>& cl, ForceScratch<double>& s) {
+  const std::size_t n = in.n;
+  s.partner.resize(cl.num_pairs());
+  s.row.resize(n);
+  const std::uint32_t* __restrict nbj = cl.partner().data();
+  const std::uint32_t* __restrict nbs = cl.start().data();
+  PartnerForce<double>* __restrict P = s.partner.data();
+  ForceAcc<double>* __restrict Rw = s.row.data();
+  bool over = false;
+#pragma omp parallel num_threads(in.threads) reduction(|| : over)
+  {
+    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads()),
+                      t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t ib = n * t / nt, ie = n * (t + 1) / nt;
+    auto buf = std::make_unique<lanes::ChunkForces>();
+    lanes::ChunkForces& b = *buf;
+    LaneFeeder<Normal, kRolling> f{
+        in, nbs, nbj, cl.pair_history().tangential.data(), kRolling ? cl.pair_history().rolling.data() : nullptr,
+        ie, b};
+    for (std::size_t i = ib; i < ie; ++i) {
+      double fxi = 0, fyi = 0, tqi = 0;
+      auto entry = [&](std::uint32_t k, std::uint32_t q) {
+        fxi += b.fx_row[q];
+        fyi += b.fy_row[q];
+        tqi += b.ti_row[q];
+        P[k] = {b.fx_par[q], b.fy_par[q], b.tj_par[q], 0.0};
+        if constexpr (kRecord)
+          if (b.touch[q]) {
+            s.fn[k] = b.fn[q];
+            s.ft[k] = b.ft[q];
+          }
+      };
+      if (f.row(i)) {
+        const std::uint32_t c0 = f.c0;
+        for (std::uint32_t k = nbs[i]; k < nbs[i + 1]; ++k) entry(k, k - c0);
+      } else {
+        f.scalar_row(i, entry);
+      }
+      Rw[i] = {fxi, fyi, tqi, 0.0};
+    }
+    over = over || f.over;
+  }
+  gather_partner_forces(in, cl, s);
+  return over;
+}
+#endif
+
 }  // namespace
+
+bool lane_kernel_available() { return lanes::cpu_has_lanes(); }
+void force_scalar_kernels(bool scalar) { g_scalar_forced.store(scalar ? 1 : 0, std::memory_order_relaxed); }
+const char* pair_kernel_name() { return use_lanes() ? "avx2 lanes" : "scalar"; }
 
 template <class T>
 void body_forces(const ForceInput<T>& in, const T* mass, const T gravity[2], T damping) {
@@ -210,6 +397,17 @@ bool pair_forces(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
       if (in.threads > 1) return pair_threaded<T, Normal, kRolling, false, true>(in, cl, s);
       return pair_serial<T, Normal, kRolling, false, true>(in, cl, s);
     }
+#if QS_HAVE_LANES
+    if constexpr (std::is_same_v<T, double>) {
+      if (use_lanes()) {
+        if (in.threads > 1)
+          return in.record ? pair_threaded_lanes<Normal, kRolling, true>(in, cl, s)
+                           : pair_threaded_lanes<Normal, kRolling, false>(in, cl, s);
+        return in.record ? pair_serial_lanes<Normal, kRolling, true>(in, cl, s)
+                         : pair_serial_lanes<Normal, kRolling, false>(in, cl, s);
+      }
+    }
+#endif
     if (in.threads > 1)
       return in.record ? pair_threaded<T, Normal, kRolling, true, false>(in, cl, s)
                        : pair_threaded<T, Normal, kRolling, false, false>(in, cl, s);

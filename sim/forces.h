@@ -11,8 +11,9 @@
 // its slots in the order the one-thread kernel applies them (the rows i < a where it is the
 // partner, its own row sum, the rows i > a; the ContactList's reverse index gives them in row
 // order), so the sums, and therefore the trajectory, are bitwise the same for any thread count.
-// No force is computed twice. The wall kernel runs on one thread (few contacts) and also sums the
-// force on each wall.
+// No force is computed twice. With AVX2 (double) the entries are evaluated four at a time and
+// applied in the same order (pair_lanes.h), with the same bits. The wall kernel runs on one thread (few contacts) and
+// also sums the force on each wall.
 
 #include <cstdint>
 #include <vector>
@@ -57,6 +58,14 @@ struct ForceInput {
   // sleeping particle are skipped (their history kept). nullptr = nothing sleeps.
   const std::uint8_t* asleep = nullptr;
 };
+
+/// The pair kernel evaluates four contacts at a time (pair_lanes.h: AVX2, double, bitwise the
+/// scalar kernel's results) when the CPU has AVX2, unless QS_KERNEL=scalar is set in the
+/// environment or force_scalar_kernels(true) was called (tests, benchmarks).
+bool lane_kernel_available();
+void force_scalar_kernels(bool scalar);
+/// "avx2 lanes" or "scalar": the pair kernel a double World steps with.
+const char* pair_kernel_name();
 
 /// acc = m g - c m v (c: background damping, 1/s).
 template <class T>

@@ -10,6 +10,7 @@
 
 #include "app/lammps_data.h"
 #include "sim/bed.h"
+#include "sim/forces.h"
 #include "tests/helpers.h"
 
 namespace qs {
@@ -202,6 +203,52 @@ TEST(Threads, ResumeWithAnotherThreadCountContinuesBitwise) {
   second.load(src);
   second.run(1400);
   EXPECT_TRUE(state_bytes(second) == state_bytes(whole));
+}
+
+// The lane kernel (four contacts at a time, sim/pair_lanes.h) against the scalar kernel: the same
+// trajectory, history, recorded contacts and wall forces, bit for bit, for both normal laws,
+// with and without rolling, on one and two threads.
+TEST(Simd, LaneKernelGivesBitwiseTheScalarKernelsTrajectory) {
+  if (!lane_kernel_available()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar kernel runs";
+  struct Case {
+    NormalLaw law;
+    bool rolling;
+    int threads;
+  };
+  for (const Case c : {Case{NormalLaw::hertz, false, 1}, Case{NormalLaw::hertz, true, 1},
+                       Case{NormalLaw::linear, false, 1}, Case{NormalLaw::hertz, true, 2}}) {
+    std::vector<unsigned char> bytes[2];
+    std::vector<ContactRecord<double>> contacts[2];
+    std::vector<std::array<double, 2>> walls[2];
+    for (const bool scalar : {true, false}) {
+      force_scalar_kernels(scalar);
+      WorldSpec<2> s = moving_bed(c.rolling);
+      s.config.normal = c.law;
+      s.config.threads = c.threads;
+      World<2, double> w(s);
+      const std::int64_t builds0 = w.neighbour_builds();
+      w.run(1500);
+      w.step(true);
+      EXPECT_GT(w.neighbour_builds(), builds0 + 5) << "rebuilds and reorders happened";
+      EXPECT_GT(w.contact_count(), 300u);
+      EXPECT_STREQ(pair_kernel_name(), scalar ? "scalar" : "avx2 lanes");
+      bytes[scalar] = state_bytes(w);
+      contacts[scalar] = w.recorded_contacts();
+      walls[scalar] = w.wall_forces();
+    }
+    force_scalar_kernels(false);
+    const std::string what = std::string(c.law == NormalLaw::hertz ? "hertz" : "linear") +
+                             (c.rolling ? " +rolling" : "") + ", threads = " + std::to_string(c.threads);
+    EXPECT_TRUE(bytes[0] == bytes[1]) << what;
+    ASSERT_EQ(contacts[0].size(), contacts[1].size()) << what;
+    for (std::size_t k = 0; k < contacts[0].size(); ++k) {
+      const auto &x = contacts[0][k], &y = contacts[1][k];
+      EXPECT_TRUE(x.id_i == y.id_i && x.id_j == y.id_j && x.wall == y.wall && std::memcmp(&x.fn, &y.fn, 8) == 0 &&
+                  std::memcmp(&x.ft, &y.ft, 8) == 0)
+          << "contact " << k << ", " << what;
+    }
+    EXPECT_TRUE(same_bits(walls[0], walls[1])) << what;
+  }
 }
 
 TEST(Threads, SetThreadsRefusesZero) {
