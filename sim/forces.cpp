@@ -116,7 +116,9 @@ bool pair_serial(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
   return over;
 }
 
-// Every particle gathers its partner slots and its row sum in the one-thread kernel's order.
+// Every particle gathers its partner slots and its row sum in the one-thread kernel's order. An
+// orphaned worksharing loop: called inside a parallel region it splits the particles among
+// its threads (and ends with a barrier); outside one it runs them all.
 template <class T>
 void gather_partner_forces(const ForceInput<T>& in, const ContactList<2, T>& cl, const ForceScratch<T>& s) {
   const long nl = static_cast<long>(in.n);
@@ -126,7 +128,7 @@ void gather_partner_forces(const ForceInput<T>& in, const ContactList<2, T>& cl,
   const std::uint32_t* __restrict re = cl.rev_entry().data();
   const std::uint32_t* __restrict rr = cl.rev_row().data();
   ForceAcc<T>* __restrict A = in.acc;
-#pragma omp parallel for schedule(static) num_threads(in.threads)
+#pragma omp for schedule(static)
   for (long al = 0; al < nl; ++al) {
     const std::uint32_t a = static_cast<std::uint32_t>(al);
     T fx = A[a].fx, fy = A[a].fy, tq = A[a].tq;
@@ -203,6 +205,7 @@ bool pair_threaded(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<
     Rw[i] = {fxi, fyi, tqi, T(0)};
     over = over || ov;
   }
+#pragma omp parallel num_threads(in.threads)
   gather_partner_forces(in, cl, s);
   return over;
 }
@@ -228,8 +231,9 @@ struct LaneFeeder {
     if (nbs[i + 1] <= c1) return true;
     const std::uint32_t k0 = nbs[i];
     if (nbs[i + 1] - k0 > lanes::kChunk) return false;
-    std::size_t r = i;
-    while (r < i_end && nbs[r + 1] - k0 <= lanes::kChunk) ++r;
+    // the rows i .. r - 1 whose entries fit in the chunk (at least row i)
+    const std::size_t r =
+        static_cast<std::size_t>(std::upper_bound(nbs + i + 1, nbs + i_end + 1, k0 + lanes::kChunk) - nbs) - 1;
     c0 = k0;
     c1 = nbs[r];
     for (std::size_t q = i; q < r; ++q)
@@ -310,8 +314,8 @@ bool pair_serial_lanes(const ForceInput<double>& in, ContactList<2, double>& cl,
   return f.over;
 }
 
-// pair_threaded's first loop with the lane kernel (each thread its block of rows), then the same
-// gather.
+// pair_threaded's first loop with the lane kernel (each thread its block of rows), then, after a
+// barrier in the same parallel region, the same gather.
 template <class Normal, bool kRolling, bool kRecord>
 bool pair_threaded_lanes(const ForceInput<double>& in, ContactList<2, double>& cl, ForceScratch<double>& s) {
   const std::size_t n = in.n;
@@ -354,8 +358,9 @@ bool pair_threaded_lanes(const ForceInput<double>& in, ContactList<2, double>& c
       Rw[i] = {fxi, fyi, tqi, 0.0};
     }
     over = over || f.over;
+#pragma omp barrier
+    gather_partner_forces(in, cl, s);  // in the same region: one wake-up of the threads fewer
   }
-  gather_partner_forces(in, cl, s);
   return over;
 }
 #endif
