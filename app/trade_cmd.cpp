@@ -247,7 +247,7 @@ std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, cons
   std::vector<TradeRow> rows;
   for (const TradeVariant& v : variants)
     for (const auto& [key, e] : ensembles(v.name)) {
-      const auto it = std::find_if(ref.begin(), ref.end(), [&](const auto& r) { return r.first == key; });
+      const auto it = std::find_if(ref.begin(), ref.end(), [&k = key](const auto& r) { return r.first == k; });
       if (it == ref.end()) continue;
       const auto& r = it->second;
       TradeRow row;
