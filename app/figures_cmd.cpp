@@ -84,7 +84,7 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 }  // namespace
 
 model::Params slab_params(model::Params p, double zeta, double C) {
-  p.rho_i *= M_PI * zeta;
+  p.slab = p.d_i / zeta;  // one layer of grains, t = d_p
   p.C_D = C;
   p.k = 0;
   return p;
@@ -316,10 +316,8 @@ std::vector<Axes> zmax_panels(const std::vector<FigureCase>& cases, const SweepF
           if (z && *z / p.d_i <= 1.5 * ymax + 1) c.x.push_back(std::log10(psi)), c.y.push_back(*z / p.d_i);
         }
         if (!c.x.empty()) lines.push_back(std::move(c));
-        // psi_c: the paper's formula at C / (pi zeta)
-        model::Params p = any->p;
-        p.C_D = fits.C_slab / (M_PI * zeta);
-        const double pc = model::psi_c(p);
+        // psi_c under the slab area (C a delta_b eta / xi_b, a = 1 / (pi zeta))
+        const double pc = model::psi_c(slab_params(any->p, zeta, fits.C_slab));
         if (pc > 0.5 * psi_lo && pc < 2 * psi_hi) {
           Series v{"", {std::log10(pc), std::log10(pc)}, {0, ymax}};
           v.color = color;
@@ -376,7 +374,7 @@ Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fit
     }
     if (s.x.size() > 1) a.series.push_back(std::move(s));
   }
-  if (fits.have_slab && !cases.empty()) {  // the slab area: psi_c at C / (pi zeta)
+  if (fits.have_slab && !cases.empty()) {  // the slab area: psi_c(zeta) = C delta_b eta / (pi zeta xi_b)
     Series s{"slab-area model psi_c(zeta), C = " + g(fits.C_slab, 3), {}, {}};
     s.color = 4;
     model::Params p = cases.front().p;
@@ -385,8 +383,7 @@ Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fit
     for (int i = 0; i <= 100; ++i) {
       const double zeta = z0 + (z1 - z0) * i / 100;
       p.d_i = zeta * d_p;
-      p.C_D = fits.C_slab / (M_PI * zeta);
-      const double pc = model::psi_c(p);
+      const double pc = model::psi_c(slab_params(p, zeta, fits.C_slab));
       if (pc >= 0.5 * psi_lo && pc <= 2 * psi_hi) s.x.push_back(std::log10(pc)), s.y.push_back(zeta);
     }
     if (s.x.size() > 1) a.series.push_back(std::move(s));

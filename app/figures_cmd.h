@@ -39,15 +39,14 @@ struct SweepFits {
   double C_D_shared = 0, sigma_shared = 0, rms_shared = 0;
   double C_D_drag = 0, k_drag = 0;  // drag-extended model, from the curves
   // The quasi-2D slab area: the intruder meets one layer of grains, so its resisting area is
-  // A = d_i d_p (not the paper's pi d_i^2); one C for every zeta. Eq. 8 with that area is Eq. 8
-  // with rho_i x pi zeta (the group C_D delta_b eta / (xi_b psi) gains 1 / (pi zeta)), so it is
-  // fitted and drawn through the same solver (slab_params).
+  // A = d_i d_p (not the paper's pi d_i^2); one C for every zeta (model::Params::slab = d_p: the
+  // group C_D delta_b eta / (xi_b psi) of Eq. 8 gains a = 1 / (pi zeta)).
   double C_slab = 0, sigma_slab = 0, rms_slab = 0;
   bool have_shared = false, have_drag = false, have_slab = false;
 };
 
-/// The model parameters of a case under the slab area with coefficient C: Eq. 8 of the result is
-/// the slab model's Z_max (k = 0).
+/// The model parameters of a case under the slab area (slab = d_i / zeta = d_p) with coefficient C
+/// and no drag (k = 0).
 model::Params slab_params(model::Params p, double zeta, double C);
 
 SweepFits fit_sweep(const std::vector<FigureCase>& cases);

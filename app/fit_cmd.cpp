@@ -57,6 +57,10 @@ RunForModel read_run_for_model(const std::string& file, const ModelInput& over) 
   if (model_key_given(over, "mu_w")) p.mu_w = over.p.mu_w;
   if (model_key_given(over, "K")) p.K = over.p.K;
   if (model_key_given(over, "g")) p.g = over.p.g;
+  if (model_key_given(over, "slab")) {
+    if (!(over.slab >= 0)) refuse_range("slab", over.slab, ">= 0 grain layers (0: the paper's area pi d_i^2)");
+    p.slab = over.slab * s.bed_diameter;
+  }
   model::validate(p);
   // the run's folder names it (out/<scene name> by default, or what -o said); else the scene name
   r.name = fs::path(file).parent_path().filename().string();
@@ -72,8 +76,8 @@ int cmd_fit(const FitCmdOptions& o) {
   for (const std::string& s : o.sets) {
     apply_model_setting(over, s);
     const std::string& k = over.given.back();
-    if (k != "eps" && k != "mu_w" && k != "K" && k != "g")
-      throw ParameterError("fit: --set " + k + " is taken from the runs; only eps, mu_w, K and g can be set");
+    if (k != "eps" && k != "mu_w" && k != "K" && k != "g" && k != "slab")
+      throw ParameterError("fit: --set " + k + " is taken from the runs; only eps, mu_w, K, g and slab can be set");
   }
   check_plot(o.plot);
   const std::string out = o.out.empty() ? "fit.png" : o.out;

@@ -253,7 +253,7 @@ int main(int argc, char** argv) {
   qs::FitCmdOptions fit;
   auto* fit_cmd = app.add_subcommand("fit", "fit the model's C_D (and drag k) to result files; print it and plot it");
   fit_cmd->add_option("files", fit.files, "run.h5 files")->required();
-  add_sets(fit_cmd, fit.sets, "model parameter not in the runs: eps, mu_w, K, g; repeatable");
+  add_sets(fit_cmd, fit.sets, "model parameter not in the runs: eps, mu_w, K, g, slab; repeatable");
   add_output(fit_cmd, fit.out, "plot file (default fit.png)");
   add_overwrite(fit_cmd, fit.overwrite, "replace an existing plot file");
   bool fit_no_drag = false, fit_no_plot = false;

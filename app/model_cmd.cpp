@@ -91,6 +91,9 @@ int cmd_model(const ModelCmdOptions& o) {
                 g(gr.psi).c_str(), g(gr.eta).c_str(), g(gr.delta_b).c_str(), g(gr.xi_b).c_str(), g(gr.rho_b).c_str());
     std::printf("            m_i = %s kg, F_sat = %s N, m_i g = %s N, L = D/xi_b = %s m\n", g(gr.mass).c_str(),
                 g(gr.F_sat).c_str(), g(gr.mass * p.g).c_str(), g(gr.L).c_str());
+    std::printf("            area A = %s m^2 (%s), C_D a = %s\n", g(gr.area).c_str(),
+                p.slab > 0 ? ("slab: d_i x " + g(p.slab) + " m").c_str() : "the paper's pi d_i^2",
+                g(p.C_D * gr.a).c_str());
     std::printf("%-26s %s\n", "quantity", "value");
     std::printf("%-26s %s\n", "Z_max, Eq. 8 (m)", r.arrests ? g(r.z_eq8, 6).c_str() : "none: psi >= psi_c, no arrest");
     std::printf("%-26s %s\n", "Z_max, Eq. 10 (m)", g(r.z_eq10, 6).c_str());

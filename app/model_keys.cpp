@@ -48,6 +48,8 @@ const std::vector<KeyDef>& key_defs() {
        [](const ModelInput& m) { return m.p.K; }},
       {"C_D", "", "resistance coefficient of Eq. 2", [](ModelInput& m, double v) { m.p.C_D = v; },
        [](const ModelInput& m) { return m.p.C_D; }},
+      {"slab", "", "area A = d_i x slab d_p: slab grain layers (quasi-2D; 0: the paper's pi d_i^2)",
+       [](ModelInput& m, double v) { m.slab = v; }, [](const ModelInput& m) { return m.slab; }},
       {"k", "", "inertial drag coefficient k of k v^2, kg/m", [](ModelInput& m, double v) { m.p.k = v; },
        [](const ModelInput& m) { return m.p.k; }},
       {"g", "", "gravity, m/s^2", [](ModelInput& m, double v) { m.p.g = v; },
@@ -130,6 +132,11 @@ Params resolve(const ModelInput& in) {
     p.rho_p = p.rho_i / in.psi;
   }
   if (!std::isfinite(in.H) || !(in.H > 0)) refuse_range("H", in.H, "> 0 (m)");
+  if (!(in.slab >= 0)) refuse_range("slab", in.slab, ">= 0 grain layers (0: the paper's area pi d_i^2)");
+  if (in.slab > 0) {
+    if (!(in.d_p > 0)) refuse_range("bed.diameter", in.d_p, "> 0 (m), for slab");
+    p.slab = in.slab * in.d_p;
+  }
   model::validate(p);
   return p;
 }

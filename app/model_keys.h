@@ -24,6 +24,7 @@ struct ModelInput {
   double d_p = 0.005;              // m, grain diameter (for zeta, and the regime classifier's floor margin)
   double zeta = 0;                 // if > 0: d_i = zeta d_p
   double psi = 0;                  // if > 0: rho_p = rho_i / psi
+  double slab = 0;                 // if > 0: the slab area A = d_i (slab d_p) (Params::slab = slab d_p)
   std::vector<std::string> given;  // the keys set so far, in order, by their scene names
 };
 

@@ -366,6 +366,68 @@ TEST(ModelFit, RecoversCDAndKFromNoisyCurves) {
   EXPECT_FALSE(g.fitted_k);
 }
 
+TEST(ModelSlab, TheSlabAreaIsDiTAndScalesEveryGroupByOneOverPiZeta) {
+  // A = d_i t: the resistance, psi_c and Eq. 10 are the paper's with C_D a, a = t / (pi d_i)
+  Params p;  // d_i = 10 mm
+  Params s = p;
+  s.slab = 0.005;  // one layer of 5 mm grains: zeta = 2, a = 1 / (2 pi)
+  const double a = 0.005 / (std::numbers::pi * 0.01);
+  EXPECT_NEAR(groups(s).area, 0.01 * 0.005, 1e-18);
+  EXPECT_NEAR(groups(s).a, a, 1e-16);
+  EXPECT_NEAR(resistance(s, 0.1) / resistance(p, 0.1), a, 1e-14);
+  EXPECT_NEAR(psi_c(s) / psi_c(p), a, 1e-14);
+  EXPECT_NEAR(z_max_eq10(s) / z_max_eq10(p), 1 / a, 1e-14);
+  // Eq. 8 with the slab equals Eq. 8 with the paper's area at C_D a (the same group)
+  Params q = p;
+  q.C_D = p.C_D * a;
+  s.rho_p = q.rho_p = 4900.0 / 3;  // psi = 3, below both psi_c
+  ASSERT_TRUE(z_max_eq8(s).arrests);
+  EXPECT_NEAR(z_max_eq8(s).z_max / z_max_eq8(q).z_max, 1.0, 1e-14);
+}
+
+TEST(ModelSlab, TheTrajectoryStopsAtTheSlabModelsEnergyBalanceDepth) {
+  // the integrator sees the same area: its stop depth is Eq. 8's root under the slab area
+  Params p;
+  p.slab = 0.005;
+  p.rho_p = 4900.0 / 5;
+  const Arrest ar = z_max_eq8(p);
+  ASSERT_TRUE(ar.arrests);
+  TrajectoryOptions o;
+  o.t_max = 1e3;
+  const Trajectory tr = integrate(p, o);
+  ASSERT_EQ(tr.stop, Stop::arrested);
+  EXPECT_NEAR(tr.z_stop / ar.z_max, 1.0, 1e-7);
+  // and Z_max / d_i grows as zeta at fixed psi in the shallow limit (Eq. 10: 2 pi zeta psi / (C delta_b))
+  Params w = p;
+  w.mu_w = w.K = 1e-4;  // no Janssen saturation
+  const double z1 = z_max_eq8(w).z_max;
+  w.slab = 0.0025;  // half the grain: twice the zeta
+  EXPECT_NEAR(z_max_eq8(w).z_max / z1, 2.0, 1e-6);
+}
+
+TEST(ModelSlab, TheFitRecoversOneCForTwoZetasWhereOnePaperCDCannot) {
+  // Z_max made with the slab area, C = 12 (the 8k map's value), at zeta 2 and 3.5 over psi 3-60
+  std::vector<ZmaxPoint> slab, paper;
+  for (double zeta : {2.0, 3.5})
+    for (double psi : {3.0, 10.0, 30.0, 60.0}) {
+      Params p;
+      p.d_i = zeta * 0.005;
+      p.D = 0.24;
+      p.rho_p = p.rho_i / psi;
+      p.slab = 0.005;
+      p.C_D = 12;
+      const Arrest ar = z_max_eq8(p);
+      ASSERT_TRUE(ar.arrests) << zeta << " " << psi;
+      slab.push_back({p, ar.z_max, ""});
+      p.slab = 0;
+      paper.push_back({p, ar.z_max, ""});
+    }
+  const FitResult fs = fit_zmax(slab), fp = fit_zmax(paper);
+  EXPECT_NEAR(fs.C_D / 12, 1.0, 1e-5);
+  EXPECT_LT(fs.rms, 1e-6);
+  EXPECT_GT(fp.rms, 0.1) << "one paper C_D fits both zetas only to " << fp.rms;
+}
+
 TEST(ModelInput, BadParametersAreRefusedByName) {
   auto refused = [](Params p, const char* key) {
     try {
@@ -396,6 +458,11 @@ TEST(ModelInput, BadParametersAreRefusedByName) {
   p = {};
   p.mu_w = std::numeric_limits<double>::infinity();
   EXPECT_TRUE(refused(p, "mu_w"));
+  for (double t : {-0.001, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    p = {};
+    p.slab = t;
+    EXPECT_TRUE(refused(p, "slab")) << t;
+  }
   EXPECT_THROW((void)janssen_stress(Params{}, -1.0), ParameterError);
   EXPECT_THROW(fit_zmax({}), ParameterError);
   EXPECT_THROW(fit_curves({}, true), ParameterError);

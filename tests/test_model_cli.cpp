@@ -70,6 +70,15 @@ TEST_F(ModelCli, TableMatchesTheLibrary) {
   q.rho_p = q.rho_i / 300;
   q.k = 0.05;
   EXPECT_NEAR(value_after("v_t (m/s)"), *qs::model::terminal_velocity(q), 1e-5 * *qs::model::terminal_velocity(q));
+  // the slab area: slab grain layers of bed.diameter, A = d_i (slab d_p)
+  ASSERT_EQ(run("model --set zeta=3.5 --set psi=30 --set slab=1 --set C_D=12"), 0) << output();
+  qs::model::Params r;
+  r.d_i = 3.5 * 0.005;
+  r.rho_p = r.rho_i / 30;
+  r.slab = 0.005;
+  r.C_D = 12;
+  EXPECT_NEAR(value_after("Z_max, Eq. 8 (m)"), qs::model::z_max_eq8(r).z_max, 1e-5 * qs::model::z_max_eq8(r).z_max);
+  EXPECT_NEAR(value_after("psi_c "), qs::model::psi_c(r), 1e-5 * qs::model::psi_c(r));
 }
 
 TEST_F(ModelCli, KeysAreTheScenesNamesWithTheOldOnesAsAliases) {
@@ -192,7 +201,12 @@ TEST_F(ModelCli, FitsARun) {
     EXPECT_GT(fs::file_size(dir / "fit.png"), 1000u);
   }
   EXPECT_EQ(run("fit out/tiny/run.h5 --set C_D=2 -o fit2.png --no-plot"), 2);  // C_D is what is fitted
-  EXPECT_NE(output().find("only eps, mu_w, K and g can be set"), std::string::npos) << output();
+  EXPECT_NE(output().find("only eps, mu_w, K, g and slab can be set"), std::string::npos) << output();
+  // the slab area (one grain layer, A = d_i d_p): the same curves give C = pi zeta C_D (zeta = 2)
+  ASSERT_EQ(run("fit out/tiny/run.h5 --set slab=1 --no-plot"), 0) << output();
+  EXPECT_NEAR(value_after("absolute residuals): C_D = ") / (3.141592653589793 * 2 * cd), 1.0, 1e-3) << output();
+  EXPECT_EQ(run("fit out/tiny/run.h5 --set slab=-1 --no-plot"), 2);
+  EXPECT_NE(output().find("slab"), std::string::npos) << output();
 }
 
 }  // namespace

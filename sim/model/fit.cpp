@@ -67,7 +67,7 @@ std::vector<double> curve_residuals(const std::vector<Curve>& cs, double cd, dou
 
 FitResult fit_zmax(const std::vector<ZmaxPoint>& points) {
   if (points.empty()) throw ParameterError("fit_zmax: no points to fit");
-  // the smallest C_D at which every point arrests: psi < psi_c = C_D delta_b eta / xi_b
+  // the smallest C_D at which every point arrests: psi < psi_c = C_D a delta_b eta / xi_b
   double c_min = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     Params p = points[i].p;

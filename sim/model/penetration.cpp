@@ -111,6 +111,8 @@ void validate(const Params& p) {
   positive("K", p.K);
   positive("C_D", p.C_D);
   if (!std::isfinite(p.k) || p.k < 0) refuse_range("k", p.k, "finite and >= 0 (kg/m)");
+  if (!std::isfinite(p.slab) || p.slab < 0)
+    refuse_range("slab", p.slab, "0 (the paper's area pi d_i^2) or a layer thickness > 0 (m)");
   positive("g", p.g);
 }
 
@@ -123,7 +125,8 @@ Groups groups(const Params& p) {
   gr.xi_b = 4 * p.mu_w * p.K;
   gr.rho_b = (1 - p.eps) * p.rho_p;
   gr.mass = p.rho_i * std::numbers::pi * p.d_i * p.d_i * p.d_i / 6;
-  gr.area = std::numbers::pi * p.d_i * p.d_i;
+  gr.area = p.slab > 0 ? p.d_i * p.slab : std::numbers::pi * p.d_i * p.d_i;
+  gr.a = p.slab > 0 ? p.slab / (std::numbers::pi * p.d_i) : 1.0;
   gr.L = p.D / gr.xi_b;
   gr.F_sat = p.C_D * gr.area * gr.rho_b * p.g * gr.L;
   return gr;
@@ -139,7 +142,7 @@ double resistance(const Params& p, double z) { return p.C_D * groups(p).area * j
 
 double psi_c(const Params& p) {
   const Groups gr = groups(p);
-  return p.C_D * gr.delta_b * gr.eta / gr.xi_b;
+  return p.C_D * gr.a * gr.delta_b * gr.eta / gr.xi_b;
 }
 
 double x_plus_expm1(double x) {
@@ -159,7 +162,7 @@ double x_plus_expm1(double x) {
 
 Arrest z_max_eq8(const Params& p) {
   const Groups gr = groups(p);
-  const double pc = p.C_D * gr.delta_b * gr.eta / gr.xi_b;
+  const double pc = p.C_D * gr.a * gr.delta_b * gr.eta / gr.xi_b;
   const double s = gr.psi / pc;
   Arrest a;
   if (!(s < 1)) return a;
@@ -179,7 +182,7 @@ Arrest z_max_eq8(const Params& p) {
 
 double z_max_eq10(const Params& p) {
   const Groups gr = groups(p);
-  return 2 * p.d_i * p.rho_i / (p.C_D * gr.delta_b * p.rho_p);
+  return 2 * p.d_i * p.rho_i / (p.C_D * gr.a * gr.delta_b * p.rho_p);
 }
 
 double speed_squared(const Params& p, double z) {

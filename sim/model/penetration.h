@@ -8,12 +8,17 @@
 //   Eq. 1 (Janssen)  sigma_z(z) = rho_b g D / xi_b (1 - exp(-xi_b z / D)),  xi_b = 4 mu_w K
 //   Eq. 2            F_r(z) = C_D A sigma_z(z),  A = pi d_i^2, rho_b = (1 - eps) rho_p counted once
 //                    (the printed Eq. 2 carries an extra (1 - eps); Eq. 7 shows the consistent one)
+//   slab area        A = d_i t (Params::slab = t > 0): the quasi-2D bed's intruder meets one layer
+//                    of grains of thickness t = d_p, not a sphere's cross-section (docs/model.md,
+//                    the project's proposal from the 8k regime map). Every formula below then reads
+//                    C_D a in place of C_D, a = A / (pi d_i^2) = t / (pi d_i) = 1 / (pi zeta).
 //   Eq. 3            m_i z'' = m_i g - F_r(z),  m_i = rho_i pi d_i^3 / 6
 //   extended         m_i z'' = m_i g - F_r(z) - k v^2  (inertial drag, Katsuragi & Durian 2007)
-//   Eq. 8            x / (x + exp(-x) - 1) = C_D delta_b eta / (xi_b psi),  x = xi_b Z_max / D,
+//   Eq. 8            x / (x + exp(-x) - 1) = C_D a delta_b eta / (xi_b psi),  x = xi_b Z_max / D,
 //                    eta = D / d_i, delta_b = 6 (1 - eps), psi = rho_i / rho_p
-//   Eq. 10           Z_max = 2 d_i rho_i / (C_D delta_b rho_p)  (shallow limit, x -> 0)
-//   psi_c            = C_D delta_b eta / xi_b: Eq. 8 has a root only for psi < psi_c
+//   Eq. 10           Z_max = 2 d_i rho_i / (C_D a delta_b rho_p)  (shallow limit, x -> 0)
+//   psi_c            = C_D a delta_b eta / xi_b: Eq. 8 has a root only for psi < psi_c
+//                    (a = 1 for the paper's area; the slab's a makes Z_max / d_i grow as zeta)
 // Eq. 8 is solved in the form phi(x) = psi / psi_c with phi(x) = (x + expm1(-x)) / x, which rises
 // monotonically from 0 (phi ~ x/2) to 1 (phi ~ 1 - 1/x), so its root lies in [2 s, 1 / (1 - s)],
 // s = psi / psi_c; near s = 1 the complementary form (-expm1(-x)) / x = 1 - s is used, with
@@ -45,11 +50,13 @@ struct Params {
   double K = 0.5;       // Janssen stress-transmission ratio (> 0)
   double C_D = 1.0;     // resistance coefficient of Eq. 2 (> 0)
   double k = 0.0;       // inertial drag coefficient of the extended model, kg/m (>= 0)
+  double slab = 0.0;    // thickness t of the grain layer the intruder meets, m (>= 0): 0 = the
+                        // paper's area A = pi d_i^2; t > 0 = the slab area A = d_i t (t = d_p)
   double g = 9.81;      // gravity, m/s^2 (> 0)
 };
 
 /// Throws ParameterError naming the field and what is allowed: every field finite; d_i, rho_i,
-/// rho_p, D, mu_w, K, C_D, g > 0; eps in (0, 1); k >= 0.
+/// rho_p, D, mu_w, K, C_D, g > 0; eps in (0, 1); k >= 0; slab >= 0.
 void validate(const Params& p);
 
 /// The derived quantities and dimensionless groups of section 3.
@@ -60,7 +67,8 @@ struct Groups {
   double xi_b;     // 4 mu_w K
   double rho_b;    // (1 - eps) rho_p, kg/m^3
   double mass;     // m_i = rho_i pi d_i^3 / 6, kg
-  double area;     // A = pi d_i^2, m^2 (the paper's "surface area of the projectile")
+  double area;     // A = pi d_i^2 (the paper's "surface area of the projectile") or d_i slab, m^2
+  double a;        // A / (pi d_i^2): 1, or slab / (pi d_i); C_D a is the coefficient of Eqs. 8, 10
   double L;        // Janssen saturation length D / xi_b, m
   double F_sat;    // F_r(z -> infinity) = C_D A rho_b g L, N
 };
@@ -70,7 +78,7 @@ Groups groups(const Params& p);
 double janssen_stress(const Params& p, double z);
 /// Eq. 2: the resistance on the intruder at depth z >= 0, N.
 double resistance(const Params& p, double z);
-/// psi_c = C_D delta_b eta / xi_b: the density ratio beyond which Eq. 8 has no root (no arrest).
+/// psi_c = C_D a delta_b eta / xi_b: the density ratio beyond which Eq. 8 has no root (no arrest).
 double psi_c(const Params& p);
 
 /// x + expm1(-x) for x >= 0 without cancellation (a series below x = 0.2), ~x^2/2 at small x.
@@ -87,7 +95,7 @@ struct Arrest {
 /// the last bit (relative error of x about 1e-16 before the rounding of phi), robust from
 /// psi / psi_c ~ 1e-300 to 1 - 1e-16.
 Arrest z_max_eq8(const Params& p);
-/// Eq. 10: the shallow limit 2 d_i rho_i / (C_D delta_b rho_p), m (exists for every psi).
+/// Eq. 10: the shallow limit 2 d_i rho_i / (C_D a delta_b rho_p), m (exists for every psi).
 double z_max_eq10(const Params& p);
 
 /// v^2 at depth z >= 0 from the closed form of the design note (m^2/s^2; with drag; k = 0 is the
