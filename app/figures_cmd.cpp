@@ -111,6 +111,11 @@ SweepFits fit_sweep(const std::vector<FigureCase>& cases) {
     f.C_D_shared = r.C_D, f.sigma_shared = r.sigma_C_D, f.rms_shared = r.rms, f.have_shared = true;
     const model::FitResult q = model::fit_zmax(slab);
     f.C_slab = q.C_D, f.sigma_slab = q.sigma_C_D, f.rms_slab = q.rms, f.have_slab = true;
+    if (slab.size() >= 3) {
+      const model::FitResult qk = model::fit_zmax_with_K(slab);
+      f.C_slab_K = qk.C_D, f.K_slab = qk.K, f.sigma_K_slab = qk.sigma_K, f.rms_slab_K = qk.rms;
+      f.have_slab_K = true;
+    }
   }
   std::vector<model::Curve> curves;
   for (const auto& c : cases) {
@@ -474,6 +479,10 @@ int cmd_figures(const FiguresOptions& o) {
   if (fits.have_slab)
     std::printf("quasi-2D slab area (A = d_i d_p), one C for every zeta: C = %s +- %s (rms %s %%)\n",
                 g(fits.C_slab).c_str(), g(fits.sigma_slab, 2).c_str(), g(100 * fits.rms_slab, 3).c_str());
+  if (fits.have_slab_K)
+    std::printf("quasi-2D slab area with the Janssen ratio K fitted too: C = %s, K = %s +- %s (rms %s %%)\n",
+                g(fits.C_slab_K).c_str(), g(fits.K_slab, 3).c_str(), g(fits.sigma_K_slab, 2).c_str(),
+                g(100 * fits.rms_slab_K, 3).c_str());
   if (fits.have_drag)
     std::printf("drag-extended model from the curves: C_D = %s, k = %s kg/m\n", g(fits.C_D_drag).c_str(),
                 g(fits.k_drag, 3).c_str());

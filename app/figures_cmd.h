@@ -42,7 +42,9 @@ struct SweepFits {
   // A = d_i d_p (not the paper's pi d_i^2); one C for every zeta (model::Params::slab = d_p: the
   // group C_D delta_b eta / (xi_b psi) of Eq. 8 gains a = 1 / (pi zeta)).
   double C_slab = 0, sigma_slab = 0, rms_slab = 0;
-  bool have_shared = false, have_drag = false, have_slab = false;
+  // The slab area with the Janssen ratio K fitted too (model::fit_zmax_with_K): C and K shared.
+  double C_slab_K = 0, K_slab = 0, sigma_K_slab = 0, rms_slab_K = 0;
+  bool have_shared = false, have_drag = false, have_slab = false, have_slab_K = false;
 };
 
 /// The model parameters of a case under the slab area (slab = d_i / zeta = d_p) with coefficient C

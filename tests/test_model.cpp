@@ -428,6 +428,34 @@ TEST(ModelSlab, TheFitRecoversOneCForTwoZetasWhereOnePaperCDCannot) {
   EXPECT_GT(fp.rms, 0.1) << "one paper C_D fits both zetas only to " << fp.rms;
 }
 
+TEST(ModelSlab, CAndTheJanssenRatioKAreFittedBackTogether) {
+  // Z_max made with the slab area, C = 10 and K = 0.2 (D = 0.24 m, zeta 1.5-5, psi 3-100, all
+  // arresting): fit_zmax_with_K recovers both; C alone at the default K = 0.5 cannot fit them
+  std::vector<ZmaxPoint> pts;
+  for (double zeta : {1.5, 2.5, 5.0})
+    for (double psi : {3.0, 10.0, 30.0, 60.0}) {
+      Params p;
+      p.d_i = zeta * 0.005;
+      p.D = 0.24;
+      p.rho_p = p.rho_i / psi;
+      p.slab = 0.005;
+      p.C_D = 10;
+      p.K = 0.2;
+      const Arrest ar = z_max_eq8(p);
+      ASSERT_TRUE(ar.arrests) << zeta << " " << psi;
+      p.K = 0.5;  // the fit must find it
+      pts.push_back({p, ar.z_max, ""});
+    }
+  const FitResult f = fit_zmax_with_K(pts);
+  ASSERT_TRUE(f.fitted_K);
+  EXPECT_TRUE(f.converged);
+  EXPECT_NEAR(f.K / 0.2, 1.0, 1e-5);
+  EXPECT_NEAR(f.C_D / 10, 1.0, 1e-5);
+  EXPECT_LT(f.rms, 1e-6);
+  EXPECT_GT(fit_zmax(pts).rms, 0.02);
+  EXPECT_THROW(fit_zmax_with_K({pts[0], pts[1]}), ParameterError);
+}
+
 TEST(ModelInput, BadParametersAreRefusedByName) {
   auto refused = [](Params p, const char* key) {
     try {

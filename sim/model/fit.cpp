@@ -117,6 +117,51 @@ FitResult fit_zmax(const std::vector<ZmaxPoint>& points) {
   return fr;
 }
 
+FitResult fit_zmax_with_K(const std::vector<ZmaxPoint>& points) {
+  if (points.size() < 3)
+    throw ParameterError("fit_zmax_with_K: " + std::to_string(points.size()) +
+                         " points; fitting C_D and K needs at least 3");
+  auto at = [&](double lnK) {
+    std::vector<ZmaxPoint> q = points;
+    for (ZmaxPoint& z : q) z.p.K = std::exp(lnK);
+    return fit_zmax(q);
+  };
+  auto rss = [&](double lnK) {
+    const FitResult r = at(lnK);
+    return r.rms * r.rms * static_cast<double>(r.n);
+  };
+  const double lo = std::log(1e-3), hi = 0;
+  const int n_grid = 40;
+  int best = 0;
+  double best_s = std::numeric_limits<double>::infinity();
+  for (int j = 0; j <= n_grid; ++j) {
+    const double s = rss(lo + (hi - lo) * j / n_grid);
+    if (s < best_s) best_s = s, best = j;
+  }
+  double a = lo + (hi - lo) * std::max(best - 1, 0) / n_grid, b = lo + (hi - lo) * std::min(best + 1, n_grid) / n_grid;
+  const double gr = (std::sqrt(5.0) - 1) / 2;
+  double x1 = b - gr * (b - a), x2 = a + gr * (b - a), f1 = rss(x1), f2 = rss(x2);
+  int it = 0;
+  for (; it < 100 && b - a > 1e-10; ++it) {
+    if (f1 < f2)
+      b = x2, x2 = x1, f2 = f1, x1 = b - gr * (b - a), f1 = rss(x1);
+    else
+      a = x1, x1 = x2, f1 = f2, x2 = a + gr * (b - a), f2 = rss(x2);
+  }
+  const double lnK = 0.5 * (a + b);
+  FitResult fr = at(lnK);
+  fr.K = std::exp(lnK);
+  fr.fitted_K = true;
+  fr.iterations += it;
+  fr.converged = fr.converged && best > 0 && best < n_grid;
+  // the profile's curvature in ln K (step 1e-3) gives sigma(ln K)
+  const double h = 1e-3, r0 = rss(lnK), rp = rss(lnK + h), rm = rss(lnK - h);
+  const double curv = (rp - 2 * r0 + rm) / (h * h);
+  const double s2 = r0 / static_cast<double>(fr.n - 2);
+  fr.sigma_K = curv > 0 ? fr.K * std::sqrt(2 * s2 / curv) : kNaN;
+  return fr;
+}
+
 FitResult fit_curves(const std::vector<Curve>& curves, bool fit_k) {
   if (curves.empty()) throw ParameterError("fit_curves: no curves to fit");
   std::size_t n = 0;
