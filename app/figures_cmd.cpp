@@ -115,6 +115,8 @@ SweepFits fit_sweep(const std::vector<FigureCase>& cases) {
       const model::FitResult qk = model::fit_zmax_with_K(slab);
       f.C_slab_K = qk.C_D, f.K_slab = qk.K, f.sigma_K_slab = qk.sigma_K, f.rms_slab_K = qk.rms;
       f.have_slab_K = true;
+      const model::FitResult rk = model::fit_zmax_with_K(all);
+      f.C_D_shared_K = rk.C_D, f.K_shared = rk.K, f.rms_shared_K = rk.rms;
     }
   }
   std::vector<model::Curve> curves;
@@ -479,6 +481,9 @@ int cmd_figures(const FiguresOptions& o) {
   if (fits.have_slab)
     std::printf("quasi-2D slab area (A = d_i d_p), one C for every zeta: C = %s +- %s (rms %s %%)\n",
                 g(fits.C_slab).c_str(), g(fits.sigma_slab, 2).c_str(), g(100 * fits.rms_slab, 3).c_str());
+  if (fits.have_slab_K)
+    std::printf("the paper's area with the Janssen ratio K fitted too: C_D = %s, K = %s (rms %s %%)\n",
+                g(fits.C_D_shared_K).c_str(), g(fits.K_shared, 3).c_str(), g(100 * fits.rms_shared_K, 3).c_str());
   if (fits.have_slab_K)
     std::printf("quasi-2D slab area with the Janssen ratio K fitted too: C = %s, K = %s +- %s (rms %s %%)\n",
                 g(fits.C_slab_K).c_str(), g(fits.K_slab, 3).c_str(), g(fits.sigma_K_slab, 2).c_str(),

@@ -44,6 +44,7 @@ struct SweepFits {
   double C_slab = 0, sigma_slab = 0, rms_slab = 0;
   // The slab area with the Janssen ratio K fitted too (model::fit_zmax_with_K): C and K shared.
   double C_slab_K = 0, K_slab = 0, sigma_K_slab = 0, rms_slab_K = 0;
+  double C_D_shared_K = 0, K_shared = 0, rms_shared_K = 0;  // the paper's area with K fitted too
   bool have_shared = false, have_drag = false, have_slab = false, have_slab_K = false;
 };
 
