@@ -301,12 +301,7 @@ std::string bed_key(const Scene& s) {
     os << s.settle_max_time << ' ' << s.settle_check_interval << ' ' << s.settle_density << ' ' << s.settle_lattice_gap;
   else
     os << s.settle_check_interval;
-  // FNV-1a 64
-  std::uint64_t h = 1469598103934665603ull;
-  for (const char c : os.str()) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ull;
-  }
+  const std::uint64_t h = fnv1a(os.str());
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;

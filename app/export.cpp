@@ -25,13 +25,23 @@ struct FileCloser {
 };
 using File = std::unique_ptr<std::FILE, FileCloser>;
 
+}  // namespace
+
+void refuse_existing_output(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) throw ParameterError(path + ": output file exists; refusing to overwrite it");
+}
+void require_frames(const std::string& h5_path, std::int64_t frames) {
+  if (frames == 0) throw ParameterError(h5_path + ": has no frames to export");
+}
+
+namespace {
+
 /// Creates `path` exclusively (never replacing an existing file).
 File create_exclusive(const std::string& path) {
   File f(std::fopen(path.c_str(), "wx"));
   if (!f) {
-    std::error_code ec;
-    if (std::filesystem::exists(path, ec))
-      throw ParameterError(path + ": output file exists; refusing to overwrite it");
+    refuse_existing_output(path);
     throw ParameterError(path + ": cannot create the output file");
   }
   return f;
@@ -105,9 +115,7 @@ double species_density(const RunMeta& m, int species, const std::string& h5_path
 
 void export_lammps_dump(const std::string& h5_path, const std::string& out_prefix) {
   const std::string atoms_path = out_prefix + ".dump", contacts_path = out_prefix + ".contacts.dump";
-  std::error_code ec;
-  for (const auto& p : {atoms_path, contacts_path})
-    if (std::filesystem::exists(p, ec)) throw ParameterError(p + ": output file exists; refusing to overwrite it");
+  for (const auto& p : {atoms_path, contacts_path}) refuse_existing_output(p);
 
   const H5mdReader r(h5_path);
   const RunMeta m = r.meta();
@@ -170,13 +178,11 @@ void export_lammps_dump(const std::string& h5_path, const std::string& out_prefi
 }
 
 std::int64_t export_lammps_data(const std::string& h5_path, const std::string& out_path, std::int64_t frame) {
-  std::error_code ec;
-  if (std::filesystem::exists(out_path, ec))
-    throw ParameterError(out_path + ": output file exists; refusing to overwrite it");
+  refuse_existing_output(out_path);
   const H5mdReader r(h5_path);
   const RunMeta m = r.meta();
   const auto counts = r.counts();
-  if (counts.frames == 0) throw ParameterError(h5_path + ": has no frames to export");
+  require_frames(h5_path, counts.frames);
   const std::int64_t k = frame < 0 ? counts.frames + frame : frame;
   if (k < 0 || k >= counts.frames)
     throw ParameterError("--frame " + std::to_string(frame) + " is out of range; the file has " +

@@ -32,6 +32,11 @@
 
 namespace qs {
 
+/// The exporters' refusals, written once: ParameterError "PATH: output file exists; refusing to
+/// overwrite it" if `path` exists (they never replace a file), and "H5: has no frames to export".
+void refuse_existing_output(const std::string& path);
+void require_frames(const std::string& h5_path, std::int64_t frames);
+
 /// Writes <out_prefix>.dump and <out_prefix>.contacts.dump (the latter only if the run wrote
 /// contacts) from every flushed frame of `h5_path`. Refuses (ParameterError naming the file) to
 /// overwrite either output file, and to read a file that is not quicksand output.

@@ -18,7 +18,7 @@ namespace {
 
 // The intruder's kinematics, one row per sample, every number at full precision.
 void export_kinematics_csv(const std::string& h5, const std::string& out) {
-  if (std::filesystem::exists(out)) throw ParameterError(out + ": output file exists; refusing to overwrite it");
+  refuse_existing_output(out);
   const auto samples = H5mdReader(h5).samples();
   if (samples.empty()) throw ParameterError(h5 + ": holds no kinematics samples");
   std::string t = "step,t (s),depth (m),velocity (m/s),acceleration (m/s^2),resistance (N),contacts\n";

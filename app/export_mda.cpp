@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "app/export.h"
 #include "app/h5md.h"
 #include "app/h5md_layout.h"
 #include "sim/core.h"
@@ -84,13 +85,11 @@ struct Writer {
 }  // namespace
 
 void export_mdanalysis(const std::string& h5_path, const std::string& out_path) {
-  std::error_code ec;
-  if (std::filesystem::exists(out_path, ec))
-    throw ParameterError(out_path + ": output file exists; refusing to overwrite it");
+  refuse_existing_output(out_path);
   const H5mdReader r(h5_path);
   const RunMeta m = r.meta();
   const auto counts = r.counts();
-  if (counts.frames == 0) throw ParameterError(h5_path + ": has no frames to export");
+  require_frames(h5_path, counts.frames);
   const auto F = static_cast<std::size_t>(counts.frames), N = m.n_particles;
   const std::vector<std::int64_t> steps = r.frame_steps();
   std::vector<double> times = r.frame_times();
@@ -165,6 +164,7 @@ void export_mdanalysis(const std::string& h5_path, const std::string& out_path) 
     w.dataset(traj.get(), kSpecies, H5T_STD_I32LE, H5T_NATIVE_INT32, {N}, species.data());
   } catch (...) {
     H5Eset_auto2(H5E_DEFAULT, func, data);
+    std::error_code ec;
     std::filesystem::remove(out_path, ec);
     throw;
   }

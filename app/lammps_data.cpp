@@ -199,12 +199,7 @@ void write_lammps_data(const std::string& path, const std::vector<ParticleSpec<2
 LammpsBed read_lammps_bed(const std::string& path) {
   const std::string text = read_data_file(path);
   LammpsBed b = lammps_bed(parse_lammps_data(text, path), path);
-  std::uint64_t h = 1469598103934665603ull;  // FNV-1a 64 over the bytes
-  for (const char c : text) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ull;
-  }
-  b.content_hash = h;
+  b.content_hash = fnv1a(text);  // over the bytes
   return b;
 }
 

@@ -9,9 +9,11 @@
 // particle, the step and the likely cause.
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace qs {
 
@@ -30,6 +32,26 @@ inline constexpr int rot_dof = D == 2 ? 1 : 3;
 struct ParameterError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+/// FNV-1a, 64 bit (Fowler, Noll, Vo): h updated with n bytes. The one hash of the project: the
+/// state hash (sim/state_hash.h), the bed cache's keys (app/bed_prep.cpp) and the bed file's
+/// content hash (app/lammps_data.cpp).
+inline void fnv1a(std::uint64_t& h, const void* data, std::size_t n) {
+  const auto* b = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= b[i];
+    h *= 1099511628211ull;  // the FNV prime 2^40 + 2^8 + 0xb3
+  }
+}
+/// The offset basis the project's hashes start from. It is 1469598103934665603, one digit short of
+/// FNV's published 14695981039346656037: kept, since the pinned state hashes and the keys of
+/// cached beds were made with it (the hash is as good; only its values differ from other tools').
+inline constexpr std::uint64_t kFnv1aStart = 1469598103934665603ull;
+/// FNV-1a of a text, from kFnv1aStart (or `h`).
+inline std::uint64_t fnv1a(std::string_view text, std::uint64_t h = kFnv1aStart) {
+  fnv1a(h, text.data(), text.size());
+  return h;
+}
 
 /// A number for messages, `digits` significant digits ("%g" style).
 std::string format_number(double v, int digits = 4);

@@ -8,6 +8,7 @@
 // damping coefficient alpha is not mixed: it is calibrated (restitution.h) so that a binary
 // collision of the pair rebounds with exactly the mixed restitution e.
 
+#include <numbers>
 #include <string>
 #include <string_view>
 
@@ -22,6 +23,11 @@ struct Material {
   double friction = 0.5;          // Coulomb sliding friction mu; >= 0
   double rolling_friction = 0.0;  // rolling resistance mu_r (dimensionless); >= 0
 };
+
+/// The mass of a sphere of radius r (m) and density rho (kg/m^3), kg: 4/3 pi r^3 rho. Every
+/// particle is a sphere, in quasi-2D too (sim/core.h). Written once, in this order of operations
+/// (the masses, and so every trajectory, are bitwise what they were).
+inline double sphere_mass(double r, double rho) { return 4.0 / 3.0 * std::numbers::pi * r * r * r * rho; }
 
 /// Throws ParameterError naming `where` (e.g. "material 'bed'") and the key if out of range.
 void validate_material(const Material& m, std::string_view where, bool needs_density = true);

@@ -13,11 +13,7 @@ namespace qs {
 namespace detail {
 template <class V>
 void fnv1a(std::uint64_t& h, const V& v) {
-  const auto* b = reinterpret_cast<const unsigned char*>(v.data());
-  for (std::size_t i = 0; i < v.size() * sizeof(v[0]); ++i) {
-    h ^= b[i];
-    h *= 1099511628211ull;
-  }
+  qs::fnv1a(h, v.data(), v.size() * sizeof(v[0]));  // sim/core.h
 }
 }  // namespace detail
 
@@ -25,7 +21,7 @@ template <int D, class T>
 std::uint64_t state_hash(const World<D, T>& w) {
   const auto& p = w.particles();
   const auto& c = w.contacts();
-  std::uint64_t h = 1469598103934665603ull;
+  std::uint64_t h = kFnv1aStart;
   detail::fnv1a(h, p.id);
   for (int d = 0; d < D; ++d) {
     detail::fnv1a(h, p.x[d]);

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <numbers>
 #include <thread>
 
 #include "sim/integrator.h"
@@ -111,7 +110,7 @@ void World<D, T>::set_density(int material, double rho) {
   for (std::size_t i = 0; i < p_.size(); ++i) {
     if (p_.type[i] != material) continue;
     const double r = p_.radius[i];
-    const double m = 4.0 / 3.0 * std::numbers::pi * r * r * r * rho;
+    const double m = sphere_mass(r, rho);
     p_.mass[i] = static_cast<T>(m);
     p_.inv_mass[i] = static_cast<T>(1.0 / m);
     p_.inv_inertia[i] = static_cast<T>(1.0 / (0.4 * m * r * r));

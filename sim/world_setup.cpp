@@ -77,7 +77,7 @@ void World<D, T>::validate_and_build(const WorldSpec<D>& spec) {
       if (!std::isfinite(ps.v[d])) refuse(where + ": velocity", ps.v[d], "finite (m/s)");
     }
     const double rho = materials_[ps.material].rho;
-    const double m = 4.0 / 3.0 * std::numbers::pi * ps.radius * ps.radius * ps.radius * rho;
+    const double m = sphere_mass(ps.radius, rho);
     p_.id[i] = static_cast<std::uint32_t>(i);
     p_.type[i] = static_cast<std::uint8_t>(ps.material);
     p_.radius[i] = static_cast<T>(ps.radius);
@@ -153,14 +153,13 @@ void World<D, T>::build_coeffs() {
           // mean-size particles of the pair (b a wall material when it has no particles: m* = m_a)
           const double ra = count[a] ? rsum[a] / count[a] : 0, rb = count[b] ? rsum[b] / count[b] : 0;
           double meff, Reff;
-          auto mass = [](double r, double rho) { return 4.0 / 3.0 * std::numbers::pi * r * r * r * rho; };
           if (ra > 0 && rb > 0) {
-            const double ma = mass(ra, A.rho), mb = mass(rb, B.rho);
+            const double ma = sphere_mass(ra, A.rho), mb = sphere_mass(rb, B.rho);
             meff = ma * mb / (ma + mb);
             Reff = ra * rb / (ra + rb);
           } else if (ra > 0 || rb > 0) {
             const double r = ra > 0 ? ra : rb;
-            meff = mass(r, ra > 0 ? A.rho : B.rho);
+            meff = sphere_mass(r, ra > 0 ? A.rho : B.rho);
             Reff = r;
           } else {
             continue;  // pair never used
@@ -183,7 +182,7 @@ void World<D, T>::choose_time_step() {
   std::vector<std::size_t> count(nmat_, 0);
   for (std::size_t i = 0; i < p_.size(); ++i) ++count[p_.type[i]];
   auto present = [&](int m) { return rmin[m] < std::numeric_limits<double>::max(); };
-  auto mass = [&](int m) { return 4.0 / 3.0 * std::numbers::pi * rmin[m] * rmin[m] * rmin[m] * materials_[m].rho; };
+  auto mass = [&](int m) { return sphere_mass(rmin[m], materials_[m].rho); };
 
   limits_ = {};
   limits_.rayleigh_min = std::numeric_limits<double>::max();

@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "sim/world.h"
+#include "tests/closed_forms.h"
 
 namespace qs::test {
 
@@ -15,7 +16,7 @@ inline Material intruder_material(double e = 0.5, double mu = 0.5) {
   return Material{"intruder", 210e9, 0.3, 4900.0, e, mu, 0.0};
 }
 
-inline double sphere_mass(double r, double rho) { return 4.0 / 3.0 * std::numbers::pi * r * r * r * rho; }
+using cf::sphere_mass;  // the closed form (tests/closed_forms.h), independent of sim/
 
 inline SimConfig<2> no_gravity(NormalLaw law = NormalLaw::hertz) {
   SimConfig<2> c;

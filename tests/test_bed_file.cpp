@@ -16,6 +16,7 @@
 #include "app/lammps_data.h"
 #include "app/scene.h"
 #include "sim/core.h"
+#include "tests/tiny_scene.h"
 
 namespace qs {
 namespace {
@@ -27,25 +28,11 @@ std::string slurp(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("qs-bedfile-" + name + "-" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return test::temp_dir("bedfile", name); }
 
-// the tiny scene of the other tests (150 grains, 10x softer than the paper's)
+// the tiny scene of the other tests (tests/tiny_scene.h), without pictures
 Scene tiny(const fs::path& cache, double psi = 100) {
-  Scene s;
-  s.name = "tiny";
-  s.bed_count = 150;
-  s.bed_width = 0.04;
-  s.bed_material.E = s.wall_material.E = 3.37e8;
-  s.intruder_psi = psi;
-  s.settle_speed = 1e-3;
-  s.settle_max_time = 1.0;
-  s.settle_cache = cache.string();
-  s.run_max_time = 0.02;
+  Scene s = test::tiny_scene(cache, psi);
   s.render_enabled = false;
   return s;
 }

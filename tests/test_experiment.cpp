@@ -16,6 +16,7 @@
 #include "app/h5md.h"
 #include "app/scene.h"
 #include "tests/closed_forms.h"
+#include "tests/tiny_scene.h"
 
 namespace qs {
 namespace {
@@ -23,26 +24,11 @@ namespace {
 namespace fs = std::filesystem;
 
 // a fresh temporary folder per test
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("qs-test-" + name + "-" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return test::temp_dir("test", name); }
 
-// A small, quick scene: 150 particles in a 4 cm box, a zeta = 2 intruder; bed and walls 10x
-// softer than the paper's (a 3x larger step), which these mechanism tests do not depend on.
+// The tiny scene (tests/tiny_scene.h) with frequent output and checkpoints.
 Scene tiny_scene(const fs::path& cache, double psi = 100) {
-  Scene s;
-  s.name = "tiny";
-  s.bed_count = 150;
-  s.bed_width = 0.04;
-  s.bed_material.E = s.wall_material.E = 3.37e8;
-  s.intruder_psi = psi;
-  s.settle_speed = 1e-3;
-  s.settle_max_time = 1.0;
-  s.settle_cache = cache.string();
-  s.run_max_time = 0.02;
+  Scene s = test::tiny_scene(cache, psi);
   s.output_kinematics_interval = 2e-4;
   s.output_frame_interval = 2e-3;
   s.output_checkpoint_interval = 5e-3;

@@ -358,15 +358,9 @@ TEST_F(H5mdRoundTrip, SameRunGivesByteIdenticalFiles) {
   EXPECT_EQ(read_text(dir_ / "a" / "run.xdmf"), read_text(dir_ / "b" / "run.xdmf"));
 }
 
-/// FNV-1a 64 of a file's bytes.
-std::uint64_t file_hash(const fs::path& p) {
-  std::uint64_t h = 14695981039346656037ull;
-  for (unsigned char c : read_text(p)) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
+/// FNV-1a 64 of a file's bytes, from FNV's published offset basis (the pinned values below were
+/// made with it; the project's own hashes start from kFnv1aStart, sim/core.h).
+std::uint64_t file_hash(const fs::path& p) { return fnv1a(read_text(p), 14695981039346656037ull); }
 
 TEST_F(H5mdRoundTrip, FileBytesArePinned) {
   // The writer's output for a fixed input, byte for byte, as it was before app/h5md.cpp was split

@@ -256,56 +256,6 @@ TEST(PlotGolden, SmallMatchesGoldenOnEveryBackend) {
   }
 }
 
-// The command: two small result files -> one PNG of the requested size; an existing output is
-// refused, naming it; a missing input is refused.
-TEST(PlotCommand, WritesOnePngAndRefusesToOverwrite) {
-  const auto backends = qs::available_gl_backends();
-  if (backends.empty()) GTEST_SKIP() << "no GL backend";
-  const fs::path dir = fs::path(::testing::TempDir()) / "qs_plot_cmd";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  std::vector<std::string> files;
-  for (int r = 0; r < 2; ++r) {
-    qs::RunMeta m;
-    m.parameters = {{"name", "quick"}, {"intruder.psi", r == 0 ? "10" : "100"}};
-    m.scene_text = "# test\n";
-    m.code_version = "test";
-    m.box_width = 0.1, m.box_height = 0.1;
-    m.material_names = {"bed", "intruder"};
-    m.wall_names = {"floor", "left", "right"};
-    m.intruder_id = 1;
-    m.n_particles = 2;
-    m.dt = 1e-6;
-    const std::string path = (dir / ("run" + std::to_string(r) + ".h5")).string();
-    auto w = qs::H5mdWriter::create(path, m);
-    for (int k = 0; k <= 50; ++k) {
-      qs::KinematicsSample s;
-      s.step = k;
-      s.time = 0.002 * k;
-      s.velocity = (r + 1) * 0.5 * s.time;
-      s.depth = (r + 1) * 0.25 * s.time * s.time;
-      w.write_sample(s);
-    }
-    w.close();
-    files.push_back(path);
-  }
-  const std::string out = (dir / "plots" / "kinematics.png").string();
-  ASSERT_EQ(qs::cmd_plot(files, out, backends.front(), 480, 220), 0);
-  const qs::Image img = qs::read_png(out);
-  EXPECT_EQ(img.width, 480);
-  EXPECT_EQ(img.height, 220);
-  try {
-    qs::cmd_plot(files, out, backends.front(), 480, 220);
-    ADD_FAILURE() << "an existing output was overwritten";
-  } catch (const qs::ParameterError& e) {
-    EXPECT_NE(std::string(e.what()).find(out), std::string::npos) << e.what();
-  }
-  EXPECT_THROW(qs::cmd_plot({(dir / "missing.h5").string()}, (dir / "other.png").string(), backends.front(), 480, 220),
-               qs::ParameterError);
-  EXPECT_FALSE(fs::exists(dir / "other.png"));
-  if (!HasFailure()) fs::remove_all(dir);
-}
-
 // A small result file with these parameters and 51 samples of z = 0.25 (r + 1) t^2.
 std::string small_run(const fs::path& path, const std::vector<std::pair<std::string, std::string>>& params, int r) {
   qs::RunMeta m;
@@ -330,6 +280,35 @@ std::string small_run(const fs::path& path, const std::vector<std::pair<std::str
   }
   w.close();
   return path.string();
+}
+
+// The command: two small result files -> one PNG of the requested size; an existing output is
+// refused, naming it; a missing input is refused.
+TEST(PlotCommand, WritesOnePngAndRefusesToOverwrite) {
+  const auto backends = qs::available_gl_backends();
+  if (backends.empty()) GTEST_SKIP() << "no GL backend";
+  const fs::path dir = fs::path(::testing::TempDir()) / "qs_plot_cmd";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::vector<std::string> files;
+  for (int r = 0; r < 2; ++r)
+    files.push_back(small_run(dir / ("run" + std::to_string(r) + ".h5"),
+                              {{"name", "quick"}, {"intruder.psi", r == 0 ? "10" : "100"}}, r));
+  const std::string out = (dir / "plots" / "kinematics.png").string();
+  ASSERT_EQ(qs::cmd_plot(files, out, backends.front(), 480, 220), 0);
+  const qs::Image img = qs::read_png(out);
+  EXPECT_EQ(img.width, 480);
+  EXPECT_EQ(img.height, 220);
+  try {
+    qs::cmd_plot(files, out, backends.front(), 480, 220);
+    ADD_FAILURE() << "an existing output was overwritten";
+  } catch (const qs::ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find(out), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(qs::cmd_plot({(dir / "missing.h5").string()}, (dir / "other.png").string(), backends.front(), 480, 220),
+               qs::ParameterError);
+  EXPECT_FALSE(fs::exists(dir / "other.png"));
+  if (!HasFailure()) fs::remove_all(dir);
 }
 
 // The text of every <text> element of an SVG file, parsed by Python's xml.etree (one a line).
