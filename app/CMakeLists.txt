@@ -4,7 +4,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(ZLIB REQUIRED)  # crc32 of the state files (app/binio.h)
 add_library(qs_app STATIC
-  faults.cpp estimate.cpp scene.cpp scene_keys.cpp preset.cpp trade_cmd.cpp lammps_data.cpp lammps_dump.cpp
+  faults.cpp estimate.cpp scene.cpp scene_keys.cpp preset.cpp trade_cmd.cpp trade_table.cpp lammps_data.cpp lammps_dump.cpp
   cmd_util.cpp run_cmd.cpp bed_cmd.cpp info_cmd.cpp export_cmd.cpp render_cmd.cpp bench_cmd.cpp keys_cmd.cpp paths.cpp
   h5md_hdf5.cpp h5md_layout.cpp h5md_writer.cpp h5md_reader.cpp xdmf.cpp export.cpp export_mda.cpp bed_prep.cpp
   experiment.cpp render_sink.cpp plot_cmd.cpp model_cmd.cpp model_keys.cpp fit_cmd.cpp compare_cmd.cpp

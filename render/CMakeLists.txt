@@ -45,7 +45,7 @@ target_link_libraries(qs_render PUBLIC qs_sim qs_flags PNG::PNG)
 # QS_WITH_GL=1/0 for every target that links qs_render (app/, tests/): see render/gl_build.h
 target_compile_definitions(qs_render PUBLIC QS_WITH_GL=$<BOOL:${QS_WITH_GL}>)
 if(QS_WITH_GL)
-  target_sources(qs_render PRIVATE gl_context.cpp gl_loader.cpp gl_osmesa.cpp gl_egl.cpp gl_draw.cpp colormap.cpp font.cpp frame_scene.cpp frame_renderer.cpp plot.cpp vector_out.cpp)
+  target_sources(qs_render PRIVATE gl_context.cpp gl_loader.cpp gl_osmesa.cpp gl_egl.cpp gl_draw.cpp colormap.cpp font.cpp frame_scene.cpp frame_overlays.cpp frame_renderer.cpp plot.cpp vector_out.cpp)
   target_include_directories(qs_render SYSTEM PUBLIC ${STB_INCLUDE} ${QS_GL_INCLUDE_DIRS})
   target_link_libraries(qs_render PUBLIC ${STB_LIBRARY} ${CMAKE_DL_LIBS})
 endif()

@@ -2,7 +2,8 @@
 // The frame renderer's scene stage: turns a Frame (sim/frame.h) and the RenderOptions into a draw
 // list (render/draw_list.h) of an image width x height, with no GL (the GL stage, GlDrawer in
 // render/gl_draw.h, draws it; FrameRenderer in render/frame_renderer.h joins the two). Testable
-// without a context: the discs, chains, labels and legends of a frame are plain data.
+// without a context: the discs, chains, labels and legends of a frame are plain data. The view,
+// discs, chains and walls are in frame_scene.cpp, the overlays in frame_overlays.cpp.
 //
 // What is drawn, in this order (the batches of the draw list: "scene" (discs, then chains)
 // and "walls", both clipped to the scene area, then "overlays"):
@@ -90,6 +91,9 @@ struct OverlayBands {
 OverlayBands overlay_bands(int height);
 /// The walls' thickness, pixels.
 int wall_thickness_px(int width, int height);
+/// A chain's width, pixels, at ratio = |Fn| / F_ref (r_mean_px: the mean bed radius in pixels):
+/// clamp(ratio, 0.2, 3) chain_width r_mean_px; the chains and the legend's samples both use it.
+double chain_width_px(double ratio, double chain_width, double r_mean_px);
 
 /// Resolves width = 0 ("auto", the default of render.width): with the bed camera the image takes
 /// the box's aspect at opt.height, so the bed fills the scene area and the colour bar and legends

@@ -1,0 +1,302 @@
+// `quicksand trade`'s table (app/trade_cmd.h, trade_table.h): the sweeps' CSV rows read back
+// (read_trade_cases), the rows against the reference (trade_rows), and what is written from them:
+// trade.md (trade_markdown), trade.csv (trade_csv) and the Pareto plot's panels (pareto_panels).
+// Apart from trade_cmd.cpp, which runs the variants, because the table is a pure function of the
+// finished cases and is tested as one.
+
+#include "app/trade_table.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "app/binio.h"
+#include "sim/core.h"
+
+namespace qs {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// one CSV line, fields as csv_field (app/sweep_run.cpp) writes them: quoted when they hold , or "
+std::vector<std::string> csv_line(const std::string& line) {
+  std::vector<std::string> f;
+  std::string cur;
+  bool q = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (q) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cur += '"';
+        ++i;
+      } else if (c == '"') {
+        q = false;
+      } else {
+        cur += c;
+      }
+    } else if (c == '"') {
+      q = true;
+    } else if (c == ',') {
+      f.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  f.push_back(cur);
+  return f;
+}
+
+double num(const std::string& s, double fallback) {
+  if (s.empty()) return fallback;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  return end && *end == '\0' && std::isfinite(v) ? v : fallback;
+}
+
+std::string pct(double v) {
+  char b[48];
+  std::snprintf(b, sizeof b, "%+.1f %%", 100 * v);
+  return b;
+}
+
+}  // namespace
+
+std::string trade_g(double v, int digits) {
+  char b[48];
+  std::snprintf(b, sizeof b, "%.*g", digits, v);
+  return b;
+}
+
+namespace {
+
+struct Moments {
+  double mean = 0, sd = 0;  // sd: the sample standard deviation (n - 1); 0 for one value
+  int n = 0;
+};
+
+Moments moments(const std::vector<double>& v) {
+  Moments m;
+  m.n = static_cast<int>(v.size());
+  if (v.empty()) return m;
+  for (double x : v) m.mean += x;
+  m.mean /= m.n;
+  if (m.n > 1) {
+    double var = 0;
+    for (double x : v) var += (x - m.mean) * (x - m.mean);
+    m.sd = std::sqrt(var / (m.n - 1));
+  }
+  return m;
+}
+
+template <class F>
+Moments moments_of(const std::vector<const TradeCase*>& e, F f) {
+  std::vector<double> v;
+  for (const TradeCase* c : e) v.push_back(f(*c));
+  return moments(v);
+}
+
+// the most common regime among the members (ties: the first met), and how many members have it
+std::string majority(const std::vector<const TradeCase*>& e) {
+  std::map<std::string, int> n;
+  std::string best;
+  for (const TradeCase* c : e)
+    if (++n[c->regime] > (best.empty() ? 0 : n[best])) best = c->regime;
+  return best;
+}
+
+}  // namespace
+
+std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, const std::vector<TradeCase>& cases) {
+  using Key = std::pair<std::string, std::string>;  // zeta, psi
+  auto ensembles = [&](const std::string& variant) {
+    std::vector<std::pair<Key, std::vector<const TradeCase*>>> out;  // in the order the cases appear
+    for (const TradeCase& c : cases) {
+      if (c.variant != variant || c.status != "finished") continue;
+      const Key k{c.zeta, c.psi};
+      auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == k; });
+      if (it == out.end()) it = out.insert(out.end(), {k, {}});
+      it->second.push_back(&c);
+    }
+    return out;
+  };
+  const auto ref = ensembles(kTradeReference);
+  std::vector<TradeRow> rows;
+  for (const TradeVariant& v : variants)
+    for (const auto& [key, e] : ensembles(v.name)) {
+      const auto it = std::find_if(ref.begin(), ref.end(), [&k = key](const auto& r) { return r.first == k; });
+      if (it == ref.end()) continue;
+      const auto& r = it->second;
+      TradeRow row;
+      row.variant = v.name, row.lever = v.lever, row.label = v.label, row.zeta = key.first, row.psi = key.second;
+      row.n = static_cast<int>(e.size()), row.n_ref = static_cast<int>(r.size());
+      row.regime = majority(e), row.ref_regime = majority(r);
+      row.same_regime = row.regime == row.ref_regime;
+      for (const TradeCase* c : e) row.regime_agree += c->regime == row.ref_regime;
+      const auto cost = [](const TradeCase& c) { return c.steps * c.particles; };
+      row.cost_steps = moments_of(e, cost).mean / std::max(1.0, moments_of(r, cost).mean);
+      const auto wall = [](const TradeCase& c) { return c.wall; };
+      row.cost_wall = moments_of(e, wall).mean / std::max(1e-9, moments_of(r, wall).mean);
+      auto rel = [](double a, double b) { return b != 0 ? (a - b) / b : 0.0; };
+      const Moments zv = moments_of(e, [](const TradeCase& c) { return c.z_max; });
+      const Moments zr = moments_of(r, [](const TradeCase& c) { return c.z_max; });
+      row.err_zmax = rel(zv.mean, zr.mean);
+      if (zr.mean != 0) {
+        row.se_zmax = std::sqrt(zv.sd * zv.sd / zv.n + zr.sd * zr.sd / zr.n) / zr.mean;
+        row.noise_zmax = zr.sd / zr.mean;
+      }
+      row.err_vpeak = rel(moments_of(e, [](const TradeCase& c) { return c.v_peak; }).mean,
+                          moments_of(r, [](const TradeCase& c) { return c.v_peak; }).mean);
+      row.err_stop = rel(moments_of(e, [](const TradeCase& c) { return c.stop_time; }).mean,
+                         moments_of(r, [](const TradeCase& c) { return c.stop_time; }).mean);
+      std::vector<double> vtv, vtr;  // v_t over the members that have one
+      for (const TradeCase* c : e)
+        if (c->v_terminal > 0) vtv.push_back(c->v_terminal);
+      for (const TradeCase* c : r)
+        if (c->v_terminal > 0) vtr.push_back(c->v_terminal);
+      row.has_vt = !vtv.empty() && !vtr.empty();
+      if (row.has_vt) row.err_vt = rel(moments(vtv).mean, moments(vtr).mean);
+      rows.push_back(row);
+    }
+  return rows;
+}
+
+std::string trade_markdown(const std::vector<TradeRow>& rows) {
+  std::ostringstream os;
+  os << "| variant | zeta, psi | runs | cost: particle-steps | cost: wall | Z_max | +- SE | resolved | "
+        "single-run scatter | peak speed | v_t | stop time | regime |\n"
+     << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const TradeRow& r : rows) {
+    const std::string resolved = r.variant == kTradeReference ? "-"
+                                 : r.se_zmax > 0 ? (std::abs(r.err_zmax) > 2 * r.se_zmax ? "yes" : "no (< 2 SE)")
+                                                 : "single runs";
+    const std::string regime = r.same_regime ? "same (" + r.regime +
+                                                   (r.regime_agree < r.n ? ", " + std::to_string(r.regime_agree) +
+                                                                               " of " + std::to_string(r.n) + " members"
+                                                                         : "") +
+                                                   ")"
+                                             : r.regime + " (ref " + r.ref_regime + ")";
+    os << "| " << r.variant << " | " << r.zeta << ", " << r.psi << " | " << r.n << " / " << r.n_ref << " | "
+       << trade_g(r.cost_steps, 3) << " | " << trade_g(r.cost_wall, 3) << " | " << pct(r.err_zmax) << " | "
+       << (r.se_zmax > 0 ? pct(r.se_zmax).substr(1) : std::string("-")) << " | " << resolved << " | "
+       << (r.noise_zmax > 0 ? pct(r.noise_zmax).substr(1) : std::string("-")) << " | " << pct(r.err_vpeak) << " | "
+       << (r.has_vt ? pct(r.err_vt) : std::string("-")) << " | " << pct(r.err_stop) << " | " << regime << " |\n";
+  }
+  return os.str();
+}
+
+std::vector<TradeCase> read_trade_cases(const fs::path& dir, const TradeVariant& v, double particles) {
+  std::vector<TradeCase> out;
+  std::ifstream in(dir / "sweep.csv");
+  if (!in) return out;
+  std::string line;
+  if (!std::getline(in, line)) return out;
+  const auto head = csv_line(line);
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
+  auto need = [&](const char* name) {
+    if (!col.count(name)) throw StateFileError((dir / "sweep.csv").string(), std::string("has no column ") + name);
+    return col[name];
+  };
+  const std::size_t cz = col.count("intruder.zeta") ? col["intruder.zeta"] : head.size();
+  const std::size_t cm = col.count("intruder.offset") ? col["intruder.offset"] : head.size();
+  const std::size_t cp = need("intruder.psi"), creg = need("regime"), czm = need("z_max_m"), cvp = need("v_peak_m_s"),
+                    cvt = need("v_terminal_m_s"), cst = need("stop_time_s"), csteps = need("steps"),
+                    cwall = need("wall_s"), cstat = need("status");
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const auto f = csv_line(line);
+    if (f.size() < head.size()) throw StateFileError((dir / "sweep.csv").string(), "a row is short: " + line);
+    TradeCase c;
+    c.variant = v.name;
+    c.zeta = cz < f.size() ? f[cz] : "-";
+    c.member = cm < f.size() ? f[cm] : "";
+    c.psi = f[cp];
+    c.regime = f[creg];
+    c.status = f[cstat];
+    c.z_max = num(f[czm], 0);
+    c.v_peak = num(f[cvp], 0);
+    c.v_terminal = num(f[cvt], -1);
+    c.stop_time = num(f[cst], 0);
+    c.steps = num(f[csteps], 0);
+    c.wall = num(f[cwall], 0);
+    c.particles = particles;
+    out.push_back(c);
+  }
+  return out;
+}
+
+// per lever: one point per variant, x = median particle-step cost, y = worst |Z_max error| (%), with
+// a bar of +-1 standard error at that case (ensembles), and the reference's largest single-run scatter
+std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const std::vector<TradeRow>& rows) {
+  Axes a;
+  a.title = "speed/accuracy trade: cost vs the worst Z_max error over the cases (bars: +-1 standard error)";
+  a.xlabel = "cost relative to the reference (particle-steps, log)";
+  a.ylabel = "worst |Z_max error| (%)";
+  a.x_log10 = true;
+  std::vector<std::string> levers;
+  for (const auto& v : variants)
+    if (std::find(levers.begin(), levers.end(), v.lever) == levers.end()) levers.push_back(v.lever);
+  int color = 0;
+  std::vector<Series> bars;
+  for (const std::string& lever : levers) {
+    Series s;
+    s.label = lever;
+    s.markers = true;
+    s.color = color++;
+    for (const auto& v : variants) {
+      if (v.lever != lever) continue;
+      std::vector<double> cost;
+      double worst = -1, se = 0;
+      for (const auto& r : rows)
+        if (r.variant == v.name) {
+          cost.push_back(r.cost_steps);
+          if (std::abs(r.err_zmax) > worst) worst = std::abs(r.err_zmax), se = r.se_zmax;
+        }
+      if (cost.empty()) continue;
+      std::sort(cost.begin(), cost.end());
+      const double x = std::log10(std::max(1e-6, cost[cost.size() / 2]));
+      s.x.push_back(x);
+      s.y.push_back(100 * worst);
+      if (se > 0) {
+        Series b{"", {x, x}, {100 * std::max(0.0, worst - se), 100 * (worst + se)}};
+        b.color = s.color;
+        bars.push_back(std::move(b));
+      }
+    }
+    if (!s.x.empty()) a.series.push_back(s);
+  }
+  double noise = 0;
+  for (const auto& r : rows)
+    if (r.variant == kTradeReference) noise = std::max(noise, r.noise_zmax);
+  if (noise > 0 && !a.series.empty()) {  // the noise floor across the plot
+    double lo = 1e300, hi = -1e300;
+    for (const auto& s : a.series)
+      for (double x : s.x) lo = std::min(lo, x), hi = std::max(hi, x);
+    Series f{"reference single-run scatter (largest over the cases)", {lo, hi}, {100 * noise, 100 * noise}};
+    f.color = color;
+    a.series.push_back(std::move(f));
+  }
+  for (auto& b : bars) a.series.push_back(std::move(b));
+  return {a};
+}
+
+std::string trade_csv(const std::vector<TradeRow>& rows) {
+  std::ostringstream csv;
+  csv << "variant,lever,value,zeta,psi,cost_particle_steps,cost_wall,err_z_max,err_v_peak,err_v_terminal,"
+         "err_stop_time,regime,reference_regime,same_regime,runs,reference_runs,se_z_max,reference_scatter_z_max\n";
+  for (const auto& r : rows)
+    csv << r.variant << ",\"" << r.lever << "\"," << r.label << "," << r.zeta << "," << r.psi << ","
+        << trade_g(r.cost_steps, 6) << "," << trade_g(r.cost_wall, 6) << "," << trade_g(r.err_zmax, 6) << ","
+        << trade_g(r.err_vpeak, 6) << "," << (r.has_vt ? trade_g(r.err_vt, 6) : "") << "," << trade_g(r.err_stop, 6)
+        << "," << r.regime << "," << r.ref_regime << "," << (r.same_regime ? 1 : 0) << "," << r.n << "," << r.n_ref
+        << "," << trade_g(r.se_zmax, 6) << "," << trade_g(r.noise_zmax, 6) << "\n";
+  return csv.str();
+}
+
+}  // namespace qs
