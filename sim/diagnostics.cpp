@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "sim/world.h"
 
@@ -9,6 +11,43 @@ namespace qs {
 
 namespace {
 std::string fmt_g(double v) { return format_number(v); }
+
+// "the time step is within its stability limit (dt = ..., F of the limit ...)": the first half of a
+// cause when the step is not to blame
+std::string within_limit(double dt, const StepLimits& lim) {
+  return "the time step is within its stability limit (dt = " + fmt_g(dt) + " s, " + fmt_g(dt / lim.dt_limit) +
+         " of the limit " + fmt_g(lim.dt_limit) + " s)";
+}
+
+// What was seen at a non-finite value or an energy growth with the step within its limit: the
+// particle's contacts and the deepest overlap of the system, and from them the likely cause: a
+// contact too soft for its load (an overlap over half the failure limit, the softer material named),
+// else neither the step nor an overlap, so a value or force from outside the contact laws.
+template <class T>
+std::string seen_within_limit(const Particles<2, T>& p, const ContactList<2, T>& cl, const std::vector<Wall<2>>& walls,
+                              const std::vector<Material>& materials, double max_overlap_fraction, std::size_t slot,
+                              std::size_t contacts_of_slot) {
+  std::string out = "; seen at this step: particle " + std::to_string(p.id[slot]) + " has " +
+                    std::to_string(contacts_of_slot) + " contact" + (contacts_of_slot == 1 ? "" : "s");
+  const WorstOverlap<T> w = worst_overlap(p, cl, walls, T(0));
+  if (!w.found)
+    return out +
+           ", no contact overlaps; likely cause: neither the step nor an overlap, so a value or "
+           "force from outside the contact laws (an input, a drive or a velocity set by hand)";
+  const Material& a = materials[p.type[w.i]];
+  const Material& b = materials[w.wall ? walls[w.j].material : p.type[w.j]];
+  const Material& soft = b.E < a.E ? b : a;
+  out += ", the deepest overlap is " + fmt_g(static_cast<double>(w.ratio)) + " of the smaller radius (particle " +
+         std::to_string(p.id[w.i]) + " and " +
+         (w.wall ? "wall '" + walls[w.j].name + "'" : "particle " + std::to_string(p.id[w.j])) + ", material '" +
+         soft.name + "', E = " + fmt_g(soft.E) + " Pa)";
+  if (static_cast<double>(w.ratio) > 0.5 * max_overlap_fraction)
+    return out + "; likely cause: a contact too soft for the load or impact it carries (material '" + soft.name +
+           "': a soft intruder or a crushed grain)";
+  return out + ", below half the limit max_overlap_fraction = " + fmt_g(max_overlap_fraction) +
+         "; likely cause: neither the step nor an overlap, so a value or force from outside the contact laws (an "
+         "input, a drive or a velocity set by hand)";
+}
 }  // namespace
 
 template <class T>
@@ -82,9 +121,8 @@ void World<D, T>::check_overlap_failure() {
     const Material& a = materials_[p_.type[w.i]];
     const Material& b = materials_[w.wall ? walls_[w.j].material : p_.type[w.j]];
     const Material& soft = b.E < a.E ? b : a;
-    cause = "the time step is within its stability limit (dt = " + fmt_g(dt_) + " s, " + fmt_g(dt_ / limits_.dt_limit) +
-            " of the limit " + fmt_g(limits_.dt_limit) +
-            " s), so likely cause: a contact too soft for the load or impact it carries (material '" + soft.name +
+    cause = within_limit(dt_, limits_) +
+            ", so likely cause: a contact too soft for the load or impact it carries (material '" + soft.name +
             "', E = " + fmt_g(soft.E) + " Pa: a soft intruder or a crushed grain), or particles created overlapping";
   }
   fail("overlap", w.i,
@@ -102,10 +140,25 @@ void World<D, T>::check_finite() {
   for (std::size_t i = 0; i < n && bad == n; ++i)
     if (!std::isfinite(p_.v[0][i]) || !std::isfinite(p_.v[1][i]) || !std::isfinite(p_.w[0][i])) bad = i;
   const std::size_t i = bad < n ? bad : 0;
-  fail("non-finite", i,
-       "non-finite velocity or position of particle " + std::to_string(p_.id[i]) +
-           "; likely cause: time step too large for this stiffness (dt = " + fmt_g(dt_) + " s, stability limit " +
-           fmt_g(limits_.dt_limit) + " s)");
+  // the first non-finite value of that particle, named
+  std::string what = "velocity or position";
+  const std::pair<const char*, double> values[] = {
+      {"x", p_.x[0][i]}, {"y", p_.x[1][i]}, {"vx", p_.v[0][i]}, {"vy", p_.v[1][i]}, {"omega", p_.w[0][i]}};
+  for (const auto& [name, v] : values)
+    if (!std::isfinite(v)) {
+      what = std::string(name) + " = " + fmt_g(v);
+      break;
+    }
+  // name what was seen: a step above its stability limit (allow_unstable), or, with the step
+  // within it, the particle's contacts and the deepest overlap (seen_within_limit)
+  const std::string cause = dt_ > limits_.dt_limit
+                                ? "; likely cause: time step too large for this stiffness: dt = " + fmt_g(dt_) +
+                                      " s is above the stability limit " + fmt_g(limits_.dt_limit) + " s (" +
+                                      limits_.limit_reason + ")"
+                                : "; " + within_limit(dt_, limits_) +
+                                      seen_within_limit(p_, contacts_, walls_, materials_, cfg_.max_overlap_fraction, i,
+                                                        contacts_of(p_.id[i]).count);
+  fail("non-finite", i, "non-finite value of particle " + std::to_string(p_.id[i]) + " (" + what + ")" + cause);
 }
 
 template <int D, class T>
@@ -127,11 +180,17 @@ void World<D, T>::check_energy() {
         worst = i;
       }
     }
+    const std::string cause = dt_ > limits_.dt_limit
+                                  ? "; likely cause: time step too large for this stiffness: dt = " + fmt_g(dt_) +
+                                        " s is above the stability limit " + fmt_g(limits_.dt_limit) + " s (" +
+                                        limits_.limit_reason + ")"
+                                  : "; " + within_limit(dt_, limits_) +
+                                        seen_within_limit(p_, contacts_, walls_, materials_, cfg_.max_overlap_fraction,
+                                                          worst, contacts_of(p_.id[worst]).count);
     fail("energy-growth", worst,
          "total energy grew from " + fmt_g(energy_ref_) + " J to " + fmt_g(e) + " J (tolerance " +
              fmt_g(cfg_.energy_growth_tolerance) + " relative) in a system that cannot gain energy; fastest particle " +
-             std::to_string(p_.id[worst]) + "; likely cause: time step too large for this stiffness (dt = " +
-             fmt_g(dt_) + " s, stability limit " + fmt_g(limits_.dt_limit) + " s)");
+             std::to_string(p_.id[worst]) + " at " + fmt_g(std::sqrt(kmax)) + " m/s" + cause);
   }
 }
 

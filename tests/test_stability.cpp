@@ -1,6 +1,9 @@
 // Verification 6: stability at the extremes, and failure detection.
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <string>
+
 #include "sim/bed.h"
 #include "tests/helpers.h"
 
@@ -136,6 +139,114 @@ TEST(Stability, EnergyGrowthInAnUndampedSystemIsCaught) {
     EXPECT_EQ(f.kind, "energy-growth");
     EXPECT_EQ(f.particle_id, static_cast<std::int64_t>(id));
     EXPECT_EQ(f.step, 110);
+  }
+}
+
+// The non-finite and energy-growth failures name what was seen: with the step within its limit
+// they say so (not "time step too large"), with the particle's contacts and the deepest overlap;
+// above the limit (time.allow_unstable) they blame the step with the limit's reason.
+std::string failure_message(World<2, double>& w, int steps) {
+  try {
+    w.run(steps);
+  } catch (const NumericalFailure& f) {
+    return f.what();
+  }
+  return "";
+}
+
+TEST(Stability, NonFiniteValueWithinTheLimitNamesTheValueAndWhatWasSeenNotTheStep) {
+  World<2, double> w(light_bed_impact(50));
+  w.run(10);
+  // a NaN (an infinite velocity would make the next drift's positions infinite, which the kick's
+  // check rules out in a run: the neighbour grid is not made for them)
+  w.particles_mut().v[1][5] = std::numeric_limits<double>::quiet_NaN();
+  const std::string id = std::to_string(w.particles().id[5]);
+  const std::string o = failure_message(w, 10);
+  EXPECT_NE(o.find("non-finite value of particle " + id + " (y = nan)"), std::string::npos) << o;
+  EXPECT_NE(o.find("the time step is within its stability limit (dt = "), std::string::npos) << o;
+  // the automatic step, 0.2 t_R, against the damped limit
+  EXPECT_NE(o.find(format_number(w.dt() / w.limits().dt_limit) + " of the limit " + format_number(w.limits().dt_limit)),
+            std::string::npos)
+      << o;
+  EXPECT_NE(o.find("seen at this step: particle " + id + " has "), std::string::npos) << o;
+  EXPECT_NE(o.find("likely cause: neither the step nor an overlap"), std::string::npos) << o;
+  EXPECT_EQ(o.find("time step too large"), std::string::npos) << o;
+}
+
+TEST(Stability, NonFiniteValueNextToADeepOverlapNamesTheSoftMaterial) {
+  // two grains created 0.04 of the radius into each other (the limit 0.05 not reached), one of
+  // them a soft material: the deepest overlap and the softer material are named
+  WorldSpec<2> s;
+  s.config = test::no_gravity();
+  Material soft = test::bed_material(49.0, 0.5, 0.5);
+  soft.name = "soft";
+  soft.E = 1e4;
+  s.materials = {test::bed_material(49.0, 0.5, 0.5), soft};
+  ParticleSpec<2> a, b;
+  a.radius = b.radius = 2.5e-3;
+  b.material = 1;
+  b.x = {2 * 2.5e-3 - 0.04 * 2.5e-3, 0.0};
+  s.particles = {a, b};
+  World<2, double> w(s);
+  // a NaN spin: the positions stay finite at this step, so the overlap is still there to be seen
+  w.particles_mut().w[0][0] = std::numeric_limits<double>::quiet_NaN();
+  const std::string o = failure_message(w, 1);
+  EXPECT_NE(o.find("non-finite value of particle"), std::string::npos) << o;
+  EXPECT_NE(o.find(" = nan)"), std::string::npos) << o;
+  EXPECT_NE(o.find("the time step is within its stability limit"), std::string::npos) << o;
+  EXPECT_NE(o.find(" has 1 contact,"), std::string::npos) << o;
+  const std::string seen = "the deepest overlap is ";
+  const std::size_t at = o.find(seen);
+  ASSERT_NE(at, std::string::npos) << o;
+  EXPECT_NEAR(std::stod(o.substr(at + seen.size())), 0.04, 0.002) << o;  // one step of a grain at rest
+  EXPECT_NE(o.find("likely cause: a contact too soft for the load or impact it carries (material 'soft'"),
+            std::string::npos)
+      << o;
+  EXPECT_EQ(o.find("time step too large"), std::string::npos) << o;
+}
+
+TEST(Stability, EnergyGrowthWithinTheLimitNamesWhatWasSeenNotTheStep) {
+  WorldSpec<2> s = light_bed_impact(50);
+  s.materials[0].restitution = s.materials[1].restitution = 1.0;
+  s.materials[0].friction = s.materials[1].friction = 0.0;
+  s.config.energy_check_every = 10;
+  World<2, double> w(s);
+  w.run(100);
+  w.particles_mut().v[1][3] = 50.0;  // behind the check's back
+  const std::string id = std::to_string(w.particles().id[3]);
+  const std::string o = failure_message(w, 1000);
+  EXPECT_NE(o.find("total energy grew from "), std::string::npos) << o;
+  EXPECT_NE(o.find("fastest particle " + id + " at "), std::string::npos) << o;
+  EXPECT_NE(o.find("the time step is within its stability limit"), std::string::npos) << o;
+  EXPECT_NE(o.find("seen at this step: particle " + id + " has "), std::string::npos) << o;
+  EXPECT_NE(o.find("likely cause: neither the step nor an overlap"), std::string::npos) << o;
+  EXPECT_EQ(o.find("time step too large"), std::string::npos) << o;
+}
+
+TEST(Stability, NonFiniteAndEnergyGrowthAboveTheLimitBlameTheStepWithTheLimitsReason) {
+  for (const bool energy : {false, true}) {
+    WorldSpec<2> s = light_bed_impact(50);
+    if (energy) {
+      s.materials[0].restitution = s.materials[1].restitution = 1.0;
+      s.materials[0].friction = s.materials[1].friction = 0.0;
+      s.config.energy_check_every = 10;
+    }
+    const double limit = World<2, double>(s).limits().dt_limit;
+    s.config.dt.mode = TimeStepMode::fixed;
+    s.config.dt.value = 1.2 * limit;
+    s.config.dt.allow_unstable = true;
+    World<2, double> w(s);
+    w.run(energy ? 100 : 10);  // the lattice not yet touching: nothing to go unstable
+    if (energy)
+      w.particles_mut().v[1][3] = 50.0;
+    else
+      w.particles_mut().v[0][5] = std::numeric_limits<double>::quiet_NaN();
+    const std::string o = failure_message(w, energy ? 1000 : 10);
+    EXPECT_NE(o.find(energy ? "total energy grew" : "non-finite value of particle"), std::string::npos) << o;
+    EXPECT_NE(o.find("likely cause: time step too large for this stiffness: dt = "), std::string::npos) << o;
+    EXPECT_NE(o.find("is above the stability limit"), std::string::npos) << o;
+    EXPECT_NE(o.find("Rayleigh time of material"), std::string::npos) << o;
+    EXPECT_EQ(o.find("within its stability limit"), std::string::npos) << o;
   }
 }
 
