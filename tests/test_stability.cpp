@@ -157,18 +157,21 @@ std::string failure_message(World<2, double>& w, int steps) {
 TEST(Stability, NonFiniteValueWithinTheLimitNamesTheValueAndWhatWasSeenNotTheStep) {
   World<2, double> w(light_bed_impact(50));
   w.run(10);
-  // a NaN (an infinite velocity would make the next drift's positions infinite, which the kick's
-  // check rules out in a run: the neighbour grid is not made for them)
-  w.particles_mut().v[1][5] = std::numeric_limits<double>::quiet_NaN();
-  const std::string id = std::to_string(w.particles().id[5]);
+  // a NaN spin: the step's drift keeps the positions finite (a NaN or infinite velocity set
+  // between steps would make them non-finite before the kick's check, which a run rules out, and
+  // the neighbour grid is not made for them: UBSan reports the cast in NeighbourSearch::lay_grid);
+  // its contact partners' velocities may turn NaN at the same kick, so the particle named is the
+  // first non-finite one, not necessarily this one
+  w.particles_mut().w[0][5] = std::numeric_limits<double>::quiet_NaN();
   const std::string o = failure_message(w, 10);
-  EXPECT_NE(o.find("non-finite value of particle " + id + " (y = nan)"), std::string::npos) << o;
+  EXPECT_NE(o.find("non-finite value of particle "), std::string::npos) << o;
+  EXPECT_NE(o.find(" = nan)"), std::string::npos) << o;
   EXPECT_NE(o.find("the time step is within its stability limit (dt = "), std::string::npos) << o;
   // the automatic step, 0.2 t_R, against the damped limit
   EXPECT_NE(o.find(format_number(w.dt() / w.limits().dt_limit) + " of the limit " + format_number(w.limits().dt_limit)),
             std::string::npos)
       << o;
-  EXPECT_NE(o.find("seen at this step: particle " + id + " has "), std::string::npos) << o;
+  EXPECT_NE(o.find("seen at this step: particle "), std::string::npos) << o;
   EXPECT_NE(o.find("likely cause: neither the step nor an overlap"), std::string::npos) << o;
   EXPECT_EQ(o.find("time step too large"), std::string::npos) << o;
 }
@@ -240,7 +243,7 @@ TEST(Stability, NonFiniteAndEnergyGrowthAboveTheLimitBlameTheStepWithTheLimitsRe
     if (energy)
       w.particles_mut().v[1][3] = 50.0;
     else
-      w.particles_mut().v[0][5] = std::numeric_limits<double>::quiet_NaN();
+      w.particles_mut().w[0][5] = std::numeric_limits<double>::quiet_NaN();  // a spin: positions stay finite
     const std::string o = failure_message(w, energy ? 1000 : 10);
     EXPECT_NE(o.find(energy ? "total energy grew" : "non-finite value of particle"), std::string::npos) << o;
     EXPECT_NE(o.find("likely cause: time step too large for this stiffness: dt = "), std::string::npos) << o;
