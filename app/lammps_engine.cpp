@@ -19,6 +19,7 @@
 #include "app/scene.h"
 #include "sim/core.h"
 #include "sim/material.h"
+#include "sim/numerics/roots.h"
 #include "sim/regime.h"
 #include "sim/restitution.h"
 
@@ -72,13 +73,8 @@ double tsuji_restitution_for(double alpha) {
   if (!(alpha <= tsuji_alpha(0.0) && alpha >= tsuji_alpha(1.0)))
     throw ParameterError("damping coefficient " + format_number(alpha) + " is outside Tsuji's range [" +
                          format_number(tsuji_alpha(1.0)) + ", " + format_number(tsuji_alpha(0.0)) + "]");
-  double lo = 0, hi = 1;  // tsuji_alpha decreases on [0, 1]
-  for (int k = 0; k < 200 && hi - lo > 0; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    if (mid <= lo || mid >= hi) break;
-    (tsuji_alpha(mid) > alpha ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
+  // tsuji_alpha decreases on [0, 1]: bisection to the last bit (sim's one root finder)
+  return numerics::bisect([&](double e) { return tsuji_alpha(e) > alpha; }, 0.0, 1.0, {.max_iterations = 200});
 }
 
 DeckLaw deck_law(const Scene& s, const std::string& source) {

@@ -5,6 +5,9 @@
 #include <mutex>
 #include <utility>
 
+#include "sim/numerics/ode.h"
+#include "sim/numerics/roots.h"
+
 namespace qs {
 
 namespace {
@@ -14,7 +17,8 @@ struct Result {
   double duration;
 };
 
-// Integrates the scaled collision with classical RK4 at step h until separation (x back to 0).
+// Integrates the scaled collision with RK4 (numerics::rk4_step) at a fixed step h until
+// separation (x back to 0).
 Result integrate(NormalLaw law, double alpha) {
   const double c = law == NormalLaw::hertz ? alpha * std::sqrt(1.5) : alpha;
   auto accel = [&](double x, double v) {
@@ -31,23 +35,18 @@ Result integrate(NormalLaw law, double alpha) {
     return f > 0 ? -f : 0.0;  // clamp: no attractive force
   };
   const double h = 2e-5;
-  double x = 0, v = 1, t = 0;
+  numerics::State2 y{0, 1};
+  double t = 0;
   for (long k = 0; k < 50000000; ++k) {
-    const double k1x = v, k1v = accel(x, v);
-    const double k2x = v + 0.5 * h * k1v, k2v = accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v);
-    const double k3x = v + 0.5 * h * k2v, k3v = accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v);
-    const double k4x = v + h * k3v, k4v = accel(x + h * k3x, v + h * k3v);
-    const double xn = x + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
-    const double vn = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
-    if (xn <= 0 && t > 0) {
+    const numerics::State2 yn = numerics::rk4_step(accel, y, h);
+    if (yn.x <= 0 && t > 0) {
       // separation inside this step: interpolate the crossing linearly
-      const double s = x / (x - xn);
-      return {-(v + s * (vn - v)), t + s * h};
+      const double s = y.x / (y.x - yn.x);
+      return {-(y.v + s * (yn.v - y.v)), t + s * h};
     }
-    x = xn;
-    v = vn;
+    y = yn;
     t += h;
-    if (v >= 0 && x <= 0) break;  // fully stopped (cannot happen for finite alpha)
+    if (y.v >= 0 && y.x <= 0) break;  // fully stopped (cannot happen for finite alpha)
   }
   return {0.0, t};
 }
@@ -65,13 +64,10 @@ double alpha_for_restitution(NormalLaw law, double e) {
   const auto key = std::make_pair(static_cast<int>(law), e);
   if (auto it = cache.find(key); it != cache.end()) return it->second;
   // e(alpha) falls monotonically from 1 at alpha = 0; bracket then bisect
-  double lo = 0.0, hi = 1.0;
+  double hi = 1.0;
   while (restitution_for_alpha(law, hi) > e) hi *= 2;
-  for (int it = 0; it < 60 && hi - lo > 1e-12 * hi; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (restitution_for_alpha(law, mid) > e ? lo : hi) = mid;
-  }
-  const double alpha = 0.5 * (lo + hi);
+  const double alpha = numerics::bisect([&](double a) { return restitution_for_alpha(law, a) > e; }, 0.0, hi,
+                                        {.max_iterations = 60, .rel_tol = 1e-12});
   cache.emplace(key, alpha);
   return alpha;
 }

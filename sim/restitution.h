@@ -10,9 +10,10 @@
 // only approximate e; here e(alpha) is computed by integrating the scaled equation accurately and
 // inverted by bisection, so a binary collision rebounds with the requested e.
 //
-// Own RK4 and bisection, not the model's Dormand-Prince and bisect (sim/model/penetration.cpp):
-// alpha's last bits set every DEM trajectory, so another integrator would change every golden and
-// pinned state hash; swap them only together with new goldens.
+// The integrator and the root finder are sim's one RK4 step (sim/numerics/ode.h) and bisection
+// (sim/numerics/roots.h), which the model uses too; alpha's last bits set every DEM trajectory, so
+// this file keeps their exact call sequence (step 2e-5, bisection from [0, hi], 60 halvings or a
+// relative 1e-12) and the pinned state hashes stay as they are.
 
 #include "sim/contact_laws.h"
 

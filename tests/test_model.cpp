@@ -190,13 +190,14 @@ TEST(ModelTrajectory, FollowsTheClosedFormSpeedWithDrag) {
   o.t_max = 1e3;
   const Trajectory tr = integrate(p, o);
   ASSERT_EQ(tr.stop, Stop::arrested);
-  const double vref = std::sqrt(p.g * p.d_i);
+  // v^2 against the closed form of v^2 (speed_squared), in units of g d_i: v = sqrt(v^2) is
+  // ill-conditioned at the stop (dv/dz is infinite at the root), where a stop depth off by 2e-12
+  // relative (checked below) would read as 3e-6 sqrt(g d_i) in v
+  const double vref2 = p.g * p.d_i;
   double worst = 0;
-  for (const TrajectoryPoint& q : tr.points) {
-    const double v_exact = std::sqrt(std::max(0.0, speed_squared(p, q.z)));
-    worst = std::max(worst, std::abs(q.v - v_exact) / vref);
-  }
-  std::printf("[measured] ModelTrajectory v(z) vs the closed form with drag: worst %.3e sqrt(g d_i)\n", worst);
+  for (const TrajectoryPoint& q : tr.points)
+    worst = std::max(worst, std::abs(q.v * q.v - speed_squared(p, q.z)) / vref2);
+  std::printf("[measured] ModelTrajectory v^2(z) vs the closed form with drag: worst %.3e g d_i\n", worst);
   EXPECT_LT(worst, 1e-7);
   const auto zd = z_max_drag(p);
   ASSERT_TRUE(zd.has_value());

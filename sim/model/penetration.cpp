@@ -7,6 +7,8 @@
 #include <stdexcept>
 
 #include "sim/core.h"
+#include "sim/numerics/ode.h"
+#include "sim/numerics/roots.h"
 
 namespace qs::model {
 namespace {
@@ -23,36 +25,18 @@ double phi(double x) { return x_plus_expm1(x) / x; }
 /// 1 - phi(x) = -expm1(-x) / x, falling from 1 to 0.
 double one_minus_phi(double x) { return -std::expm1(-x) / x; }
 
-/// Bisection of a monotone function on [lo, hi] (f(lo) and f(hi) of opposite signs, or zero) to
-/// the last representable bit; geometric midpoints while the bracket spans more than a factor 4.
+/// The root of a monotone f on [lo, hi] (f(lo) and f(hi) of opposite signs, or zero) to the last
+/// representable bit, by sim's one root finder (numerics::bisect); geometric midpoints while the
+/// bracket spans more than a factor 4 (Eq. 8's bracket can span 300 decades).
 template <class F>
 double bisect(F&& f, double lo, double hi) {
   const bool lo_negative = f(lo) < 0;
-  for (int it = 0; it < 4000; ++it) {
-    const double mid = hi > 4 * lo && lo > 0 ? std::sqrt(lo) * std::sqrt(hi) : lo + 0.5 * (hi - lo);
-    if (!(mid > lo && mid < hi)) break;
-    if ((f(mid) < 0) == lo_negative)
-      lo = mid;
-    else
-      hi = mid;
-  }
-  return lo + 0.5 * (hi - lo);
+  return numerics::bisect([&](double x) { return (f(x) < 0) == lo_negative; }, lo, hi, {.geometric = true});
 }
 
 struct State {
   double z, v;
 };
-
-// Dormand-Prince 5(4) tableau (Dormand & Prince 1980; Hairer, Norsett & Wanner, Table 5.2).
-// (The nodes c_i are not needed: the model's right-hand side does not depend on t.)
-constexpr double a21 = 1.0 / 5;
-constexpr double a31 = 3.0 / 40, a32 = 9.0 / 40;
-constexpr double a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9;
-constexpr double a51 = 19372.0 / 6561, a52 = -25360.0 / 2187, a53 = 64448.0 / 6561, a54 = -212.0 / 729;
-constexpr double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176, a65 = -5103.0 / 18656;
-constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -2187.0 / 6784, b6 = 11.0 / 84;
-constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200, e6 = 22.0 / 525,
-                 e7 = -1.0 / 40;
 
 class Rhs {
  public:
@@ -61,29 +45,19 @@ class Rhs {
     // Eq. 2 from the groups held here (resistance() would validate and recompute them per call)
     return p_.g - gr_.F_sat * -std::expm1(-std::max(z, 0.0) / gr_.L) / gr_.mass - p_.k / gr_.mass * v * std::abs(v);
   }
-  /// One Dormand-Prince step of length h from y; the 5th-order result, and the error estimate.
+  /// One step of length h from y: two RK4 steps of h / 2 (numerics::rk4_step, sim's one ODE
+  /// integrator) and one of h; RK4's local error is O(h^5), so the halves' is 1/16 of the whole
+  /// step's and d = (halves - whole) / 15 estimates it (Richardson). The step returns halves + d
+  /// (fifth order, local extrapolation, as Dormand-Prince pairs propagate their higher order) and,
+  /// with err, d.
   State step(State y, double h, State* err) const {
-    const double k1z = y.v, k1v = accel(y.z, y.v);
-    const double z2 = y.z + h * a21 * k1z, v2 = y.v + h * a21 * k1v;
-    const double k2z = v2, k2v = accel(z2, v2);
-    const double z3 = y.z + h * (a31 * k1z + a32 * k2z), v3 = y.v + h * (a31 * k1v + a32 * k2v);
-    const double k3z = v3, k3v = accel(z3, v3);
-    const double z4 = y.z + h * (a41 * k1z + a42 * k2z + a43 * k3z), v4 = y.v + h * (a41 * k1v + a42 * k2v + a43 * k3v);
-    const double k4z = v4, k4v = accel(z4, v4);
-    const double z5 = y.z + h * (a51 * k1z + a52 * k2z + a53 * k3z + a54 * k4z),
-                 v5 = y.v + h * (a51 * k1v + a52 * k2v + a53 * k3v + a54 * k4v);
-    const double k5z = v5, k5v = accel(z5, v5);
-    const double z6 = y.z + h * (a61 * k1z + a62 * k2z + a63 * k3z + a64 * k4z + a65 * k5z),
-                 v6 = y.v + h * (a61 * k1v + a62 * k2v + a63 * k3v + a64 * k4v + a65 * k5v);
-    const double k6z = v6, k6v = accel(z6, v6);
-    State out{y.z + h * (b1 * k1z + b3 * k3z + b4 * k4z + b5 * k5z + b6 * k6z),
-              y.v + h * (b1 * k1v + b3 * k3v + b4 * k4v + b5 * k5v + b6 * k6v)};
-    if (err) {
-      const double k7z = out.v, k7v = accel(out.z, out.v);
-      err->z = h * (e1 * k1z + e3 * k3z + e4 * k4z + e5 * k5z + e6 * k6z + e7 * k7z);
-      err->v = h * (e1 * k1v + e3 * k3v + e4 * k4v + e5 * k5v + e6 * k6v + e7 * k7v);
-    }
-    return out;
+    const auto a = [this](double z, double v) { return accel(z, v); };
+    const numerics::State2 y0{y.z, y.v};
+    const numerics::State2 two = numerics::rk4_step(a, numerics::rk4_step(a, y0, 0.5 * h), 0.5 * h);
+    const numerics::State2 one = numerics::rk4_step(a, y0, h);
+    const State d{(two.x - one.x) / 15, (two.v - one.v) / 15};
+    if (err) *err = d;
+    return {two.x + d.z, two.v + d.v};
   }
   const Groups& gr() const { return gr_; }
 

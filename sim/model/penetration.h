@@ -112,7 +112,7 @@ std::optional<double> terminal_velocity(const Params& p);
 struct TrajectoryOptions {
   double depth_limit = 0;     // m: stop when z reaches it (the bed's floor); 0 = no limit
   double t_max = 10;          // s: stop at this time
-  double rtol = 1e-10;        // relative error per step of the embedded Dormand-Prince 5(4) pair
+  double rtol = 1e-10;        // relative error per step (RK4, estimated by step doubling)
   std::vector<double> times;  // if not empty: report exactly these times (increasing, >= 0), held
                               // at the stop state after a stop; otherwise every accepted step
 };
@@ -132,12 +132,13 @@ struct Trajectory {
   long steps = 0, rejected = 0;               // accepted / rejected integrator steps
 };
 
-/// Integrates the extended model (Eq. 3 when p.k = 0) from rest at z = 0 with an adaptive
-/// Dormand-Prince 5(4) scheme (error per step <= rtol (|z| + |v| scale), PI step control) until
+/// Integrates the extended model (Eq. 3 when p.k = 0) from rest at z = 0 with adaptive steps of
+/// sim's one ODE integrator, RK4 (sim/numerics/ode.h; each step two half steps, the error
+/// estimated by step doubling: error per step <= rtol (|z| + |v| scale), PI step control) until
 /// the velocity first returns to 0 (the model's friction is not elastic: the intruder stays at
-/// that depth), z reaches depth_limit, or t_max. The stop events are located on the stage solution by
-/// bisection to the last bit (the one root finder of the model and its fits). Throws ParameterError for bad params or
-/// options.
+/// that depth), z reaches depth_limit, or t_max. The stop events are located on the step's
+/// solution by bisection to the last bit (sim's one root finder, sim/numerics/roots.h). Throws
+/// ParameterError for bad params or options.
 Trajectory integrate(const Params& p, const TrajectoryOptions& o);
 
 }  // namespace qs::model
