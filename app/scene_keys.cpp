@@ -1,6 +1,8 @@
 // The scene key table (scene_keys(), app/scene.h): one row per key with its type, default (a
 // default Scene), unit, range and consistency rule; ranges of fields sim/ validates are sim's
-// (sim/ranges.h). Every key of a scene is listed here once.
+// (sim/ranges.h), the renderer's render/render_options.h. Every key of a scene is listed here once.
+// About 500 lines, kept whole: the table is the one place every key's type, default, unit, range
+// and rule is written, and a reader (or `quicksand keys`) finds any key by reading it top to bottom.
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -231,7 +233,7 @@ std::vector<SceneKey> build_keys() {
                           ? "key 'name' = '" + s.name + "': a non-empty name without '/'"
                           : std::string();
              }});
-  integer("bed.count", &Scene::bed_count, 1, 10000000, "number of bed particles",
+  integer("bed.count", &Scene::bed_count, ranges::kMinBedCount, ranges::kMaxBedCount, "number of bed particles",
           Extra{"paper: 24,000", "", [](const Scene& s) {
                   // the bed must be deeper than the floor zone the regime rule excludes (one d_p): its
                   // depth at the densest packing of discs (0.9) is a lower bound
@@ -248,9 +250,9 @@ std::vector<SceneKey> build_keys() {
                          " m deep; allowed: at least 2 bed.diameter (" + num(2 * s.bed_diameter) +
                          " m; the regime rule excludes the last d_p above the floor)";
                 }});
-  real("bed.diameter", &Scene::bed_diameter, "mean particle diameter d_p", positive_m, Extra{"paper: 0.005"});
-  real("bed.spread", &Scene::bed_spread, "relative half-width of the uniform size distribution",
-       between(0, true, 0.5, false, "spread"), Extra{"project choice 0.1"});
+  real("bed.diameter", &Scene::bed_diameter, "mean particle diameter d_p", ranges::bed_diameter, Extra{"paper: 0.005"});
+  real("bed.spread", &Scene::bed_spread, "relative half-width of the uniform size distribution", ranges::bed_spread,
+       Extra{"project choice 0.1"});
   real_unit("bed.width", &Scene::bed_width, "inner box width", "m",
             Extra{"at least 4 largest particle diameters; project choice 0.72 (a 0.8 m bed of 24,000 discs)", "",
                   [](const Scene& s) {
@@ -362,7 +364,7 @@ std::vector<SceneKey> build_keys() {
        "relative: to the scene file's folder");
   real("settle.lattice_gap", &Scene::settle_lattice_gap,
        "initial lattice spacing beyond the largest diameter, as a fraction of it; smaller = denser start",
-       at_least(0.001));
+       ranges::lattice_gap);
   real("settle.density", &Scene::settle_density,
        "bed density at which beds are sedimented; runs at another density re-equilibrate it", ranges::rho);
   real("run.max_time", &Scene::run_max_time, "simulated-time limit after release", positive_s);
@@ -387,10 +389,10 @@ std::vector<SceneKey> build_keys() {
           "draw every output frame to OUTDIR/frames/frame_NNNNNN.png while running");
   integer("render.width", &Scene::render_width, 0, kMaxImageSize,
           "image width, pixels; 0 = auto: the bed's aspect at render.height (bed camera), 16:9 (follow)");
-  integer("render.height", &Scene::render_height, 16, kMaxImageSize, "image height, pixels");
+  integer("render.height", &Scene::render_height, kMinImageHeight, kMaxImageSize, "image height, pixels");
   integer("run.threads", &Scene::run_threads, 0, 1024,
           "stepping threads (0 = all cores); the results are bitwise the same for any number");
-  integer("run.parallel_grain", &Scene::run_parallel_grain, 1, 1000000000,
+  integer("run.parallel_grain", &Scene::run_parallel_grain, 1, ranges::kMaxParallelGrain,
           "particles per stepping thread at least (a smaller world runs fewer threads); results do not depend on it");
   choice("render.gl", &Scene::render_gl, {"osmesa", "egl"}, "off-screen GL backend: osmesa | egl");
   choice("render.color_by", &Scene::render_color_by, {"speed", "vy", "contacts", "layer", "flat"},
@@ -471,8 +473,8 @@ std::vector<SceneKey> build_keys() {
        "frozen far field: particles within this many intruder diameters of its centre stay awake", above(0));
   real("numerics.freeze_speed", &Scene::numerics_freeze_speed,
        "frozen far field: a particle slower than this may sleep; an awake contact partner faster than it wakes it",
-       above(0, "", "m/s"));
-  integer("numerics.energy_check_interval", &Scene::numerics_energy_check_interval, 0, 1000000000,
+       ranges::sleep_speed);
+  integer("numerics.energy_check_interval", &Scene::numerics_energy_check_interval, 0, ranges::kMaxEnergyCheckEvery,
           "steps between energy-growth checks (0 = off)");
   return k;
 }

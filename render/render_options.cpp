@@ -64,7 +64,8 @@ void check_render_options(const RenderOptions& o) {
   const std::string sizes = "1 .. " + std::to_string(kMaxImageSize);
   if (o.width < 0 || o.width > kMaxImageSize)
     bad("width", std::to_string(o.width), sizes + ", or 0 (auto: fitted_size)");
-  if (o.height < 1 || o.height > kMaxImageSize) bad("height", std::to_string(o.height), sizes);
+  if (o.height < kMinImageHeight || o.height > kMaxImageSize)
+    bad("height", std::to_string(o.height), std::to_string(kMinImageHeight) + " .. " + std::to_string(kMaxImageSize));
   if (o.color_by != "speed" && o.color_by != "vy" && o.color_by != "contacts" && o.color_by != "layer" &&
       o.color_by != "flat") {
     bad("color_by", "'" + o.color_by + "'", "speed, vy, contacts, layer, flat");

@@ -44,6 +44,9 @@ struct RenderOptions {
 /// The largest image side, pixels: the off-screen GL contexts' limit (render/gl_context.h), and
 /// so of the frame renderer's, the plots' and the scene's render.width and render.height.
 inline constexpr int kMaxImageSize = 16384;
+/// The smallest frame height, pixels (check_render_options and the scene's render.height): below
+/// it the walls and the bands around the scene leave no picture.
+inline constexpr int kMinImageHeight = 16;
 
 /// Allowed ranges of the numeric options, declared once: check_render_options checks them and
 /// the scene key table (app/scene_keys.cpp) refers to them for the render.* keys that feed them.

@@ -5,22 +5,25 @@
 #include <limits>
 #include <string>
 
+#include "sim/core.h"
 #include "sim/random.h"
+#include "sim/ranges.h"
 
 namespace qs {
 
 void validate_bed(const BedGenSpec& b) {
-  auto bad = [](const std::string& key, double v, const std::string& allowed) {
-    throw ParameterError("bed." + key + " = " + std::to_string(v) + " is out of range; allowed: " + allowed);
-  };
-  if (b.count < 1) bad("count", b.count, "count >= 1");
-  if (!(b.diameter > 0) || !std::isfinite(b.diameter)) bad("diameter", b.diameter, "> 0 (m)");
-  if (!(b.spread >= 0 && b.spread < 1)) bad("spread", b.spread, "0 <= spread < 1");
-  if (!(b.lattice_gap >= 0)) bad("lattice_gap", b.lattice_gap, ">= 0");
-  if (!(b.speed >= 0)) bad("speed", b.speed, ">= 0 (m/s)");
+  if (b.count < ranges::kMinBedCount || b.count > ranges::kMaxBedCount)
+    refuse_range("bed.count", b.count,
+                 std::to_string(ranges::kMinBedCount) + " .. " + std::to_string(ranges::kMaxBedCount));
+  check_range("bed.diameter", b.diameter, ranges::bed_diameter);
+  check_range("bed.spread", b.spread, ranges::bed_spread);
+  check_range("bed.lattice_gap", b.lattice_gap, ranges::lattice_gap);
+  check_range("bed.speed", b.speed, ranges::bed_speed);
+  // the lattice needs one pitch across (a geometric necessity; the scene asks for more, bed.width)
   const double dmax = b.diameter * (1 + b.spread);
   if (!(b.width >= dmax * (1 + b.lattice_gap)))
-    bad("width", b.width, ">= one largest particle diameter plus gap (" + std::to_string(dmax) + " m)");
+    refuse_range("bed.width", b.width,
+                 ">= one largest particle diameter plus gap (" + format_number(dmax * (1 + b.lattice_gap)) + " m)");
 }
 
 std::vector<ParticleSpec<2>> generate_bed(const BedGenSpec& b) {

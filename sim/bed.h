@@ -17,7 +17,7 @@ namespace qs {
 struct BedGenSpec {
   int count = 600;           // number of particles
   double diameter = 5e-3;    // mean diameter d_p, m
-  double spread = 0.1;       // relative half-width of the uniform size distribution, in [0, 1)
+  double spread = 0.1;       // relative half-width of the uniform size distribution, in [0, 0.5)
   double width = 0.1;        // inner box width, m (walls at x = 0 and x = width)
   double floor = 0.0;        // floor height, m
   double lattice_gap = 0.1;  // extra lattice spacing, fraction of the largest diameter
@@ -26,7 +26,9 @@ struct BedGenSpec {
   int material = 0;
 };
 
-/// Throws ParameterError naming the key if out of range.
+/// Throws ParameterError naming the key if out of range: the ranges of sim/ranges.h (count,
+/// diameter, spread, lattice_gap, speed; the scene key table shows the same ones), and a width of
+/// at least one lattice pitch.
 void validate_bed(const BedGenSpec& b);
 std::vector<ParticleSpec<2>> generate_bed(const BedGenSpec& b);
 /// A 3D bed for another engine to sediment (LAMMPS, through export-scene): the same jittered lattice

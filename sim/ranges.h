@@ -1,6 +1,6 @@
 #pragma once
 // Allowed ranges of the simulator's inputs, declared once: sim/ validates its own spec with them
-// (validate_material, World set-up) and the scene key table (app/scene.cpp) refers to them for the
+// (validate_material, World set-up, validate_bed) and the scene key table (app/scene_keys.cpp) refers to them for the
 // keys that feed these fields, so a range is written in one place and shown by `quicksand keys`.
 //
 // Design note: a Range is an interval with open or closed ends (an infinite end is no bound), a
@@ -56,6 +56,15 @@ inline constexpr Range dt_fraction = between(0, false, 1, true, "fraction");
 inline constexpr Range impact_speed = above(0, "", "m/s");
 inline constexpr Range tangential_damping_ratio = at_least(0);
 inline constexpr Range background_damping = at_least(0, "", "1/s");
+inline constexpr Range sleep_speed = above(0, "", "m/s");   // SleepConfig::speed
+inline constexpr int kMaxParallelGrain = 1'000'000'000;     // parallel_grain in [1, max]
+inline constexpr int kMaxEnergyCheckEvery = 1'000'000'000;  // energy_check_every in [0, max]
+// BedGenSpec (sim/bed.h): validate_bed
+inline constexpr int kMinBedCount = 1, kMaxBedCount = 10'000'000;  // particles, count in [min, max]
+inline constexpr Range bed_diameter = above(0, "", "m");
+inline constexpr Range bed_spread = between(0, true, 0.5, false, "spread");
+inline constexpr Range lattice_gap = at_least(0.001);
+inline constexpr Range bed_speed = at_least(0, "", "m/s");
 // RegimeCriteria (sim/regime.h)
 inline constexpr Range plateau_tolerance = between(0, false, 1, false, "plateau_tolerance");
 inline constexpr Range plateau_fraction = between(0, false, 1, true, "plateau_fraction");

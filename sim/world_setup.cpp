@@ -45,18 +45,21 @@ void World<D, T>::validate_and_build(const WorldSpec<D>& spec) {
   if (!(cfg_.max_overlap_fraction > 0 && cfg_.max_overlap_fraction < 1))
     refuse("max_overlap_fraction", cfg_.max_overlap_fraction, "0 < f < 1");
   if (cfg_.reorder_every < 0) refuse("reorder_every", cfg_.reorder_every, ">= 0");
-  if (cfg_.energy_check_every < 0) refuse("energy_check_every", cfg_.energy_check_every, ">= 0");
+  if (cfg_.energy_check_every < 0 || cfg_.energy_check_every > ranges::kMaxEnergyCheckEvery)
+    refuse("energy_check_every", cfg_.energy_check_every, "0 .. " + std::to_string(ranges::kMaxEnergyCheckEvery));
   if (cfg_.sleep.enabled) {
     const SleepConfig& z = cfg_.sleep;
     if (!(z.awake_distance > 0)) refuse("sleep.awake_distance", z.awake_distance, "> 0 (m)");
-    if (!(z.speed > 0)) refuse("sleep.speed", z.speed, "> 0 (m/s)");
+    check_range("sleep.speed", z.speed, ranges::sleep_speed);
     if (z.check_every < 1) refuse("sleep.check_every", z.check_every, ">= 1");
     if (z.quiet_checks < 1 || z.quiet_checks > 60000) refuse("sleep.quiet_checks", z.quiet_checks, "1 .. 60000");
   }
   if (!(cfg_.energy_growth_tolerance > 0)) refuse("energy_growth_tolerance", cfg_.energy_growth_tolerance, "> 0");
   if (!(cfg_.large_radius_factor >= 1)) refuse("large_radius_factor", cfg_.large_radius_factor, ">= 1");
   if (cfg_.threads < 1) refuse("threads", cfg_.threads, ">= 1");
-  if (cfg_.parallel_grain < 1) refuse("parallel_grain", cfg_.parallel_grain, ">= 1 (particles per thread)");
+  if (cfg_.parallel_grain < 1 || cfg_.parallel_grain > ranges::kMaxParallelGrain)
+    refuse("parallel_grain", cfg_.parallel_grain,
+           "1 .. " + std::to_string(ranges::kMaxParallelGrain) + " (particles per thread)");
   for (int d = 0; d < D; ++d)
     if (!std::isfinite(cfg_.gravity[d])) refuse("gravity", cfg_.gravity[d], "finite (m/s^2)");
 

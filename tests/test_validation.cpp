@@ -10,6 +10,8 @@
 #include <stdexcept>
 
 #include "app/scene.h"
+#include "render/render_options.h"
+#include "sim/bed.h"
 #include "sim/material.h"
 #include "sim/ranges.h"
 #include "tests/helpers.h"
@@ -145,6 +147,63 @@ TEST(Validation, CommandLineExitsNonZeroNamingTheParameter) {
 
 // The key table is the one validator: every numeric row's range is checked from the row, sim's
 // ranges are sim's (sim/ranges.h), and a derived key is "unset" until given.
+// The bed generator, the world's set-up and the frame renderer refuse at the bounds the key table
+// shows: both read them from one declaration (sim/ranges.h, render/render_options.h)
+TEST(Validation, SimAndTheRendererRefuseAtTheKeyTablesBounds) {
+  auto row = [](const std::string& key) {
+    for (const SceneKey& k : scene_keys())
+      if (k.key == key) return k;
+    throw std::runtime_error("no key " + key);
+  };
+  EXPECT_EQ(row("bed.spread").range->text(), ranges::bed_spread.text());
+  EXPECT_EQ(row("bed.diameter").range->text(), ranges::bed_diameter.text());
+  EXPECT_EQ(row("settle.lattice_gap").range->text(), ranges::lattice_gap.text());
+  EXPECT_EQ(row("numerics.freeze_speed").range->text(), ranges::sleep_speed.text());
+  auto shows = [&](const std::string& key, const std::string& allowed) {
+    EXPECT_NE(row(key).help.find("[" + allowed + "]"), std::string::npos) << key << ": " << row(key).help;
+  };
+  shows("bed.count", "1 .. " + std::to_string(ranges::kMaxBedCount));
+  shows("render.height", std::to_string(kMinImageHeight) + " .. " + std::to_string(kMaxImageSize));
+  shows("run.parallel_grain", "1 .. " + std::to_string(ranges::kMaxParallelGrain));
+  shows("numerics.energy_check_interval", "0 .. " + std::to_string(ranges::kMaxEnergyCheckEvery));
+
+  const auto refuses = [](const std::function<void()>& f, const std::string& text) {
+    try {
+      f();
+      ADD_FAILURE() << "not refused: " << text;
+    } catch (const ParameterError& e) {
+      EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+    }
+  };
+  BedGenSpec b;
+  b.spread = 0.5;  // sim allowed up to 1 before; the table 0.5
+  refuses([&] { validate_bed(b); }, "bed.spread = 0.5 is out of range; allowed: " + ranges::bed_spread.text());
+  b.spread = std::nextafter(0.5, 0.0);
+  EXPECT_NO_THROW(validate_bed(b));
+  b = BedGenSpec{};
+  b.count = ranges::kMaxBedCount + 1;
+  refuses([&] { validate_bed(b); }, "bed.count");
+  b = BedGenSpec{};
+  b.lattice_gap = 0.0005;
+  refuses([&] { validate_bed(b); }, ranges::lattice_gap.text());
+
+  RenderOptions o;
+  o.width = 64;
+  o.height = kMinImageHeight - 1;  // the renderer allowed 1 before; the table 16
+  refuses([&] { check_render_options(o); }, "height = " + std::to_string(kMinImageHeight - 1));
+  o.height = kMinImageHeight;
+  EXPECT_NO_THROW(check_render_options(o));
+
+  expect_refused([](auto& s) { s.config.parallel_grain = ranges::kMaxParallelGrain + 1; }, "parallel_grain",
+                 "1 .. " + std::to_string(ranges::kMaxParallelGrain));
+  expect_refused(
+      [](auto& s) {
+        s.config.sleep.enabled = true;
+        s.config.sleep.speed = 0;
+      },
+      "sleep.speed = 0", ranges::sleep_speed.text());
+}
+
 TEST(Validation, KeyTableHoldsEveryRangeAndShowsUnsetKeys) {
   const Scene def;
   int ranged = 0;
