@@ -11,7 +11,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <numbers>
 
 #include "app/bed_prep.h"
 #include "app/cmd_util.h"
@@ -22,6 +21,7 @@
 #include "app/scene.h"
 #include "sim/bed.h"
 #include "sim/core.h"
+#include "sim/material.h"
 
 namespace qs {
 
@@ -56,7 +56,7 @@ int export_scene_3d(const Scene& s, const std::string& source, const fs::path& d
   double top = 0, mass_sum = 0;
   for (const auto& p : bed) {
     top = std::max(top, p.x[1] + p.radius);
-    mass_sum += rho_b * 4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius;
+    mass_sum += sphere_mass(p.radius, rho_b);
   }
   const double m_mean = mass_sum / static_cast<double>(nbed);
   const double g0 = 9.81;

@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <numbers>
 #include <sstream>
 
 #include "app/bed_prep.h"
@@ -229,7 +228,7 @@ LammpsRun convert_lammps_run(const Scene& s, const LammpsExportFacts& ex, const 
                              const std::string& dump_name, const std::vector<DumpBlock>& cblocks,
                              const std::string& contacts_name) {
   const double R = 0.5 * s.intruder_d();
-  const double m_i = s.intruder_material.rho * 4.0 / 3.0 * std::numbers::pi * R * R * R;
+  const double m_i = sphere_mass(R, s.intruder_material.rho);
   const double gravity = 9.81;
   const std::size_t nbed = ex.bed_particles;
   LammpsRun run;

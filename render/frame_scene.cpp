@@ -7,12 +7,12 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
-#include <numbers>
 #include <string>
 #include <unordered_map>
 
 #include "render/font.h"
 #include "sim/core.h"
+#include "sim/material.h"
 
 namespace qs {
 
@@ -267,8 +267,7 @@ std::vector<double> FrameScene::lithostatic_forces(const Indexed& p, double r_me
   }
   double mass = 0;
   for (std::size_t k = 0; k < n; ++k)
-    if (p.material(k) == 0 && f.y[k] <= surface)
-      mass += opt_.bed_density * 4.0 / 3.0 * std::numbers::pi * std::pow(f.radius[k], 3);
+    if (p.material(k) == 0 && f.y[k] <= surface) mass += sphere_mass(f.radius[k], opt_.bed_density);
   const double sigma_b = surface > 0 ? mass / (box_w_ * surface) : 0.0;  // kg/m^2
   std::vector<double> out;
   out.reserve(f.contacts.size());

@@ -29,6 +29,13 @@ WorldSpec<2> valid_spec() {
   return s;
 }
 
+// The key table's row of key.
+SceneKey row(const std::string& key) {
+  for (const SceneKey& k : scene_keys())
+    if (k.key == key) return k;
+  throw std::runtime_error("no key " + key);
+}
+
 void expect_refused(const std::function<void(WorldSpec<2>&)>& spoil, const std::string& key,
                     const std::string& allowed) {
   WorldSpec<2> s = valid_spec();
@@ -150,11 +157,6 @@ TEST(Validation, CommandLineExitsNonZeroNamingTheParameter) {
 // The bed generator, the world's set-up and the frame renderer refuse at the bounds the key table
 // shows: both read them from one declaration (sim/ranges.h, render/render_options.h)
 TEST(Validation, SimAndTheRendererRefuseAtTheKeyTablesBounds) {
-  auto row = [](const std::string& key) {
-    for (const SceneKey& k : scene_keys())
-      if (k.key == key) return k;
-    throw std::runtime_error("no key " + key);
-  };
   EXPECT_EQ(row("bed.spread").range->text(), ranges::bed_spread.text());
   EXPECT_EQ(row("bed.diameter").range->text(), ranges::bed_diameter.text());
   EXPECT_EQ(row("settle.lattice_gap").range->text(), ranges::lattice_gap.text());
@@ -222,11 +224,6 @@ TEST(Validation, KeyTableHoldsEveryRangeAndShowsUnsetKeys) {
     }
   }
   EXPECT_GE(ranged, 40);
-  auto row = [](const std::string& key) {
-    for (const SceneKey& k : scene_keys())
-      if (k.key == key) return k;
-    throw std::runtime_error("no key " + key);
-  };
   // sim's ranges are referred to, not copied
   EXPECT_EQ(row("contact.skin").range->text(), ranges::skin.text());
   EXPECT_EQ(row("bed.material.nu").range->text(), ranges::nu.text());

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "sim/core.h"
+#include "sim/numerics/minimize.h"
 
 namespace qs::model {
 namespace {
@@ -81,31 +82,15 @@ FitResult fit_zmax(const std::vector<ZmaxPoint>& points) {
   }
   const double lo = std::log(c_min) + 1e-9, hi = std::log(c_min) + std::log(1e4);
   auto sse = [&](double q) { return sum_sq(zmax_residuals(points, std::exp(q), nullptr)); };
-  const int n_grid = 400;
-  int best = 0;
-  double best_s = std::numeric_limits<double>::infinity();
-  for (int j = 0; j <= n_grid; ++j) {
-    const double s = sse(lo + (hi - lo) * j / n_grid);
-    if (s < best_s) best_s = s, best = j;
-  }
-  // golden section in the best cell's neighbourhood
-  double a = lo + (hi - lo) * std::max(best - 1, 0) / n_grid, b = lo + (hi - lo) * std::min(best + 1, n_grid) / n_grid;
-  const double gr = (std::sqrt(5.0) - 1) / 2;
-  double x1 = b - gr * (b - a), x2 = a + gr * (b - a), f1 = sse(x1), f2 = sse(x2);
-  int it = 0;
-  for (; it < 200 && b - a > 1e-13 * std::max(1.0, std::abs(a)); ++it) {
-    if (f1 < f2)
-      b = x2, x2 = x1, f2 = f1, x1 = b - gr * (b - a), f1 = sse(x1);
-    else
-      a = x1, x1 = x2, f1 = f2, x2 = a + gr * (b - a), f2 = sse(x2);
-  }
+  // the grid finds the basin, golden section narrows it (numerics::grid_golden_minimum)
+  const numerics::GridGoldenResult m = numerics::grid_golden_minimum(sse, lo, hi, {.rel_tol = 1e-13});
   FitResult fr;
-  fr.C_D = std::exp(0.5 * (a + b));
+  fr.C_D = std::exp(m.x);
   fr.residuals = zmax_residuals(points, fr.C_D, &fr.predicted);
   fr.n = points.size();
   fr.rms = std::sqrt(sum_sq(fr.residuals) / static_cast<double>(fr.n));
-  fr.iterations = it;
-  fr.converged = best > 0 && best < n_grid;
+  fr.iterations = m.iterations;
+  fr.converged = m.interior;
   // dr/dC_D by central differences (relative step 1e-6)
   const double h = 1e-6 * fr.C_D;
   const std::vector<double> rp = zmax_residuals(points, fr.C_D + h, nullptr);
@@ -131,29 +116,14 @@ FitResult fit_zmax_with_K(const std::vector<ZmaxPoint>& points) {
     return r.rms * r.rms * static_cast<double>(r.n);
   };
   const double lo = std::log(1e-3), hi = 0;
-  const int n_grid = 40;
-  int best = 0;
-  double best_s = std::numeric_limits<double>::infinity();
-  for (int j = 0; j <= n_grid; ++j) {
-    const double s = rss(lo + (hi - lo) * j / n_grid);
-    if (s < best_s) best_s = s, best = j;
-  }
-  double a = lo + (hi - lo) * std::max(best - 1, 0) / n_grid, b = lo + (hi - lo) * std::min(best + 1, n_grid) / n_grid;
-  const double gr = (std::sqrt(5.0) - 1) / 2;
-  double x1 = b - gr * (b - a), x2 = a + gr * (b - a), f1 = rss(x1), f2 = rss(x2);
-  int it = 0;
-  for (; it < 100 && b - a > 1e-10; ++it) {
-    if (f1 < f2)
-      b = x2, x2 = x1, f2 = f1, x1 = b - gr * (b - a), f1 = rss(x1);
-    else
-      a = x1, x1 = x2, f1 = f2, x2 = a + gr * (b - a), f2 = rss(x2);
-  }
-  const double lnK = 0.5 * (a + b);
+  const numerics::GridGoldenResult m =
+      numerics::grid_golden_minimum(rss, lo, hi, {.grid = 40, .max_iterations = 100, .abs_tol = 1e-10});
+  const double lnK = m.x;
   FitResult fr = at(lnK);
   fr.K = std::exp(lnK);
   fr.fitted_K = true;
-  fr.iterations += it;
-  fr.converged = fr.converged && best > 0 && best < n_grid;
+  fr.iterations += m.iterations;
+  fr.converged = fr.converged && m.interior;
   // the profile's curvature in ln K (step 1e-3) gives sigma(ln K)
   const double h = 1e-3, r0 = rss(lnK), rp = rss(lnK + h), rm = rss(lnK - h);
   const double curv = (rp - 2 * r0 + rm) / (h * h);

@@ -19,8 +19,9 @@
 // Uncertainties: the usual linearised estimate, covariance = s^2 (J^T J)^-1 with
 // s^2 = RSS / (n - p), as one standard deviation; undefined (NaN) when n <= p.
 // Linear algebra (J, J^T J, the damped normal equations by LDLT, the covariance by LU) with Eigen;
-// the Levenberg-Marquardt loop is our own because Eigen's (unsupported) has no bounds. fit_zmax's
-// golden section is a one-dimensional minimiser, not a root finder.
+// the Levenberg-Marquardt loop is our own because Eigen's (unsupported) has no bounds. The grid
+// and golden section of fit_zmax and fit_zmax_with_K are one minimiser, sim/numerics/minimize.h;
+// the model they call integrates and finds roots with sim/numerics/ode.h and roots.h.
 
 #include <string>
 #include <vector>
