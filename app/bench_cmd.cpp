@@ -44,6 +44,8 @@ int cmd_bench(const BenchOptions& o) {
   if (o.steps < 1) throw ParameterError("--steps must be >= 1");
   if (o.repeat < 1) throw ParameterError("--repeat must be >= 1");
   if (!(o.rho_p > 0)) throw ParameterError("--bed.material.rho must be > 0 (kg/m^3)");
+  if (!(o.friction >= 0) || !std::isfinite(o.friction))
+    throw ParameterError("--friction = " + std::to_string(o.friction) + " is out of range; allowed: >= 0");
   const std::string bed = o.bed.empty() ? bundled_path("examples/beds/bed8k_settled.data") : o.bed;
   const LammpsData data = read_lammps_data(bed);
   const double W0 = data.xhi - data.xlo, W = W0 * o.tile;
@@ -51,8 +53,8 @@ int cmd_bench(const BenchOptions& o) {
   // the benchmark scene: bed, intruder, walls, Hertz-Mindlin e = 0.5
   const double E_bed = 3.37e9, nu_bed = 0.15;
   WorldSpec<2> spec;
-  spec.materials = {Material{"bed", E_bed, nu_bed, o.rho_p, 0.5, 0.5, 0.0},
-                    Material{"intruder", 210e9, 0.3, 4900.0, 0.5, 0.5, 0.0}};
+  spec.materials = {Material{"bed", E_bed, nu_bed, o.rho_p, 0.5, o.friction, 0.0},
+                    Material{"intruder", 210e9, 0.3, 4900.0, 0.5, o.friction, 0.0}};
   for (int t = 0; t < o.tile; ++t)
     for (const LammpsAtom& a : data.atoms) {
       ParticleSpec<2> ps;
@@ -74,6 +76,7 @@ int cmd_bench(const BenchOptions& o) {
   spec.walls = box_walls(W, 0.0, 0);
   spec.config.normal = o.law == "linear" ? NormalLaw::linear : NormalLaw::hertz;
   spec.config.rolling = o.rolling;
+  spec.config.skip_frictionless = !o.full_work;
   spec.config.skin = 1e-3;
   spec.config.dt.mode = TimeStepMode::fixed;
   // the bench step is LAMMPS' (0.2 t_R at R = 2.5 mm and rho = 49 kg/m^3, whatever
@@ -93,11 +96,15 @@ int cmd_bench(const BenchOptions& o) {
   const std::vector<int> counts = thread_counts(o.threads);
   const std::size_t n = spec.particles.size();
   std::printf(
-      "bench: %zu particles (%s x %d, W = %.3f m), dt = %.5g s, %lld steps, %s%s, %s, threads %s, %d repeats, pair "
-      "kernel %s\n",
+      "bench: %zu particles (%s x %d, W = %.3f m), dt = %.5g s, %lld steps, %s%s, friction %g%s, %s, threads %s, %d "
+      "repeats, pair kernel %s\n",
       n, bed.c_str(), o.tile, W, spec.config.dt.value, static_cast<long long>(o.steps), o.law.c_str(),
-      o.rolling ? "+rolling" : "", o.single ? "float" : "double", o.threads.empty() ? "all" : o.threads.c_str(),
-      o.repeat, o.single || o.frozen ? "scalar" : pair_kernel_name());
+      o.rolling ? "+rolling" : "", o.friction,
+      o.friction == 0
+          ? (o.full_work ? " (tangential pieces evaluated anyway)" : " (tangential pieces and spin skipped)")
+          : "",
+      o.single ? "float" : "double", o.threads.empty() ? "all" : o.threads.c_str(), o.repeat,
+      o.single || o.frozen ? "scalar" : pair_kernel_name());
   std::vector<std::vector<double>> rates(counts.size()), cpu_rates(counts.size());
   auto one = [&](auto tag, int r, std::size_t c) {
     using Real = decltype(tag);

@@ -49,6 +49,8 @@ struct BenchOptions {
   std::string threads;     // comma-separated thread counts to measure, e.g. "1,2"; empty = all cores
   bool single = false;     // step World<2, float> instead of World<2, double>
   bool frozen = false;     // the frozen far field (awake within 4 d_i of the intruder, 1e-4 m/s)
+  double friction = 0.5;   // every material's Coulomb friction (0: the frictionless kernels)
+  bool full_work = false;  // with friction 0: evaluate the (zero) tangential pieces anyway
 };
 
 struct RenderCmdOptions {

@@ -163,6 +163,12 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--float", bench.single,
                       "step in single precision (World<2, float>), to measure the speed lever");
   bench_cmd->add_flag("--frozen", bench.frozen, "the frozen far field on (awake within 4 d_i of the intruder)");
+  bench_cmd
+      ->add_option("--friction", bench.friction,
+                   "every material's friction (0: the tangential pieces and the spin are skipped)")
+      ->capture_default_str();
+  bench_cmd->add_flag("--full-work", bench.full_work,
+                      "with --friction 0: evaluate the zero tangential pieces anyway (to measure the saving)");
 
   qs::RenderCmdOptions rnd;
   auto* render_cmd =

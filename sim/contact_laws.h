@@ -70,6 +70,18 @@ struct LinearNormal {
   static inline T energy(const PairCoeffs<T>& c, T, T delta) { return T(0.5) * c.kn * delta * delta; }
 };
 
+/// The frictionless variant of a normal law, for a scene whose every friction coefficient (and
+/// rolling one) is 0: the tangential and rolling pieces then give exactly zero force (a Coulomb cap
+/// of 0), so they are skipped, and with them the spin (no torque ever acts). Only what a scene needs.
+template <class Normal>
+struct Frictionless : Normal {
+  static constexpr bool kFrictionless = true;
+};
+template <class Normal>
+inline constexpr bool frictionless_v = requires {
+  Normal::kFrictionless;
+};
+
 /// Tangential spring-dashpot with history and Coulomb cap (Mindlin 1949 no-slip stiffness
 /// k_t = 8 G* a for Hertz; k_t = const for linear; Cundall & Strack 1979, eq. 6-7):
 ///   xi += v_t dt;  F_t = -k_t xi - eta_t v_t;  if |F_t| > mu F_n: F_t = +-mu F_n and
@@ -102,6 +114,7 @@ inline T rolling_force(T& xi_r, T vr, T dt, T kr, T eta_r, T mu_r, T fn) {
 
 /// Full contact: composes the pieces in the fixed order. delta > 0 is the overlap, vn the normal
 /// relative velocity (negative when approaching), vt the tangential one, vr the rolling one.
+/// Frictionless<Normal>: the normal pieces alone (ft = fr = 0, the histories untouched).
 template <class T, class Normal, bool kRolling>
 inline ContactForce<T> contact_force(const PairCoeffs<T>& c, T Reff, T meff, T delta, T vn, T vt, T vr, T dt, T& xi,
                                      T& xi_r) {
@@ -111,10 +124,14 @@ inline ContactForce<T> contact_force(const PairCoeffs<T>& c, T Reff, T meff, T d
   // viscous normal damping eta_n = alpha sqrt(m* S_n) (Tsuji et al. 1992 form; alpha calibrated)
   const T eta_n = c.alpha * std::sqrt(meff * S);
   out.fn = std::max(out.fne - eta_n * vn, T(0));
-  const T kt = c.kt_factor * S;
-  const T eta_t = c.tdr * eta_n;
-  out.ft = tangential_force(xi, vt, dt, kt, eta_t, c.mu, out.fn);
-  if constexpr (kRolling) out.fr = rolling_force(xi_r, vr, dt, kt, eta_t, c.mu_roll, out.fn);
+  if constexpr (!frictionless_v<Normal>) {
+    const T kt = c.kt_factor * S;
+    const T eta_t = c.tdr * eta_n;
+    out.ft = tangential_force(xi, vt, dt, kt, eta_t, c.mu, out.fn);
+    if constexpr (kRolling) out.fr = rolling_force(xi_r, vr, dt, kt, eta_t, c.mu_roll, out.fn);
+  } else {
+    (void)vt, (void)vr, (void)dt, (void)xi, (void)xi_r;
+  }
   return out;
 }
 

@@ -29,9 +29,13 @@ bool use_lanes() {
   return !forced && lanes::cpu_has_lanes();
 }
 
-// Calls f(Normal{}, integral_constant<bool, rolling>{}) for the configured law.
+// Calls f(Normal{}, integral_constant<bool, rolling>{}) for the configured law; Frictionless<law>
+// (no rolling) when every friction coefficient is 0.
 template <class T, class F>
-decltype(auto) dispatch(NormalLaw law, bool rolling, F&& f) {
+decltype(auto) dispatch(NormalLaw law, bool rolling, bool frictionless, F&& f) {
+  if (frictionless)
+    return law == NormalLaw::hertz ? f(Frictionless<HertzNormal<T>>{}, std::false_type{})
+                                   : f(Frictionless<LinearNormal<T>>{}, std::false_type{});
   if (law == NormalLaw::hertz)
     return rolling ? f(HertzNormal<T>{}, std::true_type{}) : f(HertzNormal<T>{}, std::false_type{});
   return rolling ? f(LinearNormal<T>{}, std::true_type{}) : f(LinearNormal<T>{}, std::false_type{});
@@ -59,7 +63,7 @@ inline bool pair_entry(const KernelParticle<T>& pi, const KernelParticle<T>& pj,
   const T meff = T(1) / (pi.im + pj.im);
   const T dvx = pi.vx - pj.vx, dvy = pi.vy - pj.vy;
   const T vn = dvx * nx + dvy * ny;
-  const T vt = -dvx * ny + dvy * nx - (pi.w * ri + pj.w * rj);
+  const T vt = frictionless_v<Normal> ? T(0) : -dvx * ny + dvy * nx - (pi.w * ri + pj.w * rj);
   const T vr = kRolling ? Reff * (pi.w - pj.w) : T(0);
   const ContactForce<T> cf =
       contact_force<T, Normal, kRolling>(c, Reff, meff, delta, vn, vt, vr, dt_hist, xi_hist, xi_r_hist);
@@ -393,7 +397,7 @@ bool pair_forces(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
     s.fn.resize(cl.num_pairs());
     s.ft.resize(cl.num_pairs());
   }
-  return dispatch<T>(in.law, in.rolling, [&](auto normal, auto rolling) {
+  return dispatch<T>(in.law, in.rolling, in.frictionless, [&](auto normal, auto rolling) {
     using Normal = decltype(normal);
     constexpr bool kRolling = decltype(rolling)::value;
     // a recorded step evaluates every contact (the records are complete; the forces between
@@ -432,7 +436,7 @@ bool wall_forces(const ForceInput<T>& in, ContactList<2, T>& cl, const std::vect
   for (auto& wf : wall_force) wf.fill(0.0);
   T* hxi = cl.wall_history().tangential.data();
   T* hxi_r = cl.wall_history().rolling.data();
-  return dispatch<T>(in.law, in.rolling, [&](auto normal, auto rolling) {
+  return dispatch<T>(in.law, in.rolling, in.frictionless, [&](auto normal, auto rolling) {
     using Normal = decltype(normal);
     constexpr bool kRolling = decltype(rolling)::value;
     bool over = false;

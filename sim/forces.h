@@ -57,6 +57,9 @@ struct ForceInput {
   // frozen far field: [N], non-zero = asleep; pairs of two sleeping particles and walls of a
   // sleeping particle are skipped (their history kept). nullptr = nothing sleeps.
   const std::uint8_t* asleep = nullptr;
+  // every mu and mu_roll is 0 (and the World may skip): the kernels use Frictionless<Normal>
+  // (contact_laws.h), so no tangential force, torque or history is computed
+  bool frictionless = false;
 };
 
 /// The pair kernel evaluates four contacts at a time (pair_lanes.h: AVX2, double, bitwise the

@@ -19,8 +19,9 @@ namespace qs {
 /// First half kick and drift; writes the kernels' view (new position, predicted velocity).
 /// Returns the largest squared displacement since the last neighbour build, m^2. With kSleep,
 /// particles with asleep[i] != 0 (the frozen far field, World) are skipped: they keep their
-/// position and zero velocity, and so does their kernel view.
-template <class T, bool kSleep = false>
+/// position and zero velocity, and so does their kernel view. Without kRotation (a frictionless
+/// scene: no torque ever acts) the spin is left as it is.
+template <class T, bool kSleep = false, bool kRotation = true>
 T kick_drift(Particles<2, T>& p, const ForceAcc<T>* forces, KernelParticle<T>* hot, T dt, int threads,
              const std::uint8_t* asleep = nullptr) {
   const T half = T(0.5) * dt;
@@ -41,25 +42,29 @@ T kick_drift(Particles<2, T>& p, const ForceAcc<T>* forces, KernelParticle<T>* h
   for (long i = 0; i < n; ++i) {
     if constexpr (kSleep)
       if (asleep[i]) continue;
-    const T ax = half * A[i].fx * IM[i], ay = half * A[i].fy * IM[i], aw = half * A[i].tq * II[i];
+    const T ax = half * A[i].fx * IM[i], ay = half * A[i].fy * IM[i];
     VX[i] += ax;
     VY[i] += ay;
-    W[i] += aw;
+    if constexpr (kRotation) {
+      const T aw = half * A[i].tq * II[i];
+      W[i] += aw;
+      H[i].w = W[i] + aw;
+    }
     X[i] += dt * VX[i];
     Y[i] += dt * VY[i];
     H[i].x = X[i];
     H[i].y = Y[i];
     H[i].vx = VX[i] + ax;
     H[i].vy = VY[i] + ay;
-    H[i].w = W[i] + aw;
     const T ex = X[i] - XB[i], ey = Y[i] - YB[i];
     md2 = std::max(md2, ex * ex + ey * ey);
   }
   return md2;
 }
 
-/// Second half kick. Returns false when a velocity became non-finite (NaN or inf). kSleep as above.
-template <class T, bool kSleep = false>
+/// Second half kick. Returns false when a velocity became non-finite (NaN or inf). kSleep and
+/// kRotation as above.
+template <class T, bool kSleep = false, bool kRotation = true>
 bool kick(Particles<2, T>& p, const ForceAcc<T>* forces, T dt, int threads, const std::uint8_t* asleep = nullptr) {
   const T half = T(0.5) * dt;
   T* __restrict VX = p.v[0].data();
@@ -76,7 +81,7 @@ bool kick(Particles<2, T>& p, const ForceAcc<T>* forces, T dt, int threads, cons
       if (asleep[i]) continue;
     VX[i] += half * A[i].fx * IM[i];
     VY[i] += half * A[i].fy * IM[i];
-    W[i] += half * A[i].tq * II[i];
+    if constexpr (kRotation) W[i] += half * A[i].tq * II[i];
     sum += VX[i] * T(0) + VY[i] * T(0) + W[i] * T(0);
   }
   return std::isfinite(sum);

@@ -179,7 +179,6 @@ QS_LANES_FN int eval4(const KernelParticle<double>* __restrict H, const std::uin
   const __m256d meff = one / (pi.im + pj.im);
   const __m256d dvx = pi.vx - pj.vx, dvy = pi.vy - pj.vy;
   const __m256d vn = dvx * nx + dvy * ny;
-  const __m256d vt = (-dvx) * ny + dvy * nx - (pi.w * ri + pj.w * rj);
 
   // contact_force
   __m256d S, fe;
@@ -192,20 +191,27 @@ QS_LANES_FN int eval4(const KernelParticle<double>* __restrict H, const std::uin
   }
   const __m256d eta_n = c.alpha * _mm256_sqrt_pd(meff * S);
   const __m256d fn = vmax(fe - eta_n * vn, zero);
-  const __m256d kt = c.kt_factor * S;
-  const __m256d eta_t = c.tdr * eta_n;
-  __m256d xi = _mm256_loadu_pd(hxi + k);
-  const __m256d ft = tangential4(xi, vt, dt, kt, eta_t, c.mu, fn);
-  _mm256_storeu_pd(hxi + k, sel(touch, xi, zero));
-  __m256d ti, tj;
-  if constexpr (kRolling) {
-    const __m256d vr = Reff * (pi.w - pj.w);
-    __m256d psi = _mm256_loadu_pd(hpsi + k);
-    const __m256d fr = tangential4(psi, vr, dt, kt, eta_t, c.mu_roll, fn);
-    _mm256_storeu_pd(hpsi + k, sel(touch, psi, zero));
-    ti = (-ri) * ft + Reff * fr;
-    tj = (-rj) * ft - Reff * fr;
-  } else {
+  __m256d ft = zero, ti, tj;
+  if constexpr (!frictionless_v<Normal>) {
+    const __m256d vt = (-dvx) * ny + dvy * nx - (pi.w * ri + pj.w * rj);
+    const __m256d kt = c.kt_factor * S;
+    const __m256d eta_t = c.tdr * eta_n;
+    __m256d xi = _mm256_loadu_pd(hxi + k);
+    ft = tangential4(xi, vt, dt, kt, eta_t, c.mu, fn);
+    _mm256_storeu_pd(hxi + k, sel(touch, xi, zero));
+    if constexpr (kRolling) {
+      const __m256d vr = Reff * (pi.w - pj.w);
+      __m256d psi = _mm256_loadu_pd(hpsi + k);
+      const __m256d fr = tangential4(psi, vr, dt, kt, eta_t, c.mu_roll, fn);
+      _mm256_storeu_pd(hpsi + k, sel(touch, psi, zero));
+      ti = (-ri) * ft + Reff * fr;
+      tj = (-rj) * ft - Reff * fr;
+    } else {
+      ti = (-ri) * ft + zero;
+      tj = (-rj) * ft - zero;
+    }
+  } else {  // Frictionless<law>: no tangential piece, no torque, the history untouched
+    (void)hxi, (void)hpsi, (void)dt;
     ti = (-ri) * ft + zero;
     tj = (-rj) * ft - zero;
   }

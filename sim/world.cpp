@@ -140,12 +140,15 @@ void World<D, T>::step(bool record) {
 
 template <int D, class T>
 void World<D, T>::stage_integrate() {
+  const T dt = static_cast<T>(dt_);
   if (cfg_.sleep.enabled) {
-    max_disp2_ =
-        kick_drift<T, true>(p_, forces_.data(), hot_.data(), static_cast<T>(dt_), active_threads(), asleep_.data());
+    max_disp2_ = frictionless_
+                     ? kick_drift<T, true, false>(p_, forces_.data(), hot_.data(), dt, active_threads(), asleep_.data())
+                     : kick_drift<T, true>(p_, forces_.data(), hot_.data(), dt, active_threads(), asleep_.data());
     awake_steps_ += static_cast<double>(p_.size() - asleep_count());
   } else {
-    max_disp2_ = kick_drift(p_, forces_.data(), hot_.data(), static_cast<T>(dt_), active_threads());
+    max_disp2_ = frictionless_ ? kick_drift<T, false, false>(p_, forces_.data(), hot_.data(), dt, active_threads())
+                               : kick_drift(p_, forces_.data(), hot_.data(), dt, active_threads());
   }
 }
 
@@ -238,7 +241,8 @@ ForceInput<T> World<D, T>::force_input() const {
           static_cast<T>(cfg_.max_overlap_fraction),
           active_threads(),
           record_,
-          cfg_.sleep.enabled ? asleep_.data() : nullptr};
+          cfg_.sleep.enabled ? asleep_.data() : nullptr,
+          frictionless_};
 }
 
 template <int D, class T>
@@ -260,9 +264,13 @@ void World<D, T>::stage_walls() {
 
 template <int D, class T>
 void World<D, T>::stage_integrate2() {
+  const T dt = static_cast<T>(dt_);
+  const std::uint8_t* z = asleep_.data();
   const bool finite = cfg_.sleep.enabled
-                          ? kick<T, true>(p_, forces_.data(), static_cast<T>(dt_), active_threads(), asleep_.data())
-                          : kick(p_, forces_.data(), static_cast<T>(dt_), active_threads());
+                          ? (frictionless_ ? kick<T, true, false>(p_, forces_.data(), dt, active_threads(), z)
+                                           : kick<T, true>(p_, forces_.data(), dt, active_threads(), z))
+                          : (frictionless_ ? kick<T, false, false>(p_, forces_.data(), dt, active_threads())
+                                           : kick(p_, forces_.data(), dt, active_threads()));
   if (!finite) check_finite();
 }
 

@@ -97,6 +97,10 @@ struct SimConfig {
   double skin = 1e-3;  // Verlet skin, m
   TimeStepRule dt;
   double tangential_damping_ratio = 1.0;  // eta_t / eta_n (LAMMPS mindlin damping 1.0)
+  // when every friction coefficient (and rolling one, with rolling on) is 0, skip the tangential
+  // and rolling pieces and the spin: they are exactly zero then (false: evaluate them anyway, to
+  // measure the saving: `bench --friction 0 --full-work`)
+  bool skip_frictionless = true;
   double linear_kt_ratio = 2.0 / 7.0;     // k_t / k_n for the linear law
   double linear_kn = 0.0;                 // N/m; 0 = matched to the Hertz duration at linear_v_ref
   double linear_v_ref = 1.0;              // m/s
@@ -179,6 +183,8 @@ class World {
   const StageTimes& stage_times() const { return times_; }
   /// Frozen far field: [N] in slot order, non-zero = asleep (empty when sleeping is off).
   const std::vector<std::uint8_t>& asleep() const { return asleep_; }
+  /// Whether the steps skip the tangential and rolling pieces and the spin (every mu is 0).
+  bool frictionless() const { return frictionless_; }
   std::size_t asleep_count() const;
   /// Particle-steps integrated so far (asleep particles not counted), for the cost figures.
   double awake_particle_steps() const { return awake_steps_; }
@@ -322,7 +328,8 @@ class World {
   // the step being computed
   T dt_hist_ = 0;
   bool record_ = false;
-  bool over_ = false;  // an overlap beyond the limit was seen by a kernel
+  bool frictionless_ = false;  // the frictionless kernels and no spin (SimConfig::skip_frictionless)
+  bool over_ = false;          // an overlap beyond the limit was seen by a kernel
 
   double energy_ref_ = 0;
   double pe_ref_height_ = 0;

@@ -174,6 +174,11 @@ void World<D, T>::build_coeffs() {
       }
       coeffs_[a * nmat_ + b] = c;
     }
+  // only what the scene needs: no friction anywhere (walls included) means no tangential force,
+  // no torque and no spin to integrate
+  frictionless_ = cfg_.skip_frictionless && std::all_of(coeffs_.begin(), coeffs_.end(), [&](const PairCoeffs<T>& c) {
+                    return c.mu == 0 && (!cfg_.rolling || c.mu_roll == 0);
+                  });
 }
 
 template <int D, class T>

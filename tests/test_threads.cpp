@@ -251,6 +251,58 @@ TEST(Simd, LaneKernelGivesBitwiseTheScalarKernelsTrajectory) {
   }
 }
 
+// A frictionless scene (every mu 0, walls too) skips the tangential pieces and the spin: its
+// trajectory is the one the full kernels give at mu = 0 (a Coulomb cap of 0 makes them exactly
+// zero), positions bit for bit and velocities equal in value (a zero may differ in its sign), on
+// both kernels and on one and two threads; any friction, or rolling resistance, turns the skip off.
+TEST(Simd, AFrictionlessSceneSkipsTheTangentialPiecesWithTheSameTrajectory) {
+  struct Case {
+    NormalLaw law;
+    bool scalar;
+    int threads;
+  };
+  for (const Case c :
+       {Case{NormalLaw::hertz, false, 1}, Case{NormalLaw::hertz, true, 1}, Case{NormalLaw::linear, false, 1},
+        Case{NormalLaw::hertz, false, 2}, Case{NormalLaw::hertz, true, 2}}) {
+    if (!c.scalar && !lane_kernel_available()) continue;
+    force_scalar_kernels(c.scalar);
+    std::vector<double> x[2], v[2], w[2];
+    for (const bool skip : {false, true}) {
+      WorldSpec<2> s = moving_bed(false);
+      s.materials[0].friction = s.materials[1].friction = 0;
+      s.config.normal = c.law;
+      s.config.threads = c.threads;
+      s.config.skip_frictionless = skip;
+      World<2, double> wd(s);
+      EXPECT_EQ(wd.frictionless(), skip);
+      wd.run(1500);
+      EXPECT_GT(wd.contact_count(), 100u);  // a frictionless bed spreads, but keeps many contacts
+      const auto& p = wd.particles();
+      for (std::uint32_t id = 0; id < p.size(); ++id) {
+        const std::size_t i = wd.slot_of(id);
+        x[skip].push_back(p.x[0][i]), x[skip].push_back(p.x[1][i]);
+        v[skip].push_back(p.v[0][i]), v[skip].push_back(p.v[1][i]);
+        w[skip].push_back(p.w[0][i]);
+      }
+    }
+    const std::string what = std::string(c.law == NormalLaw::hertz ? "hertz" : "linear") +
+                             (c.scalar ? ", scalar" : ", lanes") + ", threads = " + std::to_string(c.threads);
+    EXPECT_TRUE(same_bits(x[0], x[1])) << what;
+    EXPECT_TRUE(v[0] == v[1]) << what;
+    EXPECT_TRUE(w[0] == w[1]) << what;
+    for (double spin : w[1]) ASSERT_EQ(spin, 0.0) << what;
+  }
+  force_scalar_kernels(false);
+  // friction anywhere, or rolling resistance with rolling on: the full kernels
+  WorldSpec<2> s = moving_bed(false);
+  s.materials[0].friction = 0.1;
+  s.materials[1].friction = 0;
+  EXPECT_FALSE((World<2, double>(s).frictionless()));
+  WorldSpec<2> r = moving_bed(true);
+  r.materials[0].friction = r.materials[1].friction = 0;
+  EXPECT_FALSE((World<2, double>(r).frictionless())) << "rolling resistance is on";
+}
+
 TEST(Threads, SetThreadsRefusesZero) {
   World<2, double> w(moving_bed(false));
   EXPECT_THROW(w.set_threads(0), ParameterError);
