@@ -403,42 +403,48 @@ Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fit
 }
 
 int cmd_figures(const FiguresOptions& o) {
-  const fs::path dir = o.dir;
-  const fs::path csv = dir / "sweep.csv";
-  if (!fs::is_regular_file(csv))
-    throw ParameterError(o.dir + ": no sweep.csv (not a sweep folder? `quicksand sweep` writes it)");
-  const fs::path out = o.outdir.empty() ? dir / "figures" : fs::path(o.outdir);
-  std::ifstream in(csv);
-  std::string line;
-  std::getline(in, line);
-  const auto head = split_csv_line(line);
-  auto col = [&](const std::string& name) {
-    const auto it = std::find(head.begin(), head.end(), name);
-    if (it == head.end()) throw ParameterError(csv.string() + ": no column '" + name + "'");
-    return static_cast<std::size_t>(it - head.begin());
-  };
-  const std::size_t c_status = col("status"), c_file = col("run_file");
+  if (o.dirs.empty()) throw ParameterError("figures: no sweep folder given");
+  const fs::path out = o.outdir.empty() ? fs::path(o.dirs.front()) / "figures" : fs::path(o.outdir);
   std::vector<FigureCase> cases;
   std::vector<std::string> missing;
-  while (std::getline(in, line)) {
-    const auto f = split_csv_line(line);
-    if (f.size() != head.size())
-      throw ParameterError(csv.string() + ": a row with " + std::to_string(f.size()) + " fields; the header has " +
-                           std::to_string(head.size()));
-    if (f[c_status] != "finished" || f[c_file].empty()) {
-      missing.push_back(line.substr(0, line.find(",regime")) + " (" + f[c_status] + ")");
-      continue;
+  for (const std::string& d : o.dirs) {
+    const fs::path dir = d;
+    const fs::path csv = dir / "sweep.csv";
+    if (!fs::is_regular_file(csv))
+      throw ParameterError(d + ": no sweep.csv (not a sweep folder? `quicksand sweep` writes it)");
+    std::ifstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    const auto head = split_csv_line(line);
+    auto col = [&](const std::string& name) {
+      const auto it = std::find(head.begin(), head.end(), name);
+      if (it == head.end()) throw ParameterError(csv.string() + ": no column '" + name + "'");
+      return static_cast<std::size_t>(it - head.begin());
+    };
+    const std::size_t c_status = col("status"), c_file = col("run_file");
+    while (std::getline(in, line)) {
+      const auto f = split_csv_line(line);
+      if (f.size() != head.size())
+        throw ParameterError(csv.string() + ": a row with " + std::to_string(f.size()) + " fields; the header has " +
+                             std::to_string(head.size()));
+      if (f[c_status] != "finished" || f[c_file].empty()) {
+        missing.push_back(line.substr(0, line.find(",regime")) + " (" + f[c_status] + ")");
+        continue;
+      }
+      const RunForModel r = read_run_for_model((dir / f[c_file]).string());
+      FigureCase c;
+      c.name = (o.dirs.size() > 1 ? dir.filename().string() + "/" : std::string()) +
+               fs::path(f[c_file]).parent_path().string();
+      c.p = r.p;
+      c.zeta = std::round(r.zeta * 1e6) / 1e6;  // d_i / d_p as the run resolved it, to 6 decimals
+      c.psi = std::round(r.p.rho_i / r.p.rho_p * 1e6) / 1e6;
+      c.H = r.H, c.z_max = r.z_max, c.regime = r.regime, c.samples = r.samples;
+      cases.push_back(std::move(c));
     }
-    const RunForModel r = read_run_for_model((dir / f[c_file]).string());
-    FigureCase c;
-    c.name = fs::path(f[c_file]).parent_path().string();
-    c.p = r.p;
-    c.zeta = std::round(r.zeta * 1e6) / 1e6;  // d_i / d_p as the run resolved it, to 6 decimals
-    c.psi = std::round(r.p.rho_i / r.p.rho_p * 1e6) / 1e6;
-    c.H = r.H, c.z_max = r.z_max, c.regime = r.regime, c.samples = r.samples;
-    cases.push_back(std::move(c));
   }
-  if (cases.empty()) throw ParameterError(csv.string() + ": no finished case to draw");
+  std::string where;
+  for (const std::string& d : o.dirs) where += (where.empty() ? "" : ", ") + d;
+  if (cases.empty()) throw ParameterError(where + ": no finished case to draw");
   const auto zetas = distinct(cases, [](const FigureCase& c) { return c.zeta; });
   std::vector<std::string> files;
   for (double z : zetas) files.push_back((out / ("fig2-zeta" + g(z) + ".png")).string());
@@ -449,7 +455,7 @@ int cmd_figures(const FiguresOptions& o) {
   if (!kWithGl) throw ParameterError("figures need GL; this quicksand was built without it (-DQS_WITH_GL=OFF)");
 
   const SweepFits fits = fit_sweep(cases);
-  std::printf("quicksand figures %s: %zu finished cases%s\n", o.dir.c_str(), cases.size(),
+  std::printf("quicksand figures %s: %zu finished cases%s\n", where.c_str(), cases.size(),
               missing.empty() ? "" : (", " + std::to_string(missing.size()) + " not finished").c_str());
   for (const auto& m : missing) std::printf("  missing: %s\n", m.c_str());
   std::printf("%8s %8s %5s  %-40s %14s\n", "zeta", "psi", "runs", "regimes", "Z_max/d_i");

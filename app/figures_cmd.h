@@ -87,16 +87,17 @@ std::vector<Axes> zmax_panels(const std::vector<FigureCase>& cases, const SweepF
 Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fits);
 
 struct FiguresOptions {
-  std::string dir;     // the sweep folder
-  std::string outdir;  // default DIR/figures
+  std::vector<std::string> dirs;  // the sweep folders (their finished cases drawn together)
+  std::string outdir;             // default: the first DIR/figures
   bool overwrite = false;
   std::string gl = "osmesa";
   int width = 1600, height = 700;
 };
 
-/// Reads DIR/sweep.csv and the finished cases' run files, prints the table of what they show and
-/// the fits, and writes fig2-zeta<Z>.png, zmax.png and regime-map.png. ParameterError for a folder
-/// without a summary or with no finished case, or existing figures without --overwrite.
+/// Reads each DIR/sweep.csv and the finished cases' run files (several folders: e.g. a map and
+/// the corner of it re-run at another preset), prints the table of what they show and the fits,
+/// and writes fig2-zeta<Z>.png, zmax.png and regime-map.png. ParameterError for a folder without
+/// a summary, no finished case in all, or existing figures without --overwrite.
 int cmd_figures(const FiguresOptions& o);
 
 }  // namespace qs

@@ -322,7 +322,7 @@ int main(int argc, char** argv) {
   qs::FiguresOptions figs;
   auto* figures_cmd = app.add_subcommand(
       "figures", "the paper's figures from a sweep folder: Fig. 2 family, Z_max/d_i vs psi with the model, regime map");
-  figures_cmd->add_option("dir", figs.dir, "sweep folder (holding sweep.csv)")->required();
+  figures_cmd->add_option("dirs", figs.dirs, "sweep folders (each holding sweep.csv), drawn together")->required();
   add_output(figures_cmd, figs.outdir, "folder for the PNGs (default DIR/figures)");
   add_overwrite(figures_cmd, figs.overwrite, "replace existing figures");
   add_gl(figures_cmd, figs.gl)->capture_default_str();

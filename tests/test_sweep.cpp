@@ -271,6 +271,13 @@ TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
     }
   }
   EXPECT_EQ(without_wall(slurp(dir / "parts" / "sweep.csv")), without_wall(whole));
+  if (QS_WITH_GL) {  // two sweep folders drawn together: each case counted twice
+    ASSERT_EQ(run("figures whole parts -o both --width 640 --height 320"), 0) << output();
+    EXPECT_NE(output().find("quicksand figures whole, parts: 6 finished cases"), std::string::npos) << output();
+    EXPECT_GT(fs::file_size(dir / "both" / "zmax.png"), 1000u);
+    EXPECT_EQ(run("figures whole nowhere -o none"), 2);
+    EXPECT_NE(output().find("nowhere: no sweep.csv"), std::string::npos) << output();
+  }
   // a second sweep on a folder in use is refused at once
   const pid_t busy = spawn("sweep s.toml -o busy -j 1");
   for (int k = 0; k < 3000 && !fs::exists(dir / "busy" / ".sweep" / "lock"); ++k)
