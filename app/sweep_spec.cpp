@@ -202,8 +202,10 @@ std::vector<SweepCase> expand_sweep(const SweepSpec& spec) {
     base = quick_scene();
   } else {
     namespace fs = std::filesystem;
-    if (!fs::is_regular_file(spec.base_scene))
-      bad(spec.source, "base scene '" + spec.base_scene + "' is not a readable file");
+    std::error_code ec;  // the non-throwing form: a name too long for the file system is bad input too
+    if (!fs::is_regular_file(spec.base_scene, ec))
+      bad(spec.source, "base scene '" + spec.base_scene + "' is not a readable file" +
+                           (ec ? " (" + ec.message() + ")" : std::string()));
     base = load_scene(spec.base_scene);
   }
   for (const auto& [k, v] : spec.sets) {

@@ -86,7 +86,7 @@ TEST(SweepSpec, EveryShippedSweepFileExpandsIntoValidScenes) {
 
 TEST(SweepSpec, BadFilesAreRefusedByName) {
   struct Bad {
-    const char* text;
+    std::string text;
     const char* expect;  // regex on the message
   };
   const Bad bad[] = {
@@ -104,6 +104,8 @@ TEST(SweepSpec, BadFilesAreRefusedByName) {
       {"bases = \"x.toml\"\n[vary]\nintruder.psi = [1]\n", "s\\.toml:1.*bases"},
       {"[vary]\nintruder.psi = [1, 2]\n[set]\nrun.max_tim = 1\n", "run\\.max_tim"},
       {"base = \"/nonexistent/scene.toml\"\n[vary]\nintruder.psi = [1]\n", "nonexistent"},
+      // a name longer than the file system allows (fuzz_sweep found the uncaught filesystem_error)
+      {"base = \"" + std::string(300, 'x') + ".toml\"\n[vary]\nintruder.psi = [1]\n", "s\\.toml.*not a readable file"},
       {"[vary\n", "s\\.toml:1.*TOML"},
   };
   for (const Bad& b : bad) {
