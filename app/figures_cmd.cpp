@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "app/csv.h"
 #include "app/fit_cmd.h"
 #include "app/model_cmd.h"
 #include "app/plot_cmd.h"
@@ -54,31 +55,6 @@ std::string majority(const std::vector<FigureCase>& cases, double zeta, double p
   for (const auto& c : cases)
     if (c.zeta == zeta && c.psi == psi && ++n[c.regime] > n[best]) best = c.regime;
   return best;
-}
-
-std::vector<std::string> split_csv_line(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
-        cur += '"', ++i;
-      else if (c == '"')
-        quoted = false;
-      else
-        cur += c;
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.push_back(cur), cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
 }
 
 }  // namespace

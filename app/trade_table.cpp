@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "app/binio.h"
+#include "app/csv.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -22,35 +23,6 @@ namespace qs {
 namespace fs = std::filesystem;
 
 namespace {
-
-// one CSV line, fields as csv_field (app/sweep_run.cpp) writes them: quoted when they hold , or "
-std::vector<std::string> csv_line(const std::string& line) {
-  std::vector<std::string> f;
-  std::string cur;
-  bool q = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (q) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cur += '"';
-        ++i;
-      } else if (c == '"') {
-        q = false;
-      } else {
-        cur += c;
-      }
-    } else if (c == '"') {
-      q = true;
-    } else if (c == ',') {
-      f.push_back(cur);
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  f.push_back(cur);
-  return f;
-}
 
 double num(const std::string& s, double fallback) {
   if (s.empty()) return fallback;
@@ -196,7 +168,7 @@ std::vector<TradeCase> read_trade_cases(const fs::path& dir, const TradeVariant&
   if (!in) return out;
   std::string line;
   if (!std::getline(in, line)) return out;
-  const auto head = csv_line(line);
+  const auto head = split_csv_line(line);
   std::map<std::string, std::size_t> col;
   for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
   auto need = [&](const char* name) {
@@ -210,7 +182,7 @@ std::vector<TradeCase> read_trade_cases(const fs::path& dir, const TradeVariant&
                     cwall = need("wall_s"), cstat = need("status");
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    const auto f = csv_line(line);
+    const auto f = split_csv_line(line);
     if (f.size() < head.size()) throw StateFileError((dir / "sweep.csv").string(), "a row is short: " + line);
     TradeCase c;
     c.variant = v.name;
