@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 
+#include "app/scene.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -116,6 +117,18 @@ void apply_model_setting(ModelInput& in, const std::string& assignment) {
   set_model_key(in, key, parse_number("model: --set " + key, assignment.substr(eq + 1)));
 }
 
+namespace {
+/// A model key that is also a scene key is checked against the scene key table's range (written
+/// there only), with the table's text in the refusal.
+void check_scene_range(const char* key, double v) {
+  for (const SceneKey& k : scene_keys())
+    if (k.key == key && k.range) {
+      if (!k.range->contains(v)) refuse_range(key, v, k.range->text());
+      return;
+    }
+}
+}  // namespace
+
 Params resolve(const ModelInput& in) {
   Params p = in.p;
   if (model_key_given(in, "intruder.zeta") && model_key_given(in, "intruder.diameter"))
@@ -123,18 +136,18 @@ Params resolve(const ModelInput& in) {
   if (model_key_given(in, "intruder.psi") && model_key_given(in, "bed.material.rho"))
     throw ParameterError("model: intruder.psi and bed.material.rho: give psi or rho_p, not both");
   if (model_key_given(in, "intruder.zeta")) {
-    if (!(in.zeta > 0)) refuse_range("intruder.zeta", in.zeta, "> 0");
-    if (!(in.d_p > 0)) refuse_range("bed.diameter", in.d_p, "> 0 (m)");
+    check_scene_range("intruder.zeta", in.zeta);
+    check_scene_range("bed.diameter", in.d_p);
     p.d_i = in.zeta * in.d_p;
   }
   if (model_key_given(in, "intruder.psi")) {
-    if (!(in.psi > 0)) refuse_range("intruder.psi", in.psi, "> 0");
+    check_scene_range("intruder.psi", in.psi);
     p.rho_p = p.rho_i / in.psi;
   }
   if (!std::isfinite(in.H) || !(in.H > 0)) refuse_range("H", in.H, "> 0 (m)");
   if (!(in.slab >= 0)) refuse_range("slab", in.slab, ">= 0 grain layers (0: the paper's area pi d_i^2)");
   if (in.slab > 0) {
-    if (!(in.d_p > 0)) refuse_range("bed.diameter", in.d_p, "> 0 (m), for slab");
+    check_scene_range("bed.diameter", in.d_p);
     p.slab = in.slab * in.d_p;
   }
   model::validate(p);

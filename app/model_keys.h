@@ -4,8 +4,9 @@
 // quantities a scene also has and the model's short names as aliases.
 //
 // Design note: one row per key (key, alias, help, set, get), the model's ranges checked by the
-// model itself (model::validate), the scene's "not both" rules restated for the two pairs the
-// model shares with the scene (intruder.zeta / intruder.diameter, intruder.psi /
+// model itself (model::validate), the keys the scene also has (intruder.zeta, bed.diameter,
+// intruder.psi) against the scene key table's ranges, the scene's "not both" rules restated for
+// the two pairs the model shares with the scene (intruder.zeta / intruder.diameter, intruder.psi /
 // bed.material.rho). The commands model, fit and figures read parameters only through these.
 
 #include <string>
