@@ -25,6 +25,17 @@ Params at_ratio(Params p, double s) {
   return p;
 }
 
+/// The 8k map's bed (D = 0.24 m, d_p = 5 mm) under the slab area, at zeta, psi and coefficient C.
+Params slab_case(double zeta, double psi, double C) {
+  Params p;
+  p.d_i = zeta * 0.005;
+  p.D = 0.24;
+  p.rho_p = p.rho_i / psi;
+  p.slab = 0.005;
+  p.C_D = C;
+  return p;
+}
+
 double gauss(Rng& rng) {  // Box-Muller, one of the pair
   const double u1 = (static_cast<double>(rng.next() >> 11) + 0.5) * 0x1p-53;
   const double u2 = static_cast<double>(rng.next() >> 11) * 0x1p-53;
@@ -411,12 +422,7 @@ TEST(ModelSlab, TheFitRecoversOneCForTwoZetasWhereOnePaperCDCannot) {
   std::vector<ZmaxPoint> slab, paper;
   for (double zeta : {2.0, 3.5})
     for (double psi : {3.0, 10.0, 30.0, 60.0}) {
-      Params p;
-      p.d_i = zeta * 0.005;
-      p.D = 0.24;
-      p.rho_p = p.rho_i / psi;
-      p.slab = 0.005;
-      p.C_D = 12;
+      Params p = slab_case(zeta, psi, 12);
       const Arrest ar = z_max_eq8(p);
       ASSERT_TRUE(ar.arrests) << zeta << " " << psi;
       slab.push_back({p, ar.z_max, ""});
@@ -435,12 +441,7 @@ TEST(ModelSlab, CAndTheJanssenRatioKAreFittedBackTogether) {
   std::vector<ZmaxPoint> pts;
   for (double zeta : {1.5, 2.5, 5.0})
     for (double psi : {3.0, 10.0, 30.0, 60.0}) {
-      Params p;
-      p.d_i = zeta * 0.005;
-      p.D = 0.24;
-      p.rho_p = p.rho_i / psi;
-      p.slab = 0.005;
-      p.C_D = 10;
+      Params p = slab_case(zeta, psi, 10);
       p.K = 0.2;
       const Arrest ar = z_max_eq8(p);
       ASSERT_TRUE(ar.arrests) << zeta << " " << psi;
