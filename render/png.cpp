@@ -141,6 +141,34 @@ void append_text(png_structp png, png_infop info, PngText& out) {
   for (int i = 0; i < n; ++i) out.emplace_back(t[i].key ? t[i].key : "", t[i].text ? t[i].text : "");
 }
 
+// Walks the chunk headers after the signature (length, type; the data and CRC skipped) up to IEND
+// or the end of the file, and refuses a chunk whose length runs past the file's end. libpng
+// allocates a chunk's buffer from its declared length before reading it (Debian's 1.6.39 does so
+// for tEXt up to 2 GB whatever png_set_chunk_malloc_max says), so a forged 74-byte file cost 2 GB
+// and 15 s; refused here it costs nothing. Leaves the file at the end of the signature.
+void check_chunk_lengths(const std::string& path, std::FILE* f) {
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(path, ec);
+  if (ec) return;  // not a regular file (a pipe): libpng's own checks only
+  std::uint64_t at = 8;
+  unsigned char head[8];
+  while (at + 12 <= bytes && std::fread(head, 1, sizeof head, f) == sizeof head) {
+    const std::uint64_t length = (std::uint64_t{head[0]} << 24) | (std::uint64_t{head[1]} << 16) |
+                                 (std::uint64_t{head[2]} << 8) | std::uint64_t{head[3]};
+    if (length > bytes - at - 12) {
+      throw ParameterError(path + ": corrupt PNG (truncated: chunk '" +
+                           std::string(reinterpret_cast<char*>(head) + 4, 4) + "' at byte " + std::to_string(at) +
+                           " claims " + std::to_string(length) + " bytes of data; the file holds " +
+                           std::to_string(bytes - at - 12) + " more)");
+    }
+    if (std::memcmp(head + 4, "IEND", 4) == 0) break;
+    at += 12 + length;
+    if (std::fseek(f, static_cast<long>(at), SEEK_SET) != 0) break;
+  }
+  std::clearerr(f);
+  if (std::fseek(f, 8, SEEK_SET) != 0) throw ParameterError(path + ": cannot read (seek failed)");
+}
+
 void decode(const std::string& path, Image* img, PngText* text) {
   ReadGuard g;
   g.s.io.file = std::fopen(path.c_str(), "rb");
@@ -151,6 +179,8 @@ void decode(const std::string& path, Image* img, PngText* text) {
     throw ParameterError(path + ": cannot open (" + std::strerror(errno) + ")");
   }
   if (got < sizeof sig || png_sig_cmp(sig, 0, sizeof sig) != 0) throw ParameterError(path + ": not a PNG file");
+
+  check_chunk_lengths(path, g.s.io.file);
 
   g.s.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &g.s.io, qs_png_error, qs_png_warning);
   if (g.s.png) g.s.info = png_create_info_struct(g.s.png);

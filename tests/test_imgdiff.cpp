@@ -279,16 +279,34 @@ TEST(PngRead, TruncatedOrDamagedPngIsCorruptNotACrash) {
 
   const std::string half = dir.file("half.png");
   spit(half, bytes, bytes.size() / 2);
+  // cut inside a chunk: refused before libpng reads it, by the chunk that runs past the end
   std::string m = error_of([&] { qs::read_png(half); });
-  EXPECT_EQ(m.rfind(half + ": corrupt PNG (libpng: ", 0), 0u) << m;
-  EXPECT_NE(m.find("unexpected end of file"), std::string::npos) << m;
+  EXPECT_EQ(m.rfind(half + ": corrupt PNG (truncated: chunk 'IDAT' at byte ", 0), 0u) << m;
   m = error_of([&] { qs::read_png_text(half); });
-  EXPECT_EQ(m.rfind(half + ": corrupt PNG (libpng: ", 0), 0u) << m;
+  EXPECT_EQ(m.rfind(half + ": corrupt PNG (truncated: chunk 'IDAT'", 0), 0u) << m;
 
   const std::string header_only = dir.file("header.png");  // signature and half the IHDR
   spit(header_only, bytes, 20);
   m = error_of([&] { qs::read_png(header_only); });
-  EXPECT_EQ(m.rfind(header_only + ": corrupt PNG (libpng: ", 0), 0u) << m;
+  EXPECT_EQ(m, header_only +
+                   ": corrupt PNG (truncated: chunk 'IHDR' at byte 8 claims 13 bytes of data; the file "
+                   "holds 0 more)");
+
+  // cut between two chunks: no chunk runs past the end, and libpng finds the image data missing
+  std::size_t boundary = 8;
+  while (boundary + 12 <= bytes.size()) {
+    const auto b = [&](std::size_t i) { return static_cast<std::size_t>(static_cast<unsigned char>(bytes[i])); };
+    const std::size_t next =
+        boundary + 12 + (b(boundary) << 24 | b(boundary + 1) << 16 | b(boundary + 2) << 8 | b(boundary + 3));
+    if (next >= bytes.size() / 2) break;
+    boundary = next;
+  }
+  ASSERT_GT(boundary, 8u);
+  const std::string at_chunk = dir.file("at-chunk.png");
+  spit(at_chunk, bytes, boundary);
+  m = error_of([&] { qs::read_png(at_chunk); });
+  EXPECT_EQ(m.rfind(at_chunk + ": corrupt PNG (libpng: ", 0), 0u) << m;
+  EXPECT_NE(m.find("unexpected end of file"), std::string::npos) << m;
 
   std::vector<char> damaged = bytes;  // one flipped bit inside the image data: CRC error
   damaged[bytes.size() / 2] = static_cast<char>(damaged[bytes.size() / 2] ^ 0x10);
@@ -298,6 +316,27 @@ TEST(PngRead, TruncatedOrDamagedPngIsCorruptNotACrash) {
   EXPECT_EQ(m.rfind(flipped + ": corrupt PNG (libpng: ", 0), 0u) << m;
 
   EXPECT_EQ(qs::read_png(whole).pixels, noise.pixels);  // the intact file still reads
+}
+
+// A 74-byte file whose tEXt chunk claims 2.1 GB (found by fuzz_png): libpng allocates a chunk's
+// buffer from its declared length before reading it, so this took 2 GB and 15 s under ASan. It is
+// refused by the chunk walk before libpng sees it, naming the chunk, its length and what is left.
+TEST(PngRead, AChunkLongerThanTheFileIsRefusedBeforeLibpngAllocatesIt) {
+  TempDir dir;
+  const std::string small = dir.file("small.png");
+  qs::write_png(small, qs::make_image(6, 3, 3, {1, 2, 3}));
+  std::vector<char> bytes = slurp(small);
+  const std::size_t after_ihdr = 8 + 12 + 13;
+  const char forged[] = "\x7e\x00\x00\x11tEXtComment\0fuzz";
+  bytes.insert(bytes.begin() + static_cast<std::ptrdiff_t>(after_ihdr), forged, forged + sizeof forged - 1);
+  const std::string bad = dir.file("forged-text.png");
+  spit(bad, bytes, bytes.size());
+  const std::size_t left = bytes.size() - after_ihdr - 12;
+  const std::string want = bad + ": corrupt PNG (truncated: chunk 'tEXt' at byte 33 claims 2113929233 bytes of data; " +
+                           "the file holds " + std::to_string(left) + " more)";
+  EXPECT_EQ(error_of([&] { qs::read_png(bad); }), want);
+  EXPECT_EQ(error_of([&] { qs::read_png_text(bad); }), want);
+  EXPECT_EQ(qs::read_png(small).width, 6);  // the untouched file still reads
 }
 
 TEST(PngRead, PaletteFilesBecomeRgbOrRgba) {
