@@ -3,8 +3,8 @@
 //
 // Design note: a sweep file (TOML) names a base scene, the keys to vary (a list or a range of
 // values each) and keys set for every case. Expansion is a pure function (the Cartesian product,
-// in file order, the last key varying fastest); every case is validated as a scene before anything
-// runs. Each case is an ordinary `quicksand run` in DIR/<case name>/, run as a child process (a
+// in file order, the last key varying fastest, less the corners [[skip]] entries name); every case is validated as a
+// scene before anything runs. Each case is an ordinary `quicksand run` in DIR/<case name>/, run as a child process (a
 // crash of one case cannot take the sweep down, and each run keeps its own checkpoints, locks and
 // exit codes). The sweep keeps its own records apart, in DIR/.sweep/: the sweep file and the base
 // scene as given (so `sweep --resume DIR` needs nothing else), one status file per ended case
@@ -32,11 +32,19 @@ struct SweepAxis {
   int line = 0, column = 0;  // in the sweep file (axes are kept in file order)
 };
 
+/// One [[skip]] entry: a case is left out when, for every key of the entry, its value is one of
+/// the listed ones (each key a varied key, each value one of its [vary] values).
+struct SweepSkip {
+  std::vector<std::pair<std::string, std::vector<std::string>>> keys;  // varied key -> values
+  int line = 0;
+};
+
 struct SweepSpec {
   std::string source;      // the sweep file, for messages
   std::string base_scene;  // path of the base scene (relative paths resolved against the sweep file); "" = quick
   std::vector<SweepAxis> axes;
   std::vector<std::pair<std::string, std::string>> sets;  // key, value: set in every case
+  std::vector<SweepSkip> skips;                           // corners of the product left out
 };
 
 struct SweepCase {
@@ -46,14 +54,15 @@ struct SweepCase {
 
 /// Parses a sweep file's text; throws ParameterError "SOURCE:LINE: ..." naming the key at fault.
 /// Keys: base (string, optional), [vary] (key = [values] or {from, to, n, scale = "linear"|"log"}
-/// or {from, to, step}), [set] (key = value). Keys inside [vary]/[set] are scene keys, dotted or as
-/// nested tables.
+/// or {from, to, step}), [set] (key = value), [[skip]] (key = value or [values], any number of
+/// entries). Keys inside [vary]/[set]/[[skip]] are scene keys, dotted or as nested tables.
 SweepSpec parse_sweep(const std::string& text, const std::string& source);
 
-/// The cases of a spec, in order (the last axis varying fastest), with unique names. Every case
-/// is checked as a scene (the base scene, the [set] keys, then its values); a bad key or value
-/// throws ParameterError naming the sweep file, the line and the key.
-std::vector<SweepCase> expand_sweep(const SweepSpec& spec);
+/// The cases of a spec, in order (the last axis varying fastest), with unique names, less those a
+/// [[skip]] entry matches (their number in *skipped, if given). Every case is checked as a scene
+/// (the base scene, the [set] keys, then its values); a bad key or value throws ParameterError
+/// naming the sweep file, the line and the key.
+std::vector<SweepCase> expand_sweep(const SweepSpec& spec, std::size_t* skipped = nullptr);
 
 /// "psi=10_zeta=3.5": the varied keys' last components (the whole key, dots as '-', where two
 /// share one) and values, safe as a folder name.

@@ -119,7 +119,8 @@ class Sweep {
     }
     if (!f_.spec.base_scene.empty() && f_.spec.base_scene.front() != '/')
       f_.spec.base_scene = fs::absolute(f_.spec.base_scene).lexically_normal().string();
-    f_.cases = expand_sweep(f_.spec);  // every case validated before anything is written
+    f_.cases = expand_sweep(f_.spec, &skipped_);  // every case validated before anything is written
+    grid_n_ = f_.cases.size();
     if (!o_.refine.empty()) {
       const auto it = std::find_if(f_.spec.axes.begin(), f_.spec.axes.end(),
                                    [&](const SweepAxis& a) { return a.key == o_.refine; });
@@ -187,8 +188,9 @@ class Sweep {
                            std::to_string(f_.cases.size()) + " cases (0 .. " + std::to_string(f_.cases.size() - 1) +
                            ")");
     if (o_.case_index >= 0 || o_.collect || o_.slurm) return;
-    say("sweep " + f_.file + ": " + std::to_string(f_.cases.size()) + " cases in " + f_.dir.string() + ", " +
-        std::to_string(jobs_) + " at a time" +
+    say("sweep " + f_.file + ": " + std::to_string(f_.cases.size()) + " cases" +
+        (skipped_ ? " (" + std::to_string(skipped_) + " left out by [[skip]])" : std::string()) + " in " +
+        f_.dir.string() + ", " + std::to_string(jobs_) + " at a time" +
         (has_threads_key ? ", " + std::to_string(threads) + " threads each" : ""));
   }
 
@@ -219,11 +221,7 @@ class Sweep {
     }
     write_text_atomic(f_.dir / ".sweep" / "refined.tsv", text);
   }
-  std::size_t grid_size() const {
-    std::size_t n = 1;
-    for (const auto& a : f_.spec.axes) n *= a.values.size();
-    return n;
-  }
+  std::size_t grid_size() const { return grid_n_; }  // the product's cases, less the skipped ones
 
   // The cases still to run, in order: not finished, and not failed unless --retry-failed.
   std::vector<std::size_t> pending() {
@@ -460,6 +458,7 @@ class Sweep {
 
   SweepOptions o_;
   SweepFolder f_;
+  std::size_t grid_n_ = 0, skipped_ = 0;  // cases of the product run / left out by [[skip]]
   std::string threads_arg_;
   int jobs_ = 1;
   int lock_fd_ = -1;

@@ -126,6 +126,32 @@ void walk_set(const toml::table& t, const std::string& prefix, SweepSpec& s) {
   }
 }
 
+// One [[skip]] entry: varied keys (dotted or nested) -> a value or a list of values, each one of
+// the key's [vary] values (a value the product never takes would skip nothing: refused).
+void walk_skip(const toml::table& t, const std::string& prefix, const std::string& where, SweepSpec& s,
+               SweepSkip& out) {
+  for (const auto& [name, node] : t) {
+    const std::string key = prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
+    if (const toml::table* sub = node.as_table()) {
+      walk_skip(*sub, key, where, s, out);
+      continue;
+    }
+    const auto axis = std::find_if(s.axes.begin(), s.axes.end(), [&](const SweepAxis& a) { return a.key == key; });
+    if (axis == s.axes.end()) bad(where, "[[skip]] key '" + key + "' is not a varied key; a skip names [vary] keys");
+    std::vector<std::string> values;
+    if (const toml::array* arr = node.as_array()) {
+      if (arr->empty()) bad(where, "[[skip]] key '" + key + "': an empty list of values");
+      for (const toml::node& v : *arr) values.push_back(value_text(v, where, key));
+    } else {
+      values.push_back(value_text(node, where, key));
+    }
+    for (const auto& v : values)
+      if (std::find(axis->values.begin(), axis->values.end(), v) == axis->values.end())
+        bad(where, "[[skip]] key '" + key + "': " + v + " is not one of its [vary] values");
+    out.keys.emplace_back(key, std::move(values));
+  }
+}
+
 // Characters kept in folder names; everything else becomes '_'.
 std::string safe(const std::string& v) {
   std::string out;
@@ -162,8 +188,10 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source) {
     } else if (k == "set") {
       if (!node.is_table()) bad(where, "'set' must be a table of scene keys");
       walk_set(*node.as_table(), "", s);
+    } else if (k == "skip") {
+      if (!node.is_array_of_tables()) bad(where, "'skip' must be [[skip]] tables of varied keys");
     } else {
-      bad(where, "unknown key '" + k + "' in a sweep file; allowed: base, [vary], [set]");
+      bad(where, "unknown key '" + k + "' in a sweep file; allowed: base, [vary], [set], [[skip]]");
     }
   }
   // toml++ iterates a table in key order; the file's order is the one users mean
@@ -171,6 +199,17 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source) {
     return std::pair(a.line, a.column) < std::pair(b.line, b.column);
   });
   if (s.axes.empty()) bad(source, "nothing to vary: add a [vary] table, e.g. [vary] intruder.psi = [10, 100]");
+  if (const toml::array* skips = t["skip"].as_array()) {  // after [vary]: a skip names its keys and values
+    for (const toml::node& n : *skips) {
+      const toml::table& e = *n.as_table();
+      SweepSkip sk;
+      sk.line = static_cast<int>(n.source().begin.line);
+      const std::string where = source + ":" + std::to_string(sk.line);
+      walk_skip(e, "", where, s, sk);
+      if (sk.keys.empty()) bad(where, "an empty [[skip]] would skip every case; name varied keys and values");
+      s.skips.push_back(std::move(sk));
+    }
+  }
   for (const auto& [k, v] : s.sets)
     for (const auto& a : s.axes)
       if (a.key == k) bad(source + ":" + std::to_string(a.line), "key '" + k + "' is both varied and set");
@@ -196,7 +235,7 @@ std::string case_name(const std::vector<std::pair<std::string, std::string>>& va
   return out;
 }
 
-std::vector<SweepCase> expand_sweep(const SweepSpec& spec) {
+std::vector<SweepCase> expand_sweep(const SweepSpec& spec, std::size_t* skipped) {
   Scene base;
   if (spec.base_scene.empty()) {
     base = quick_scene();
@@ -223,7 +262,32 @@ std::vector<SweepCase> expand_sweep(const SweepSpec& spec) {
   std::vector<SweepCase> cases;
   std::set<std::string> names;
   std::vector<std::size_t> idx(spec.axes.size(), 0);
+  auto advance = [&] {
+    for (std::size_t a = spec.axes.size(); a-- > 0;) {  // the last axis fastest
+      if (++idx[a] < spec.axes[a].values.size()) break;
+      idx[a] = 0;
+    }
+  };
+  auto is_skipped = [&] {
+    for (const SweepSkip& sk : spec.skips) {
+      bool all = true;
+      for (const auto& [key, values] : sk.keys) {
+        std::size_t a = 0;
+        while (a < spec.axes.size() && spec.axes[a].key != key) ++a;  // parse_sweep checked it is varied
+        all = all && a < spec.axes.size() &&
+              std::find(values.begin(), values.end(), spec.axes[a].values[idx[a]]) != values.end();
+      }
+      if (all) return true;
+    }
+    return false;
+  };
+  if (skipped) *skipped = 0;
   for (std::size_t c = 0; c < total; ++c) {
+    if (is_skipped()) {
+      if (skipped) ++*skipped;
+      advance();
+      continue;
+    }
     SweepCase sc;
     Scene s = base;
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
@@ -249,11 +313,9 @@ std::vector<SweepCase> expand_sweep(const SweepSpec& spec) {
     }
     if (!names.insert(sc.name).second) bad(spec.source, "two cases would share the folder name " + sc.name);
     cases.push_back(std::move(sc));
-    for (std::size_t a = spec.axes.size(); a-- > 0;) {  // the last axis fastest
-      if (++idx[a] < spec.axes[a].values.size()) break;
-      idx[a] = 0;
-    }
+    advance();
   }
+  if (cases.empty()) bad(spec.source, "every case is skipped by [[skip]]");
   return cases;
 }
 

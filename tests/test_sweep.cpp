@@ -53,6 +53,35 @@ TEST(SweepSpec, ExpandsTheProductInFileOrderWithRanges) {
   EXPECT_EQ(cases[11].name, "psi=100_zeta=3_seed=2");
 }
 
+// [[skip]] leaves out the corners of the product a sweep knows it need not run (the 8k map's
+// crushed corner, run at another preset in its own sweep): a case is left out when every key of
+// an entry takes one of the entry's values; the others keep their order and names.
+TEST(SweepSpec, SkipEntriesLeaveOutTheCasesTheyMatchAndNothingElse) {
+  const SweepSpec s = parse_sweep(
+      "[vary]\n"
+      "intruder.psi = [10, 200, 350]\n"
+      "intruder.zeta = [2, 2.5, 5]\n"
+      "[[skip]]\n"
+      "intruder.psi = 350\n"
+      "intruder.zeta = [2.5, 5]\n"
+      "[[skip]]\n"
+      "[skip.intruder]\n"  // nested form of the same kind of key
+      "psi = [200]\n"
+      "zeta = 5\n",
+      "s.toml");
+  ASSERT_EQ(s.skips.size(), 2u);
+  std::size_t skipped = 99;
+  const auto cases = expand_sweep(s, &skipped);
+  EXPECT_EQ(skipped, 3u);
+  std::vector<std::string> names;
+  for (const auto& c : cases) names.push_back(c.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"psi=10_zeta=2", "psi=10_zeta=2.5", "psi=10_zeta=5", "psi=200_zeta=2",
+                                             "psi=200_zeta=2.5", "psi=350_zeta=2"}));
+  std::size_t none = 99;
+  EXPECT_EQ(expand_sweep(parse_sweep("[vary]\nintruder.psi = [10, 200]\n", "s.toml"), &none).size(), 2u);
+  EXPECT_EQ(none, 0u);
+}
+
 TEST(SweepSpec, LogRangesEndExactlyAndNestedTablesAreKeys) {
   const SweepSpec s = parse_sweep("[vary.intruder]\npsi = { from = 1, to = 350, n = 5, scale = \"log\" }\n", "s.toml");
   ASSERT_EQ(s.axes.size(), 1u);
@@ -107,6 +136,15 @@ TEST(SweepSpec, BadFilesAreRefusedByName) {
       // a name longer than the file system allows (fuzz_sweep found the uncaught filesystem_error)
       {"base = \"" + std::string(300, 'x') + ".toml\"\n[vary]\nintruder.psi = [1]\n", "s\\.toml.*not a readable file"},
       {"[vary\n", "s\\.toml:1.*TOML"},
+      // [[skip]]: varied keys only, their own values, not empty, not everything
+      {"[vary]\nintruder.psi = [1, 2]\n[[skip]]\nintruder.zeta = 2\n",
+       "s\\.toml:3.*'intruder\\.zeta' is not a varied key"},
+      {"[vary]\nintruder.psi = [1, 2]\n[[skip]]\nintruder.psi = 3\n",
+       "s\\.toml:3.*3 is not one of its \\[vary\\] values"},
+      {"[vary]\nintruder.psi = [1, 2]\n[[skip]]\nintruder.psi = []\n", "s\\.toml:3.*empty list"},
+      {"[vary]\nintruder.psi = [1, 2]\n[[skip]]\n", "s\\.toml:3.*empty \\[\\[skip\\]\\]"},
+      {"[vary]\nintruder.psi = [1, 2]\n[[skip]]\nintruder.psi = [1, 2]\n", "s\\.toml.*every case is skipped"},
+      {"skip = 3\n[vary]\nintruder.psi = [1, 2]\n", "s\\.toml:1.*\\[\\[skip\\]\\] tables"},
   };
   for (const Bad& b : bad) {
     try {
