@@ -164,7 +164,25 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
     const std::int64_t s = world_.step_count() + 1;
     const bool frame_due = s % frame_every_ == 0;
     // contact records only when a frame writes them or draws its chains
-    world_.step(frame_due && o.sink && (scene_.output_contacts || scene_.render_enabled));
+    try {
+      world_.step(frame_due && o.sink && (scene_.output_contacts || scene_.render_enabled));
+    } catch (const NumericalFailure& e) {
+      // The floor impact: a heavy intruder arriving at 1-3 m/s squeezes the last grain layers
+      // against the floor past the overlap guard (on the 8k maps, at 3-9 mm above the floor, the
+      // pair among the lowest grains). The run was sound until then, so it ends as having reached
+      // the floor, its regime classified from the samples above the floor zone, and says so.
+      const double gap = world_.particles().x[1][world_.slot_of(intruder_)] - R_;
+      const double grain = scene_.bed_diameter * (1 + scene_.bed_spread);
+      if (e.kind != "overlap" || !(gap < kFloorImpactGrains * grain)) throw;
+      if (!bottom_) {
+        bottom_ = true;
+        bottom_time_ = world_.time();
+      }
+      res.floor_impact = e.what();
+      log("t = " + std::to_string(world_.time()) + " s: the intruder reached the floor (" + std::to_string(1e3 * gap) +
+          " mm above it) and the run stopped at the impact: " + e.what());
+      break;
+    }
     if (s % sample_every_ == 0 || frame_due) {
       const KinematicsSample k = sample_now();
       if (s % sample_every_ == 0) {

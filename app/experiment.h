@@ -43,7 +43,14 @@ struct ExperimentResult {
   std::vector<KinematicsSample> samples;
   StageTimes stages;
   std::uint64_t state_hash = 0;  // FNV-1a over the final World state (for bitwise comparisons)
+  // non-empty: the run ended at the floor impact, on this overlap failure within
+  // kFloorImpactGrains grains of the floor (reached_bottom is then true)
+  std::string floor_impact;
 };
+
+/// An overlap failure with the intruder closer to the floor than this many (largest) bed grains
+/// ends the run as the floor impact, not as a numerical failure.
+inline constexpr double kFloorImpactGrains = 2.0;
 
 struct ExperimentOptions {
   RunSink* sink = nullptr;                                                         // may be null: no output

@@ -273,7 +273,9 @@ void write_results(RunJob& j, const ExperimentResult& r) {
       {"regime", regime_name(r.regime.regime)},
       {"reason", r.interrupted ? "interrupted by " + signal_name() + " at t = " + g4(r.time) +
                                      " s (`quicksand run --resume " + j.outdir + "` continues it)"
-                               : r.regime.reason},
+                 : r.floor_impact.empty()
+                     ? r.regime.reason
+                     : r.regime.reason + "; the run stopped at the floor impact: " + r.floor_impact},
       {"z_max", full(r.regime.z_max)},
       {"v_peak", full(r.regime.v_peak)},
       {"v_terminal", full(r.regime.v_terminal)},

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <thread>
 
+#include "app/experiment.h"
 #include "app/h5md.h"
 
 namespace qs {
@@ -589,6 +590,43 @@ TEST_F(CliFixture, AHeavyIntruderStopsAtTheFloor) {
   // the last sample is within one largest grain (5.5 mm) of the floor (depth H = z_surface)
   EXPECT_GT(samples.back().depth, m.z_surface - 0.0055 - 0.002) << "stopped early";
   EXPECT_LT(samples.back().depth, m.z_surface) << "the intruder went through the floor";
+}
+
+// The floor impact: a heavy intruder on a softened bed squeezes the last grains against the floor
+// past the overlap guard (as every "crushed" case of the 8k maps did, 3-9 mm above the floor). The
+// run was sound until then, so it ends at the floor with its regime (exit 0) and the reason names
+// the impact; a crush higher up (softer still) stays a numerical failure (exit 3).
+TEST_F(CliFixture, AFloorImpactThatSqueezesTheLastGrainsEndsTheRunAtTheFloorWithItsRegime) {
+  const fs::path out = dir / "impact";
+  ASSERT_EQ(run("run " + scene + " -q -o " + out.string() +
+                " --set intruder.psi=2000 --set run.max_time=1.0 --set numerics.stiffness_scale=0.1"
+                " --set render.enabled=false"),
+            0)
+      << output();
+  ASSERT_EQ(run("info " + (out / "run.h5").string()), 0) << output();
+  const std::string info = output();
+  EXPECT_NE(info.find("result outcome = finished"), std::string::npos) << info;
+  EXPECT_NE(info.find("result reached_bottom = true"), std::string::npos) << info;
+  EXPECT_TRUE(info.find("result regime = accelerating") != std::string::npos ||
+              info.find("result regime = terminal-velocity") != std::string::npos)
+      << info;
+  EXPECT_NE(info.find("; the run stopped at the floor impact: step "), std::string::npos) << info;
+  EXPECT_NE(info.find("of the smaller radius (limit max_overlap_fraction = 0.05)"), std::string::npos) << info;
+  const H5mdReader r((out / "run.h5").string());
+  const auto samples = r.samples();
+  ASSERT_FALSE(samples.empty());
+  const double grain = 0.005 * 1.1;  // the largest bed diameter
+  EXPECT_GT(samples.back().depth, r.meta().z_surface - kFloorImpactGrains * grain) << "stopped above the floor zone";
+
+  const fs::path crushed = dir / "crushed";  // softer: a grain crushed half-way down, not at the floor
+  EXPECT_EQ(run("run " + scene + " -q -o " + crushed.string() +
+                " --set intruder.psi=2000 --set run.max_time=1.0 --set numerics.stiffness_scale=0.01"
+                " --set render.enabled=false"),
+            3)
+      << output();
+  EXPECT_NE(output().find("numerical failure: step "), std::string::npos) << output();
+  const H5mdReader c((crushed / "run.h5").string());
+  EXPECT_LT(c.samples().back().depth, c.meta().z_surface - kFloorImpactGrains * grain);
 }
 
 }  // namespace
