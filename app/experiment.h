@@ -49,8 +49,9 @@ struct ExperimentResult {
 };
 
 /// An overlap failure with the intruder closer to the floor than this many (largest) bed grains
-/// ends the run as the floor impact, not as a numerical failure.
-inline constexpr double kFloorImpactGrains = 2.0;
+/// ends the run as the floor impact, not as a numerical failure. The 8k map's impacts came at 1.6-2.7
+/// grains (9-15 mm; two at 2 grains would have stayed failures), a crush half-way down is far above.
+inline constexpr double kFloorImpactGrains = 3.0;
 
 struct ExperimentOptions {
   RunSink* sink = nullptr;                                                         // may be null: no output

@@ -593,7 +593,7 @@ TEST_F(CliFixture, AHeavyIntruderStopsAtTheFloor) {
 }
 
 // The floor impact: a heavy intruder on a softened bed squeezes the last grains against the floor
-// past the overlap guard (as every "crushed" case of the 8k maps did, 3-9 mm above the floor). The
+// past the overlap guard (as every "crushed" case of the 8k map did, 9-15 mm above the floor). The
 // run was sound until then, so it ends at the floor with its regime (exit 0) and the reason names
 // the impact; a crush higher up (softer still) stays a numerical failure (exit 3).
 TEST_F(CliFixture, AFloorImpactThatSqueezesTheLastGrainsEndsTheRunAtTheFloorWithItsRegime) {
