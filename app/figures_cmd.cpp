@@ -25,7 +25,8 @@ namespace fs = std::filesystem;
 
 std::string g(double v, int digits = 4) { return format_number(v, digits); }
 
-// regime colours (plot_color indices): arrested blue, terminal velocity green, accelerating red
+// regime colours (plot_color indices): arrested blue, terminal velocity green, accelerating red,
+// decelerating (at the floor, slowing from an earlier peak) orange
 int regime_color(const std::string& name) {
   switch (parse_regime(name).value_or(Regime::undetermined)) {
     case Regime::arrested:
@@ -34,6 +35,8 @@ int regime_color(const std::string& name) {
       return 2;
     case Regime::accelerating:
       return 3;
+    case Regime::decelerating:
+      return 1;
     case Regime::undetermined:
       break;
   }
@@ -121,7 +124,7 @@ SweepFits fit_sweep(const std::vector<FigureCase>& cases) {
 std::vector<FinalPlateau> final_plateaus(const std::vector<FigureCase>& cases) {
   std::vector<FinalPlateau> out;
   for (const auto& c : cases) {
-    if (c.regime != "accelerating" && c.regime != "terminal-velocity") continue;
+    if (c.regime != "accelerating" && c.regime != "terminal-velocity" && c.regime != "decelerating") continue;
     if (c.samples.empty() || !(c.H > 0)) continue;
     FinalPlateau q;
     q.name = c.name;
@@ -322,7 +325,7 @@ Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fit
   a.xlabel = "psi = rho_i / rho_p (log scale)";
   a.ylabel = "zeta = d_i / d_p";
   a.x_log10 = true;
-  for (const char* r : {"arrested", "terminal-velocity", "accelerating", "undetermined"}) {
+  for (const char* r : {"arrested", "terminal-velocity", "accelerating", "decelerating", "undetermined"}) {
     Series s{r, {}, {}};
     s.markers = true;
     s.color = regime_color(r);

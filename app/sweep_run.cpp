@@ -49,7 +49,19 @@ std::string failure_reason(const fs::path& log, int code) {
 int regime_code(const std::string& name) {
   const auto r = parse_regime(name);
   if (!r || *r == Regime::undetermined) return -1;
-  return *r == Regime::arrested ? 1 : *r == Regime::accelerating ? 2 : 3;
+  switch (*r) {
+    case Regime::arrested:
+      return 1;
+    case Regime::accelerating:
+      return 2;
+    case Regime::terminal_velocity:
+      return 3;
+    case Regime::decelerating:
+      return 4;
+    case Regime::undetermined:
+      break;
+  }
+  return -1;
 }
 
 std::string duration(double s) {

@@ -29,6 +29,8 @@ const char* regime_name(Regime r) {
       return "terminal-velocity";
     case Regime::accelerating:
       return "accelerating";
+    case Regime::decelerating:
+      return "decelerating";
     case Regime::undetermined:
       return "undetermined";
   }
@@ -36,7 +38,8 @@ const char* regime_name(Regime r) {
 }
 
 std::optional<Regime> parse_regime(std::string_view name) {
-  for (Regime r : {Regime::arrested, Regime::terminal_velocity, Regime::accelerating, Regime::undetermined})
+  for (Regime r : {Regime::arrested, Regime::terminal_velocity, Regime::accelerating, Regime::decelerating,
+                   Regime::undetermined})
     if (name == regime_name(r)) return r;
   return std::nullopt;
 }
@@ -99,6 +102,11 @@ RegimeResult classify(const std::vector<KinematicsSample>& samples, double bed_d
     return r;
   }
 
+  // The peak speed before the floor zone, and where it was.
+  double peak_considered = samples[0].velocity, peak_depth = samples[0].depth;
+  for (std::size_t i = 1; i < considered; ++i)
+    if (samples[i].velocity > peak_considered) peak_considered = samples[i].velocity, peak_depth = samples[i].depth;
+
   // Backward scan: the longest suffix of [0, considered) that stays within the tolerance band.
   const double band = 2.0 * c.plateau_tolerance;
   const std::size_t last = considered - 1;
@@ -134,6 +142,14 @@ RegimeResult classify(const std::vector<KinematicsSample>& samples, double bed_d
     r.reason = "the intruder reached the bottom with a final speed plateau from depth " + fmt_g(start) + " m to " +
                fmt_g(end) + " m, but its mean speed " + fmt_g(mean) +
                " m/s is below min_speed = " + fmt_g(c.min_speed) + " m/s, so it is not a terminal velocity";
+  } else if (count > 0 && mean < (1.0 - band) * peak_considered) {
+    r.regime = Regime::decelerating;
+    r.reason = "the intruder reached the bottom slowing down: its speed before the floor zone, " + fmt_g(mean) +
+               " m/s, is " + percent(1.0 - mean / peak_considered) + " below its peak of " + fmt_g(peak_considered) +
+               " m/s at depth " + fmt_g(peak_depth) + " m (more than " + percent(band) +
+               "), and its final stretch " + band_text + " spans " + fmt_g(std::max(span, 0.0)) + " m, " +
+               percent(std::max(span, 0.0) / bed_depth) + " of H = " + fmt_g(bed_depth) + " m, less than the required " +
+               percent(c.plateau_fraction);
   } else {
     r.reason = "the intruder reached the bottom still accelerating: its final speed stretch " + band_text + " spans " +
                fmt_g(std::max(span, 0.0)) + " m, " + percent(std::max(span, 0.0) / bed_depth) +

@@ -17,6 +17,10 @@
 //     a depth interval (its last depth minus its first) >= plateau_fraction H and mean(v) >=
 //     min_speed -> Regime::terminal_velocity (regime 3), v_terminal = mean(v) over the suffix
 //     (the plain mean of the samples: they are assumed evenly spaced in time, as recorded).
+//     Otherwise, if that final speed (the suffix's mean) is below (1 - 2 plateau_tolerance) times
+//     the peak speed of the considered samples -> Regime::decelerating: it reached the floor slowing
+//     down from an earlier peak, neither at a terminal velocity nor accelerating (a deeper bed would
+//     tell whether it arrests or settles to a plateau; not one of the paper's three regimes).
 //     Otherwise -> Regime::accelerating (regime 2: accelerating all the way down).
 //  3. neither -> Regime::undetermined (the time limit stopped the run).
 // z_max (largest depth) and v_peak (largest downward velocity) are over all samples, in every
@@ -32,9 +36,9 @@
 
 namespace qs {
 
-enum class Regime { arrested, terminal_velocity, accelerating, undetermined };
+enum class Regime { arrested, terminal_velocity, accelerating, decelerating, undetermined };
 
-/// "arrested", "terminal-velocity", "accelerating", "undetermined".
+/// "arrested", "terminal-velocity", "accelerating", "decelerating", "undetermined".
 const char* regime_name(Regime);
 
 /// The regime named by regime_name(), or nullopt for any other text.

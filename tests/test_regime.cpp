@@ -1,7 +1,8 @@
 // Regime classifier (sim/regime.h) on synthetic kinematics curves with closed forms:
 //  1. arrested: z = Z (1 - exp(-t/tau));
 //  2. terminal: v = v_t tanh(t/tau), z = v_t tau ln cosh(t/tau), to the bottom;
-//  3. accelerating: constant acceleration from rest to the bottom;
+//  3. accelerating: constant acceleration from rest to the bottom; 3b. decelerating: constant
+//     acceleration to a peak, then constant deceleration to the bottom;
 //  4. borderline: plateau just over / under plateau_fraction (tanh, boundary solved from the closed
 //     form), a slowly accelerating v = v0 (1 + s t) just inside / outside the band, the floor
 //     exclusion;
@@ -138,6 +139,49 @@ TEST(RegimeAccelerating, ConstantAccelerationIsAccelerating) {
   EXPECT_NEAR(r.v_peak, std::sqrt(2 * a * kH), 1e-12);
 }
 
+// 3b. Piecewise constant acceleration: from rest at a = 5 m/s^2 to the peak v1 at depth f H, then a
+// constant deceleration to v_end = r v1 at H (its distance (1 - f) H = v1 tau (1 + r) / 2).
+struct PeakThenSlow {
+  double f, r, a = 5.0;
+  double t1() const { return std::sqrt(2 * f * kH / a); }
+  double v1() const { return a * t1(); }
+  double tau() const { return 2 * (1 - f) * kH / (v1() * (1 + r)); }
+  double b() const { return (1 - r) * v1() / tau(); }
+  double T() const { return t1() + tau(); }
+  double z(double t) const {
+    if (t <= t1()) return 0.5 * a * t * t;
+    const double u = std::min(t, T()) - t1();
+    return f * kH + v1() * u - 0.5 * b() * u * u;
+  }
+  double v(double t) const { return t <= t1() ? a * t : v1() - b() * (std::min(t, T()) - t1()); }
+};
+
+TEST(RegimeDecelerating, SlowingFromAnEarlierPeakToTheFloorIsDeceleratingAndASmallSlowdownIsNot) {
+  // peak at 0.5 H, then down to 0.6 of it at the floor: the final in-band stretch (speeds within
+  // +-5 % of their mean) has a mean about 0.63 of the peak, far below 0.9 of it
+  const PeakThenSlow slow{0.5, 0.6};
+  const auto s = sample_curve(
+      slow.T(), 20000, [&](double t) { return slow.z(t); }, [&](double t) { return slow.v(t); });
+  const RegimeResult r = classify(s, kH, false, true, criteria());
+  EXPECT_EQ(r.regime, Regime::decelerating) << r.reason;
+  EXPECT_STREQ(regime_name(r.regime), "decelerating");
+  EXPECT_EQ(parse_regime("decelerating"), Regime::decelerating);
+  EXPECT_EQ(r.v_terminal, 0.0);
+  EXPECT_NEAR(r.v_peak, slow.v1(), 1e-3 * slow.v1());
+  EXPECT_NEAR(r.z_max, kH, 1e-9);
+  EXPECT_NE(r.reason.find("slowing down"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("at depth 0.25"), std::string::npos) << r.reason;  // the peak, at f H
+
+  // peak at 0.9 H, then down to 0.96 of it: the in-band stretch reaches back into the rise (to about
+  // 0.9 of the peak speed, 0.73 H), spans about 0.27 H < 0.3 H, and its mean is about 0.96 of the
+  // peak: still accelerating by the rule, not decelerating and not a terminal velocity
+  const PeakThenSlow small{0.9, 0.96};
+  const auto s2 = sample_curve(
+      small.T(), 20000, [&](double t) { return small.z(t); }, [&](double t) { return small.v(t); });
+  const RegimeResult r2 = classify(s2, kH, false, true, criteria());
+  EXPECT_EQ(r2.regime, Regime::accelerating) << r2.reason;
+}
+
 // 4a. tanh curves whose in-tolerance final stretch spans 0.32 H and 0.28 H (plateau_fraction 0.3):
 // tau is solved from the closed-form boundary (the span shrinks monotonically as tau grows).
 TEST(RegimeBorderline, TanhPlateauJustOverAndJustUnderTheFraction) {
@@ -217,8 +261,10 @@ TEST(RegimeBorderline, BottomExclusionIgnoresTheFloor) {
   EXPECT_GE(with.plateau_end - with.plateau_start, 0.3 * kH);
   EXPECT_NEAR(with.z_max, kH, 1e-12);
 
+  // without the zone the floor's braking (to 0.2 v_t) ends the descent: no final plateau, and the
+  // final speed far below the peak, so decelerating
   const RegimeResult without = classify(s, kH, false, true, criteria(0.0));
-  EXPECT_EQ(without.regime, Regime::accelerating) << without.reason;
+  EXPECT_EQ(without.regime, Regime::decelerating) << without.reason;
   EXPECT_NEAR(without.z_max, kH, 1e-12);
 }
 
