@@ -607,8 +607,11 @@ TEST_F(CliFixture, AFloorImpactThatSqueezesTheLastGrainsEndsTheRunAtTheFloorWith
   const std::string info = output();
   EXPECT_NE(info.find("result outcome = finished"), std::string::npos) << info;
   EXPECT_NE(info.find("result reached_bottom = true"), std::string::npos) << info;
+  // a regime of a run that reached the floor (this one slows by about 11 % in the floor zone of
+  // the 97 mm bed: decelerating)
   EXPECT_TRUE(info.find("result regime = accelerating") != std::string::npos ||
-              info.find("result regime = terminal-velocity") != std::string::npos)
+              info.find("result regime = terminal-velocity") != std::string::npos ||
+              info.find("result regime = decelerating") != std::string::npos)
       << info;
   EXPECT_NE(info.find("; the run stopped at the floor impact: step "), std::string::npos) << info;
   EXPECT_NE(info.find("of the smaller radius (limit max_overlap_fraction = 0.05)"), std::string::npos) << info;
