@@ -188,14 +188,15 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
       if (s % sample_every_ == 0) {
         samples_.push_back(k);
         if (o.sink) o.sink->sample(k);
-        // stop rules
+        // stop rules: arrested once it moved and its mean speed over the last arrest_time is below
+        // arrest_speed (sim/regime.h, at_rest: a rattle at a fixed depth counts as at rest)
         if (std::abs(k.velocity) >= scene_.run_arrest_speed) {
           moved_ = true;
           below_since_ = -1;
-        } else if (moved_) {
-          if (below_since_ < 0) below_since_ = k.time;
-          if (k.time - below_since_ >= scene_.run_arrest_time) arrested_ = true;
+        } else if (below_since_ < 0) {
+          below_since_ = k.time;
         }
+        if (moved_ && at_rest(samples_, scene_.run_arrest_speed, scene_.run_arrest_time)) arrested_ = true;
         if (o.progress) {
           res.steps = world_.step_count();
           res.time = world_.time();

@@ -113,6 +113,9 @@ class Experiment {
   std::vector<KinematicsSample> samples_;
   std::int64_t frames_ = 0, contacts_written_ = 0;
   bool moved_ = false, arrested_ = false, bottom_ = false;
+  // below_since_: the time since which every sample was slower than arrest_speed (-1: the last was
+  // not). Informative only since the window rule (at_rest) decides the arrest; kept in the
+  // checkpoint so earlier checkpoints load.
   double below_since_ = -1, bottom_time_ = -1;
   bool started_ = false;  // the release frame and sample are written
   std::int64_t ck_frames_ = 0, ck_samples_ = 0, ck_contacts_ = 0;

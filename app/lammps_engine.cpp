@@ -235,7 +235,6 @@ LammpsRun convert_lammps_run(const Scene& s, const LammpsExportFacts& ex, const 
 
   // kinematics, with quicksand's stop rules applied afterwards (LAMMPS ran to run.max_time)
   bool moved = false;
-  double below_since = -1;
   {
     std::istringstream in(kin_text);
     std::string line;
@@ -258,12 +257,9 @@ LammpsRun convert_lammps_run(const Scene& s, const LammpsExportFacts& ex, const 
       k.contacts = static_cast<std::int32_t>(nc);
       if (!run.samples.empty() && k.time <= run.samples.back().time) continue;  // a restart repeats its first line
       run.samples.push_back(k);
-      if (std::abs(k.velocity) >= s.run_arrest_speed) {
-        moved = true, below_since = -1;
-      } else if (moved) {
-        if (below_since < 0) below_since = k.time;
-        if (k.time - below_since >= s.run_arrest_time) run.arrested = true;
-      }
+      // the run's arrest rule (sim/regime.h, at_rest), once the intruder moved
+      if (std::abs(k.velocity) >= s.run_arrest_speed) moved = true;
+      if (moved && at_rest(run.samples, s.run_arrest_speed, s.run_arrest_time)) run.arrested = true;
       if (y - R < s.bed_diameter * (1 + s.bed_spread)) run.bottom = true;
       if (run.arrested || (run.bottom && s.run_stop_at_bottom)) break;
     }

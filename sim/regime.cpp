@@ -158,4 +158,17 @@ RegimeResult classify(const std::vector<KinematicsSample>& samples, double bed_d
   return r;
 }
 
+bool at_rest(const std::vector<KinematicsSample>& samples, double speed, double time) {
+  if (samples.empty()) return false;
+  const double start = samples.back().time - time;
+  double lo = samples.back().depth, hi = lo;
+  for (std::size_t k = samples.size(); k-- > 0;) {
+    lo = std::min(lo, samples[k].depth);
+    hi = std::max(hi, samples[k].depth);
+    if (!(hi - lo <= speed * time)) return false;
+    if (samples[k].time <= start) return true;  // the window is covered
+  }
+  return false;  // less than `time` of samples
+}
+
 }  // namespace qs

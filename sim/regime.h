@@ -72,4 +72,13 @@ struct RegimeResult {
 RegimeResult classify(const std::vector<KinematicsSample>& samples, double bed_depth, bool arrested,
                       bool reached_bottom, const RegimeCriteria& c);
 
+/// The arrest rule (the run's stop rule and the LAMMPS import's), on samples in time order: true when
+/// the samples of the trailing window [t_last - time, t_last] (the window covered: an earlier sample
+/// at or before its start exists, and is included) stay within a depth range of at most
+/// speed x time, i.e. the intruder's mean speed over the window is below `speed`. A rattle at a fixed
+/// depth (a soft contact vibrating at a few mm/s, net displacement about a micron) is at rest; a creep
+/// at `speed` or faster is not. The caller applies it only after the intruder first moved (a sample
+/// at |v| >= speed). O(window samples).
+bool at_rest(const std::vector<KinematicsSample>& samples, double speed, double time);
+
 }  // namespace qs

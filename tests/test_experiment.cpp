@@ -264,10 +264,10 @@ TEST(Experiment, ResumeFromCheckpointEqualsUninterrupted) {
 
 // ---- the experiment's rules in real runs ---------------------------------------------------------
 
-// A light intruder (psi = 5) on the tiny bed must stop by the DEM stop rule: |v| below
-// run.arrest_speed (1 mm/s) for run.arrest_time (20 ms) after it first moved. Checked on the
-// run's own samples: the run ends at the first sample that completes such a stretch (not at
-// the time limit), and Z_max is the deepest sample.
+// A light intruder (psi = 5) on the tiny bed must stop by the DEM stop rule: after it first moved,
+// its mean speed over the last run.arrest_time (20 ms) below run.arrest_speed (1 mm/s), i.e. its
+// depth within 20 um over that window. Checked on the run's own samples: the run ends at the first
+// sample that completes such a window (not at the time limit), and Z_max is the deepest sample.
 TEST(ExperimentRules, ALightIntruderArrestsByTheStopRuleRegime1) {
   const fs::path cache = temp_dir("arrest");
   Scene s = tiny_scene(cache, 5);
@@ -281,26 +281,34 @@ TEST(ExperimentRules, ALightIntruderArrestsByTheStopRuleRegime1) {
   EXPECT_FALSE(r.time_limit) << "stopped by the time limit, not by the stop rule";
   EXPECT_FALSE(r.reached_bottom);
   EXPECT_EQ(r.regime.regime, Regime::arrested);
-  // the stop rule, re-derived from the samples
+  // the stop rule, re-derived from the samples: the depth range over the trailing window
   const auto& k = r.samples;
-  std::size_t first_below = k.size();  // start of the final stretch below the threshold
-  for (std::size_t i = k.size(); i-- > 0;) {
-    if (std::abs(k[i].velocity) >= s.run_arrest_speed) break;
-    first_below = i;
+  auto window_range = [&](std::size_t last) {  // -1: the window [t_last - T, t_last] is not covered
+    double lo = k[last].depth, hi = lo;
+    for (std::size_t i = last + 1; i-- > 0;) {
+      lo = std::min(lo, k[i].depth), hi = std::max(hi, k[i].depth);
+      if (k[i].time <= k[last].time - s.run_arrest_time) return hi - lo;
+    }
+    return -1.0;
+  };
+  const double limit = s.run_arrest_speed * s.run_arrest_time;
+  const double range = window_range(k.size() - 1);
+  EXPECT_GE(range, 0.0) << "the window is covered";
+  EXPECT_LE(range, limit);
+  std::size_t moved = 0;
+  while (moved < k.size() && std::abs(k[moved].velocity) < s.run_arrest_speed) ++moved;
+  ASSERT_LT(moved, k.size()) << "it moved before it stopped";
+  for (std::size_t i = moved; i + 1 < k.size(); ++i) {
+    const double ri = window_range(i);
+    EXPECT_FALSE(ri >= 0 && ri <= limit) << "the run went on after the rule was met at t = " << k[i].time;
   }
-  ASSERT_LT(first_below, k.size());
-  ASSERT_GT(first_below, 0u) << "it moved before it stopped";
-  const double stretch = k.back().time - k[first_below].time;
-  EXPECT_GE(stretch, s.run_arrest_time - 1e-12);
-  EXPECT_LT(k[k.size() - 2].time - k[first_below].time, s.run_arrest_time - 1e-12)
-      << "the run went on after the rule was met";
   double zmax = 0;
   for (const auto& q : k) zmax = std::max(zmax, q.depth);
   EXPECT_EQ(r.regime.z_max, zmax) << "Z_max is the deepest sample";
   EXPECT_GT(zmax, 0.0);
   EXPECT_LT(zmax, r.bed_depth);
-  std::printf("[measured] ExperimentRules arrest: stopped at t = %.4f s after %.4f s below %.g m/s, Z_max = %.3f mm\n",
-              r.time, stretch, s.run_arrest_speed, 1e3 * zmax);
+  std::printf("[measured] ExperimentRules arrest: stopped at t = %.4f s, depth range %.3g um over the last %.g s, Z_max = %.3f mm\n",
+              r.time, 1e6 * range, s.run_arrest_time, 1e3 * zmax);
   fs::remove_all(cache);
 }
 

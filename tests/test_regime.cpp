@@ -182,6 +182,38 @@ TEST(RegimeDecelerating, SlowingFromAnEarlierPeakToTheFloorIsDeceleratingAndASma
   EXPECT_EQ(r2.regime, Regime::accelerating) << r2.reason;
 }
 
+// The arrest rule (at_rest): the mean speed over the trailing window, not the instantaneous one.
+// A rattle at a fixed depth, v = 5 mm/s sin(2 pi 1.13 kHz t) (displacement amplitude 0.7 um), has
+// |v| >= 1 mm/s about 87 % of the time (the old per-sample rule never fired on such a run: the paper bed
+// at psi = 10, zeta = 3.5, balanced, rattled at 111.45 mm for 0.9 s), yet is at rest; a creep at
+// 1.5 mm/s is not, one at 0.5 mm/s is; fewer than `time` of samples is not.
+TEST(RegimeArrestRule, TheMeanSpeedOverTheWindowDecidesSoARattleIsAtRestAndACreepIsNot) {
+  const double speed = 1e-3, window = 0.02, w = 2 * 3.141592653589793 * 1130, amp = 5e-3;
+  const auto rattle = sample_curve(
+      0.05, 500, [&](double t) { return 0.1 - amp / w * std::cos(w * t); },
+      [&](double t) { return amp * std::sin(w * t); });
+  int fast = 0;
+  for (const auto& s : rattle) fast += std::abs(s.velocity) >= speed;
+  EXPECT_GT(fast, 350) << "the rattle's instantaneous speed is mostly above the arrest speed";
+  EXPECT_TRUE(at_rest(rattle, speed, window));
+
+  auto creep = [&](double v) {
+    return sample_curve(
+        0.05, 500, [&](double t) { return 0.1 + v * t; }, [&](double) { return v; });
+  };
+  EXPECT_FALSE(at_rest(creep(1.5e-3), speed, window));
+  EXPECT_TRUE(at_rest(creep(0.5e-3), speed, window));
+  // a window not yet covered: 15 ms of samples at rest
+  const auto young = sample_curve(
+      0.015, 150, [&](double) { return 0.1; }, [&](double) { return 0.0; });
+  EXPECT_FALSE(at_rest(young, speed, window));
+  EXPECT_FALSE(at_rest({}, speed, window));
+  // a fall through the window's start: the range over the window is what counts
+  const auto fall = sample_curve(
+      0.05, 500, [&](double t) { return t < 0.035 ? 0.1 + 0.5 * t : 0.1175; }, [&](double t) { return t < 0.035 ? 0.5 : 0.0; });
+  EXPECT_FALSE(at_rest(fall, speed, window)) << "the last 20 ms include 5 ms of the fall";
+}
+
 // 4a. tanh curves whose in-tolerance final stretch spans 0.32 H and 0.28 H (plateau_fraction 0.3):
 // tau is solved from the closed-form boundary (the span shrinks monotonically as tau grows).
 TEST(RegimeBorderline, TanhPlateauJustOverAndJustUnderTheFraction) {
