@@ -169,8 +169,8 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
     } catch (const NumericalFailure& e) {
       // The floor impact: a heavy intruder arriving at 1-3 m/s squeezes the last grain layers
       // against the floor past the overlap guard (on the 8k map, 9-15 mm above the floor, i.e. 1.6-2.7
-      // of the largest grains, the pair among the lowest grains). The run was sound until then, so it ends as having reached
-      // the floor, its regime classified from the samples above the floor zone, and says so.
+      // of the largest grains, the pair among the lowest grains). The run was sound until then, so it ends as having
+      // reached the floor, its regime classified from the samples above the floor zone, and says so.
       const double gap = world_.particles().x[1][world_.slot_of(intruder_)] - R_;
       const double grain = scene_.bed_diameter * (1 + scene_.bed_spread);
       if (e.kind != "overlap" || !(gap < kFloorImpactGrains * grain)) throw;

@@ -6,8 +6,11 @@
 # Each CASE_DIR is a finished quicksand run folder (a sweep or trade case: scene.toml and run.h5).
 # For each, the same scene is exported to LAMMPS (`quicksand export-scene`: the bed quicksand
 # re-equilibrated at the run's density, the intruder at the same release position), run by Debian's
-# `lmp` for the quicksand run's stop time plus 15 % (LAMMPS has no arrest rule; quicksand's is
-# applied on import), imported, and compared. OUT/crosscheck.csv gets one line per case:
+# `lmp` for twice the quicksand run's stop time plus 50 ms, at most the scene's run.max_time
+# (LAMMPS has no arrest rule; quicksand's is applied on import, and the two runs can part in the
+# late, chaotic phase: at zeta = 2, psi = 35 they agree within 1.4 % in depth to 0.2 s, then
+# quicksand stops at 83 mm at 0.25 s and LAMMPS goes on to 95 mm at 0.32 s, past the 0.34 s that
+# 1.15 x the stop time gave), imported, and compared. OUT/crosscheck.csv gets one line per case:
 # zeta, psi, offset, Z_max and peak speed from both codes, their relative differences, the regimes
 # and the wall seconds. A case already in the CSV is skipped, so the script resumes.
 # Needs: quicksand on PATH (or QS=...), lmp (and mpirun with NP > 1), python3.
@@ -26,8 +29,7 @@ for case in "$@"; do
   if grep -q "^$name," "$csv"; then echo "$name: done before"; continue; fi
   [ -f "$case/scene.toml" ] && [ -f "$case/run.h5" ] || { echo "$case: no scene.toml and run.h5" >&2; exit 2; }
   "$QS" info --json "$case/run.h5" > "$out/$name.quicksand.json"
-  stop=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["result"]["time"])' "$out/$name.quicksand.json")
-  tmax=$(python3 -c "print(round(1.15 * $stop + 0.02, 4))")
+  tmax=$(python3 -c 'import json,sys; q=json.load(open(sys.argv[1])); print(round(min(2 * q["result"]["time"] + 0.05, float(q["parameters"].get("run.max_time", 1e9))), 4))' "$out/$name.quicksand.json")
   deck=$out/$name
   rm -rf "$deck"
   "$QS" export-scene "$case/scene.toml" -o "$deck" --set run.max_time="$tmax" --set output.frame_interval=0.05 > "$out/$name.export.log" 2>&1

@@ -38,8 +38,8 @@ const char* regime_name(Regime r) {
 }
 
 std::optional<Regime> parse_regime(std::string_view name) {
-  for (Regime r : {Regime::arrested, Regime::terminal_velocity, Regime::accelerating, Regime::decelerating,
-                   Regime::undetermined})
+  for (Regime r :
+       {Regime::arrested, Regime::terminal_velocity, Regime::accelerating, Regime::decelerating, Regime::undetermined})
     if (name == regime_name(r)) return r;
   return std::nullopt;
 }
@@ -146,10 +146,9 @@ RegimeResult classify(const std::vector<KinematicsSample>& samples, double bed_d
     r.regime = Regime::decelerating;
     r.reason = "the intruder reached the bottom slowing down: its speed before the floor zone, " + fmt_g(mean) +
                " m/s, is " + percent(1.0 - mean / peak_considered) + " below its peak of " + fmt_g(peak_considered) +
-               " m/s at depth " + fmt_g(peak_depth) + " m (more than " + percent(band) +
-               "), and its final stretch " + band_text + " spans " + fmt_g(std::max(span, 0.0)) + " m, " +
-               percent(std::max(span, 0.0) / bed_depth) + " of H = " + fmt_g(bed_depth) + " m, less than the required " +
-               percent(c.plateau_fraction);
+               " m/s at depth " + fmt_g(peak_depth) + " m (more than " + percent(band) + "), and its final stretch " +
+               band_text + " spans " + fmt_g(std::max(span, 0.0)) + " m, " + percent(std::max(span, 0.0) / bed_depth) +
+               " of H = " + fmt_g(bed_depth) + " m, less than the required " + percent(c.plateau_fraction);
   } else {
     r.reason = "the intruder reached the bottom still accelerating: its final speed stretch " + band_text + " spans " +
                fmt_g(std::max(span, 0.0)) + " m, " + percent(std::max(span, 0.0) / bed_depth) +

@@ -307,8 +307,10 @@ TEST(ExperimentRules, ALightIntruderArrestsByTheStopRuleRegime1) {
   EXPECT_EQ(r.regime.z_max, zmax) << "Z_max is the deepest sample";
   EXPECT_GT(zmax, 0.0);
   EXPECT_LT(zmax, r.bed_depth);
-  std::printf("[measured] ExperimentRules arrest: stopped at t = %.4f s, depth range %.3g um over the last %.g s, Z_max = %.3f mm\n",
-              r.time, 1e6 * range, s.run_arrest_time, 1e3 * zmax);
+  std::printf(
+      "[measured] ExperimentRules arrest: stopped at t = %.4f s, depth range %.3g um over the last %.g s, Z_max = %.3f "
+      "mm\n",
+      r.time, 1e6 * range, s.run_arrest_time, 1e3 * zmax);
   fs::remove_all(cache);
 }
 

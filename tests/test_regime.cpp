@@ -210,7 +210,8 @@ TEST(RegimeArrestRule, TheMeanSpeedOverTheWindowDecidesSoARattleIsAtRestAndACree
   EXPECT_FALSE(at_rest({}, speed, window));
   // a fall through the window's start: the range over the window is what counts
   const auto fall = sample_curve(
-      0.05, 500, [&](double t) { return t < 0.035 ? 0.1 + 0.5 * t : 0.1175; }, [&](double t) { return t < 0.035 ? 0.5 : 0.0; });
+      0.05, 500, [&](double t) { return t < 0.035 ? 0.1 + 0.5 * t : 0.1175; },
+      [&](double t) { return t < 0.035 ? 0.5 : 0.0; });
   EXPECT_FALSE(at_rest(fall, speed, window)) << "the last 20 ms include 5 ms of the fall";
 }
 
