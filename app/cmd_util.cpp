@@ -70,8 +70,16 @@ Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text,
 // scene), for the output folder and for --resume.
 std::string scene_toml(const Scene& s) {
   std::string out = "# resolved by quicksand: every key that was set explicitly\n";
+  // a built-in scene's own value, unless a given key takes its place (the bed density beside
+  // psi; a bed file beside the bed's own keys)
+  auto base = [&](const std::string& key) {
+    if (!s.base_set.count(key)) return false;
+    if (key == "intruder.psi") return !s.explicitly_set.count("bed.material.rho");
+    if (key.rfind("bed.", 0) == 0) return !s.explicitly_set.count("bed.file");
+    return true;
+  };
   for (const SceneKey& k : scene_keys()) {
-    if (!s.explicitly_set.count(k.key)) continue;
+    if (!s.explicitly_set.count(k.key) && !base(k.key)) continue;
     const std::string v = k.get(s);
     out += k.key + " = " + (k.type == SceneKey::text ? "\"" + v + "\"" : v) + "\n";
   }

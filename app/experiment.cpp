@@ -50,11 +50,13 @@ World<2, double> make_world(const Scene& s, const PreparedBed& bed) {
 }
 
 std::string scene_fingerprint(const Scene& s) {
-  // the parameters that change the physics of the run (output and stop keys may differ on resume)
+  // the parameters that change the physics of the run (output and stop keys may differ on resume);
+  // with the bed density given, psi is not the run's (bed.material.rho carries the density)
   std::string out;
+  const bool rho_given = s.explicitly_set.count("bed.material.rho") > 0;
   for (const auto& [k, v] : scene_parameters(s))
     if (k.rfind("output.", 0) != 0 && k.rfind("run.", 0) != 0 && k.rfind("regime.", 0) != 0 && k != "name" &&
-        k != "settle.cache")
+        k != "settle.cache" && !(rho_given && k == "intruder.psi"))
       out += k + "=" + v + "\n";
   return out;
 }

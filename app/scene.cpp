@@ -290,6 +290,9 @@ Scene quick_scene() {
   s.settle_density = 490;
   s.run_max_time = 0.3;
   s.output_checkpoint_interval = 0.05;
+  // written to its scene.toml, so that re-reads as this scene (`run --resume` of a run of it)
+  s.base_set = {"bed.count",       "bed.width",      "intruder.psi", "settle.speed",
+                "settle.max_time", "settle.density", "run.max_time", "output.checkpoint_interval"};
   return s;
 }
 

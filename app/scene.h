@@ -114,6 +114,9 @@ struct Scene {
   int numerics_energy_check_interval = 1000;  // steps between energy-growth checks; 0 = off
 
   std::set<std::string> explicitly_set;  // keys given in the file or with --set
+  // keys the built-in quick scene sets to its own values: not "given" (a --set of a key they
+  // exclude, e.g. bed.material.rho beside intruder.psi, is allowed), but written to scene.toml
+  std::set<std::string> base_set;
 
   // resolved values
   double bed_density() const;  // kg/m^3

@@ -9,6 +9,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "app/commands.h"
 #include "app/scene.h"
 #include "render/render_options.h"
 #include "sim/bed.h"
@@ -294,6 +295,35 @@ TEST(Validation, SceneFromParametersRoundTrips) {
     EXPECT_NE(std::string(e.what()).find("run.h5: parameters: unknown key 'bed.colour'"), std::string::npos)
         << e.what();
   }
+}
+
+// The scene.toml a run writes (every key given) re-reads as the same scene, for the built-in quick
+// scene too: `quicksand run` with no scene file, Ctrl-C, `run --resume` found "a different scene"
+// when the file held only its name (the quick scene's own values fell back to the file defaults).
+TEST(SceneToml, TheWrittenSceneReReadsAsTheSameSceneForTheBuiltInQuickSceneAndAFile) {
+  Scene quick = quick_scene();
+  apply_setting(quick, "intruder.zeta=3");
+  const Scene back = parse_scene(scene_toml(quick), "scene.toml");
+  EXPECT_EQ(scene_parameters(back), scene_parameters(quick));
+  EXPECT_EQ(back.name, "quick");
+  EXPECT_EQ(back.bed_count, 800);
+
+  // a key the quick scene's own value excludes is still allowed, and takes its place
+  Scene dense = quick_scene();
+  apply_setting(dense, "bed.material.rho=100");
+  validate_scene(dense, "quick + rho");
+  // (every parameter but intruder.psi, which the given density makes moot: the run's fingerprint
+  // leaves it out then)
+  auto without_psi = [](const Scene& x) {
+    auto p = scene_parameters(x);
+    std::erase_if(p, [](const auto& kv) { return kv.first == "intruder.psi"; });
+    return p;
+  };
+  EXPECT_EQ(without_psi(parse_scene(scene_toml(dense), "scene.toml")), without_psi(dense));
+  EXPECT_EQ(parse_scene(scene_toml(dense), "scene.toml").bed_density(), 100.0);
+
+  const Scene file = parse_scene("name = \"f\"\nbed.count = 300\nintruder.psi = 35\n", "f.toml");
+  EXPECT_EQ(scene_parameters(parse_scene(scene_toml(file), "scene.toml")), scene_parameters(file));
 }
 
 }  // namespace
