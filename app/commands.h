@@ -18,6 +18,7 @@ struct RunOptions {
   std::vector<std::string> sets;  // key=value assignments
   std::string outdir;             // empty = out/<scene name>
   std::string resume;             // output folder of a run to continue
+  bool again = false;             // with resume: also a finished run, from its last checkpoint
   bool overwrite = false;         // replace an existing output folder
   bool no_output = false;         // no HDF5 file, no checkpoints
   std::string gl;                 // render.gl override (osmesa | egl)

@@ -285,7 +285,9 @@ H5mdWriter H5mdWriter::reopen(const std::string& path, const Counts& keep) {
   auto impl = std::make_unique<Impl>();
   impl->path = path;
   const hid_t f = open_rdwr_clearing(path);
-  if (f < 0) throw ParameterError(path + ": cannot open for resuming (" + hdf5_message() + ")");
+  if (f < 0)
+    throw ParameterError(path + ": cannot open for resuming (" + hdf5_message() +
+                         "; HDF5 locks a file another program has open: close it there, e.g. in ParaView or h5py)");
   impl->file = Handle(f, H5Fclose);
   try {
     const std::string missing = missing_object(f);

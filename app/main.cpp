@@ -101,6 +101,9 @@ int main(int argc, char** argv) {
   add_output(run_cmd, run.outdir, "output folder (default out/<scene name>)");
   add_overwrite(run_cmd, run.overwrite, "replace an existing output folder");
   run_cmd->add_option("--resume", run.resume, "continue the run whose output folder this is, from its last checkpoint");
+  run_cmd->add_flag("--again", run.again,
+                    "with --resume: a finished run too, from its last checkpoint to its end again, its result "
+                    "replaced (the end re-derived by this version's stop rules and classifier)");
   run_cmd->add_flag("--no-output", run.no_output, "write nothing (no HDF5 file, no checkpoints, no pictures)");
   add_gl(run_cmd, run.gl, "off-screen GL backend for the pictures: osmesa | egl (= --set render.gl=...)");
   run_cmd->add_option("--color-by", run.color_by, "speed | vy | contacts | layer | flat (= --set render.color_by=...)");

@@ -73,6 +73,7 @@ struct RunJob {
 // built-in quick scene) with --set, in -o or out/<scene name>.
 void resolve_scene_and_folder(RunJob& j) {
   j.resume = !j.o.resume.empty();
+  if (j.o.again && !j.resume) throw ParameterError("--again goes with --resume DIR (it re-runs a run's end)");
   if (j.resume) {
     if (!j.o.scene.empty() || !j.o.sets.empty())
       throw ParameterError("--resume continues a run with its own scene: give no scene file and no --set");
@@ -363,8 +364,13 @@ int cmd_run(const RunOptions& o) {
   check_and_claim(j);
   if (j.resume) {
     if (already_finished(j)) {
-      std::printf("the run in %s is finished (its /result is written); nothing to resume\n", j.outdir.c_str());
-      return 0;
+      if (!j.o.again) {
+        std::printf("the run in %s is finished (its /result is written); nothing to resume (--again re-runs its end)\n",
+                    j.outdir.c_str());
+        return 0;
+      }
+      j.say("the run in " + j.outdir +
+            " is finished; --again: from its last checkpoint to its end again, its result replaced");
     }
     resume_experiment(j);
   } else {

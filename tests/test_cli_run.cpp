@@ -190,6 +190,43 @@ TEST_F(CliFixture, CtrlCEndsCleanlyAndResumesBitwiseAsTheUninterruptedRun) {
   EXPECT_EQ(result_value(r, "interrupted"), "false");
 }
 
+// --resume --again: a finished run re-run from its last checkpoint to its end (how a run made by an
+// earlier version gets this version's stop rules and classifier), bitwise the same here, where the
+// rules did not change; without --again a finished run is left alone; --again alone is refused.
+TEST_F(CliFixture, AgainReRunsAFinishedRunsEndFromItsLastCheckpointBitwise) {
+  const fs::path out = dir / "again";
+  ASSERT_EQ(run("run " + scene + " -q -o " + out.string() + " --set render.enabled=false"), 0) << output();
+  ASSERT_TRUE(fs::exists(out / "checkpoint.bin"));
+  H5mdCounts c0;
+  std::vector<KinematicsSample> s0;
+  std::string h0, regime0;
+  {  // closed before the next run opens the file (HDF5 locks an open file)
+    const H5mdReader first((out / "run.h5").string());
+    c0 = first.counts();
+    s0 = first.samples();
+    h0 = result_value(first, "state_hash"), regime0 = result_value(first, "regime");
+  }
+  ASSERT_EQ(h0.size(), 16u);
+  const auto t0 = fs::last_write_time(out / "run.h5");
+
+  ASSERT_EQ(run("run -q --resume " + out.string()), 0) << output();
+  EXPECT_NE(output().find("nothing to resume (--again re-runs its end)"), std::string::npos) << output();
+  EXPECT_EQ(fs::last_write_time(out / "run.h5"), t0) << "a finished run was touched without --again";
+
+  ASSERT_EQ(run("run -q --resume " + out.string() + " --again"), 0) << output();
+  const H5mdReader again((out / "run.h5").string());
+  EXPECT_EQ(again.counts(), c0);
+  const auto s1 = again.samples();
+  ASSERT_EQ(s1.size(), s0.size());
+  for (std::size_t i = 0; i < s0.size(); ++i) ASSERT_EQ(s1[i].depth, s0[i].depth) << i;
+  EXPECT_EQ(result_value(again, "state_hash"), h0) << "the re-run end differs";
+  EXPECT_EQ(result_value(again, "regime"), regime0);
+
+  EXPECT_EQ(run("run " + scene + " -q --again -o " + (dir / "again2").string()), 2) << output();
+  EXPECT_NE(output().find("--again goes with --resume DIR"), std::string::npos) << output();
+  EXPECT_FALSE(fs::exists(dir / "again2"));
+}
+
 // Writing output never changes the physics, with the real writers: every output on (HDF5 frames
 // and contacts, checkpoints, PNG frames drawn on the render thread, plot, MP4 if ffmpeg) against
 // --no-output: the same final state hash.
