@@ -203,7 +203,7 @@ class Sweep {
     say("sweep " + f_.file + ": " + std::to_string(f_.cases.size()) + " cases" +
         (skipped_ ? " (" + std::to_string(skipped_) + " left out by [[skip]])" : std::string()) + " in " +
         f_.dir.string() + ", " + std::to_string(jobs_) + " at a time" +
-        (has_threads_key ? ", " + std::to_string(threads) + " threads each" : ""));
+        (has_threads_key ? ", " + std::to_string(threads) + (threads == 1 ? " thread each" : " threads each") : ""));
   }
 
   // Refinement cases added by earlier calls (.sweep/refined.tsv: name TAB key=value TAB ...).
@@ -235,6 +235,16 @@ class Sweep {
   }
   std::size_t grid_size() const { return grid_n_; }  // the product's cases, less the skipped ones
 
+  // A failed case run again: its status goes, its attempts' wall time stays (the .partial file the
+  // next end adds to), so the summary's wall_s counts every attempt.
+  void retire_status(const SweepCase& c) {
+    const fs::path partial = f_.dir / ".sweep" / (c.name + ".partial");
+    double before = 0;
+    if (std::ifstream in(partial); in) in >> before;
+    write_text_atomic(partial, fmt6(before + f_.status(c).wall) + "\n");
+    fs::remove(f_.status_path(c));
+  }
+
   // The cases still to run, in order: not finished, and not failed unless --retry-failed.
   std::vector<std::size_t> pending() {
     std::vector<std::size_t> out;
@@ -242,7 +252,7 @@ class Sweep {
       const CaseStatus s = f_.status((f_.cases[i]));
       if (s.present && s.exit == 0) continue;
       if (s.present && !o_.retry_failed) continue;
-      if (s.present) fs::remove(f_.status_path(f_.cases[i]));
+      if (s.present) retire_status(f_.cases[i]);
       out.push_back(i);
     }
     return out;
@@ -400,7 +410,7 @@ class Sweep {
           " (--retry-failed runs it again)");
       return 1;
     }
-    if (s.present) fs::remove(f_.status_path(c));
+    if (s.present) retire_status(c);
     const int rc = run_cases({static_cast<std::size_t>(o_.case_index)});
     if (rc != 0) return rc;
     const CaseStatus e = f_.status((c));

@@ -14,6 +14,7 @@
 #include <regex>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "app/sweep.h"
 #include "sim/core.h"
@@ -357,6 +358,24 @@ TEST_F(SweepCli, AFailingCaseIsRecordedAndTheOthersGoOn) {
   // a failed case is not run again unless asked
   EXPECT_EQ(run("sweep s.toml -o sw -j 2"), 1) << output();
   EXPECT_EQ(output().find("starting"), std::string::npos) << output();
+  // --retry-failed runs the failed cases again (here they fail again), and their wall_s counts
+  // both attempts
+  auto failed_walls = [&] {
+    std::vector<double> w;
+    std::stringstream rows(slurp(dir / "sw" / "sweep.csv"));
+    std::string row;
+    std::smatch m;
+    while (std::getline(rows, row))
+      if (std::regex_search(row, m, std::regex(",([0-9.e+-]+),[1-9][0-9]*,failed,"))) w.push_back(std::stod(m[1]));
+    return w;
+  };
+  const std::vector<double> w1 = failed_walls();
+  ASSERT_EQ(w1.size(), 2u);
+  EXPECT_EQ(run("sweep --resume sw --retry-failed -j 2"), 1) << output();
+  EXPECT_NE(output().find("FAILED"), std::string::npos) << output();
+  const std::vector<double> w2 = failed_walls();
+  ASSERT_EQ(w2.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) EXPECT_GT(w2[i], w1[i]) << "the second attempt's wall time was not added";
 }
 
 }  // namespace
