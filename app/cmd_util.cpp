@@ -69,7 +69,7 @@ Scene resolve_scene(const RunOptions& o, std::string& source, std::string& text,
 // The scene as TOML: every key given in the file or with --set (so re-reading it gives the same
 // scene), for the output folder and for --resume.
 std::string scene_toml(const Scene& s) {
-  std::string out = "# resolved by quicksand: every key that was set explicitly\n";
+  std::string out = "# resolved by quicksand: every key that was set explicitly (and a built-in scene's own values)\n";
   // a built-in scene's own value, unless a given key takes its place (the bed density beside
   // psi; a bed file beside the bed's own keys)
   auto base = [&](const std::string& key) {

@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 std::string g(double v, int digits = 4) { return format_number(v, digits); }
 
 // regime colours (plot_color indices): arrested blue, terminal velocity green, accelerating red,
-// decelerating (at the floor, slowing from an earlier peak) orange
+// decelerating (at the floor, slowing from an earlier peak) brown (orange is the model's psi_c line)
 int regime_color(const std::string& name) {
   switch (parse_regime(name).value_or(Regime::undetermined)) {
     case Regime::arrested:
@@ -36,7 +36,7 @@ int regime_color(const std::string& name) {
     case Regime::accelerating:
       return 3;
     case Regime::decelerating:
-      return 1;
+      return 5;
     case Regime::undetermined:
       break;
   }

@@ -54,7 +54,7 @@ model::Params slab_params(model::Params p, double zeta, double C);
 
 SweepFits fit_sweep(const std::vector<FigureCase>& cases);
 
-/// For each case that reached the floor (accelerating or terminal velocity): the depth span of its
+/// For each case that reached the floor (accelerating, terminal velocity or decelerating): the depth span of its
 /// final speed plateau, as a fraction of H, at a band of +-5, 10 and 20 % (the classifier's rule,
 /// sim/regime.h, with any span accepted), and the mean speed over the +-10 % one. It shows how
 /// far each case is from the terminal-velocity regime, and how much that depends on the band.

@@ -145,6 +145,9 @@ void resume_experiment(RunJob& j) {
   if (!fs::exists(j.ck))
     throw ParameterError("--resume " + j.outdir + ": no checkpoint.bin (the run wrote none yet; start it again)");
   j.exp = std::make_unique<Experiment>(Experiment::from_checkpoint(j.s, j.ck));
+  // --again of a finished run: once its checkpoint loads, until the re-run ends the file says it is
+  // running, so a re-run that is killed is resumed, not taken as finished
+  if (j.o.again) H5mdWriter::write_result(j.h5, {{"outcome", "running"}, {"interrupted", "true"}});
   {
     const H5mdReader rd(j.h5);
     const RunMeta m = rd.meta();

@@ -71,7 +71,7 @@ struct Scene {
   // the experiment
   double run_max_time = 1.0;       // s after release
   double run_arrest_speed = 1e-3;  // m/s
-  double run_arrest_time = 0.02;   // s below arrest_speed to count as arrested
+  double run_arrest_time = 0.02;   // s: the arrest rule's window (mean speed below arrest_speed over it)
   bool run_stop_at_bottom = true;
   double run_bounce_time = 0.0;  // s to keep going after reaching the bottom
   int run_threads = 0;           // stepping threads; 0 = all cores (results do not depend on it)

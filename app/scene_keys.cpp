@@ -368,8 +368,9 @@ std::vector<SceneKey> build_keys() {
   real("settle.density", &Scene::settle_density,
        "bed density at which beds are sedimented; runs at another density re-equilibrate it", ranges::rho);
   real("run.max_time", &Scene::run_max_time, "simulated-time limit after release", positive_s);
-  real("run.arrest_speed", &Scene::run_arrest_speed, "arrested below this speed", positive_mps);
-  real("run.arrest_time", &Scene::run_arrest_time, "... for this long", positive_s);
+  real("run.arrest_speed", &Scene::run_arrest_speed,
+       "arrested when its mean speed over run.arrest_time is below this (its depth within speed x time)", positive_mps);
+  real("run.arrest_time", &Scene::run_arrest_time, "the trailing window of the arrest rule", positive_s);
   boolean("run.stop_at_bottom", &Scene::run_stop_at_bottom, "stop when the intruder reaches the floor");
   real("run.bounce_time", &Scene::run_bounce_time, "keep going this long after reaching the floor",
        at_least(0, "", "s"), Extra{"", "", [](const Scene& s) {

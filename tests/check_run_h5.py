@@ -86,7 +86,7 @@ def main():
         if mode == "whole":
             for k in ("regime", "reason", "z_max", "steps", "time", "dt", "state_hash", "arrested", "reached_bottom"):
                 expect(k in res, f"/result {k}")
-            expect(s(res["regime"]) in ("arrested", "terminal-velocity", "accelerating", "undetermined"), "regime")
+            expect(s(res["regime"]) in ("arrested", "terminal-velocity", "accelerating", "decelerating", "undetermined"), "regime")
             zmax = float(s(res["z_max"]))
             expect(math.isclose(zmax, float(depth.max()), rel_tol=1e-3), f"z_max {zmax} vs deepest {depth.max()}")
             expect(int(s(res["steps"])) >= int(steps[-1]), "result steps >= the last frame's step")

@@ -213,8 +213,11 @@ TEST_F(CliFixture, AgainReRunsAFinishedRunsEndFromItsLastCheckpointBitwise) {
   EXPECT_NE(output().find("nothing to resume (--again re-runs its end)"), std::string::npos) << output();
   EXPECT_EQ(fs::last_write_time(out / "run.h5"), t0) << "a finished run was touched without --again";
 
+  // a result that says otherwise is replaced by the re-run's own
+  H5mdWriter::write_result((out / "run.h5").string(), {{"regime", "tampered"}});
   ASSERT_EQ(run("run -q --resume " + out.string() + " --again"), 0) << output();
   const H5mdReader again((out / "run.h5").string());
+  EXPECT_EQ(result_value(again, "outcome"), "finished");
   EXPECT_EQ(again.counts(), c0);
   const auto s1 = again.samples();
   ASSERT_EQ(s1.size(), s0.size());

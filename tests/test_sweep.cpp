@@ -369,13 +369,26 @@ TEST_F(SweepCli, AFailingCaseIsRecordedAndTheOthersGoOn) {
       if (std::regex_search(row, m, std::regex(",([0-9.e+-]+),[1-9][0-9]*,failed,"))) w.push_back(std::stod(m[1]));
     return w;
   };
+  ASSERT_EQ(failed_walls().size(), 2u);
+  // the first attempts' wall time set to 1000 s in their status files: the retry must add to it
+  for (const auto& e : fs::directory_iterator(dir / "sw" / ".sweep")) {
+    if (e.path().extension() != ".status") continue;
+    std::string text = slurp(e.path());
+    if (text.find("exit = 0") != std::string::npos) continue;
+    text = std::regex_replace(text, std::regex("wall = [^\\n]*"), "wall = 1000");
+    std::ofstream(e.path()) << text;
+  }
   const std::vector<double> w1 = failed_walls();
   ASSERT_EQ(w1.size(), 2u);
+  EXPECT_EQ(run("sweep --resume sw --collect"), 1) << output();  // 1: failed cases are named
+  const std::vector<double> w1c = failed_walls();
+  ASSERT_EQ(w1c.size(), 2u);
+  for (double w : w1c) EXPECT_EQ(w, 1000.0) << "the seeded wall time is what the summary reads";
   EXPECT_EQ(run("sweep --resume sw --retry-failed -j 2"), 1) << output();
   EXPECT_NE(output().find("FAILED"), std::string::npos) << output();
   const std::vector<double> w2 = failed_walls();
   ASSERT_EQ(w2.size(), 2u);
-  for (std::size_t i = 0; i < 2; ++i) EXPECT_GT(w2[i], w1[i]) << "the second attempt's wall time was not added";
+  for (double w : w2) EXPECT_GT(w, 1000.0) << "the first attempt's wall time was not kept";
 }
 
 }  // namespace
