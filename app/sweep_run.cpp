@@ -48,7 +48,7 @@ std::string failure_reason(const fs::path& log, int code) {
 // The regime codes --refine compares; -1 for runs whose regime says nothing about a boundary.
 int regime_code(const std::string& name) {
   const auto r = parse_regime(name);
-  if (!r || *r == Regime::undetermined) return -1;
+  if (!r) return -1;
   switch (*r) {
     case Regime::arrested:
       return 1;
@@ -238,11 +238,19 @@ class Sweep {
   // A failed case run again: its status goes, its attempts' wall time stays (the .partial file the
   // next end adds to), so the summary's wall_s counts every attempt.
   void retire_status(const SweepCase& c) {
-    const fs::path partial = f_.dir / ".sweep" / (c.name + ".partial");
-    double before = 0;
-    if (std::ifstream in(partial); in) in >> before;
-    write_text_atomic(partial, fmt6(before + f_.status(c).wall) + "\n");
+    add_partial_wall(c, f_.status(c).wall);
     fs::remove(f_.status_path(c));
+  }
+
+  // The case's earlier attempts' wall time (.sweep/<case>.partial; 0 when none), and adding to it.
+  fs::path partial_path(const SweepCase& c) const { return f_.dir / ".sweep" / (c.name + ".partial"); }
+  double partial_wall(const SweepCase& c) const {
+    double before = 0;
+    if (std::ifstream in(partial_path(c)); in) in >> before;
+    return before;
+  }
+  void add_partial_wall(const SweepCase& c, double wall) {
+    write_text_atomic(partial_path(c), fmt6(partial_wall(c) + wall) + "\n");
   }
 
   // The cases still to run, in order: not finished, and not failed unless --retry-failed.
@@ -372,20 +380,17 @@ class Sweep {
       running.erase(it);
       --left_total;
       const int code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      const fs::path partial = f_.dir / ".sweep" / (c.name + ".partial");
-      double before = 0;
-      if (std::ifstream in(partial); in) in >> before;
       if (g_signal.load() != 0 && (code == 130 || code == 143)) {  // interrupted with the sweep: resumes later
-        write_text_atomic(partial, fmt6(before + wall) + "\n");
+        add_partial_wall(c, wall);
         continue;
       }
       CaseStatus s;
       s.present = true;
       s.exit = code;
-      s.wall = before + wall;  // every attempt's wall time, interrupted ones included
+      s.wall = partial_wall(c) + wall;  // every attempt's wall time, interrupted ones included
       s.reason = code == 0 ? "finished" : failure_reason(f_.log_path(c), code);
       f_.write_status(c, s);
-      fs::remove(partial);
+      fs::remove(partial_path(c));
       ++ended_here;
       wall_here += wall;
       say("  " + c.name + (code == 0 ? ": finished" : ": FAILED (" + s.reason + ")") + " in " + duration(wall));
