@@ -63,6 +63,11 @@ std::string scene_fingerprint(const Scene& s) {
 
 }  // namespace
 
+bool is_floor_impact(const FloorImpactCheck& c) {
+  const bool under = c.is_intruder || (c.dy < 0 && std::abs(c.dx) <= c.radius + c.grain);
+  return c.kind == "overlap" && c.gap < floor_zone(c.grain) && c.dt <= c.dt_limit && under;
+}
+
 Experiment::Experiment(const Scene& s, const PreparedBed& bed) : scene_(s), world_(make_world(s, bed)) {
   y0_ = intruder_release_height(bed.particles, s.release_x(), 0.5 * s.intruder_d());
   intruder_ = static_cast<std::uint32_t>(bed.particles.size());
@@ -171,11 +176,31 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
     } catch (const NumericalFailure& e) {
       // The floor impact: a heavy intruder arriving at 1-3 m/s squeezes the last grain layers
       // against the floor past the overlap guard (on the 8k map, 9-15 mm above the floor, i.e. 1.6-2.7
-      // of the largest grains, the pair among the lowest grains). The run was sound until then, so it ends as having
-      // reached the floor, its regime classified from the samples above the floor zone, and says so.
-      const double gap = world_.particles().x[1][world_.slot_of(intruder_)] - R_;
-      const double grain = scene_.bed_diameter * (1 + scene_.bed_spread);
-      if (e.kind != "overlap" || !(gap < kFloorImpactGrains * grain)) throw;
+      // of the largest grains, the pair in the column under the intruder, at most 5.2 mm off its axis).
+      // The run was sound until then, so it ends as having reached the floor, its regime classified
+      // from the samples above the floor zone, and says so. Only then: the step within its stability
+      // limit, the intruder inside the floor zone, and the failing particle (the intruder or a grain)
+      // below the intruder's centre and at most R + one grain off its axis; anything else stays a
+      // numerical failure. The end state is that of the failing step (deterministic, mid-step).
+      const auto& p = world_.particles();
+      const std::size_t si = world_.slot_of(intruder_);
+      FloorImpactCheck fc;
+      fc.kind = e.kind;
+      fc.gap = p.x[1][si] - R_;
+      fc.grain = scene_.bed_diameter * (1 + scene_.bed_spread);
+      fc.radius = R_;
+      fc.dt = world_.dt();
+      fc.dt_limit = world_.limits().dt_limit;
+      if (e.particle_id >= 0) {
+        const std::size_t sf = world_.slot_of(static_cast<std::uint32_t>(e.particle_id));
+        fc.is_intruder = sf == si;
+        fc.dx = p.x[0][sf] - p.x[0][si];
+        fc.dy = p.x[1][sf] - p.x[1][si];
+      } else {
+        fc.dy = 1;  // no particle named: not under the intruder
+      }
+      const double gap = fc.gap;
+      if (!is_floor_impact(fc)) throw;
       if (!bottom_) {
         bottom_ = true;
         bottom_time_ = world_.time();
@@ -276,7 +301,7 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
   res.stages = world_.stage_times();
   res.state_hash = state_hash(world_);
   RegimeCriteria rc = scene_.regime;
-  rc.bottom_exclusion = scene_.bed_diameter;
+  rc.bottom_exclusion = floor_zone(scene_.bed_diameter * (1 + scene_.bed_spread));
   res.regime = classify(samples_, res.bed_depth, arrested_, bottom_, rc);
   return res;
 }

@@ -44,14 +44,27 @@ struct ExperimentResult {
   StageTimes stages;
   std::uint64_t state_hash = 0;  // FNV-1a over the final World state (for bitwise comparisons)
   // non-empty: the run ended at the floor impact, on this overlap failure within
-  // kFloorImpactGrains grains of the floor (reached_bottom is then true)
+  // the floor zone (sim/regime.h, floor_zone: reached_bottom is then true)
   std::string floor_impact;
 };
 
-/// An overlap failure with the intruder closer to the floor than this many (largest) bed grains
-/// ends the run as the floor impact, not as a numerical failure. The 8k map's impacts came at 1.6-2.7
-/// grains (9-15 mm; two at 2 grains would have stayed failures), a crush half-way down is far above.
-inline constexpr double kFloorImpactGrains = 3.0;
+/// What the floor-impact decision looks at (Experiment::run): the failure's kind, the intruder's gap
+/// to the floor, and where the failing particle is relative to the intruder's centre.
+struct FloorImpactCheck {
+  std::string kind;             // NumericalFailure::kind
+  double gap = 0;               // m, intruder surface to floor
+  double grain = 0;             // m, the bed's largest grain d_p (1 + spread)
+  double radius = 0;            // m, intruder radius R
+  bool is_intruder = false;     // the failing particle is the intruder itself
+  double dx = 0, dy = 0;        // m, failing particle centre minus intruder centre
+  double dt = 0, dt_limit = 0;  // s, the step and its stability limit
+};
+
+/// An overlap failure is the floor impact (the run ends as having reached the floor) only when:
+/// kind == "overlap", gap < floor_zone(grain), dt <= dt_limit (a step above its limit is a numerical
+/// failure wherever it shows), and the failing particle is the intruder or a grain below its centre
+/// (dy < 0) at most radius + grain off its axis (|dx|). The 8k map's impacts all had |dx| <= 5.2 mm.
+bool is_floor_impact(const FloorImpactCheck& c);
 
 struct ExperimentOptions {
   RunSink* sink = nullptr;                                                         // may be null: no output

@@ -132,8 +132,8 @@ std::vector<FinalPlateau> final_plateaus(const std::vector<FigureCase>& cases) {
     for (int k = 0; k < 3; ++k) {
       RegimeCriteria rc;
       rc.plateau_tolerance = tols[k];
-      rc.plateau_fraction = 1e-9;              // any span: we want its length
-      rc.bottom_exclusion = c.p.d_i / c.zeta;  // one grain diameter, as the run's classifier
+      rc.plateau_fraction = 1e-9;                     // any span: we want its length
+      rc.bottom_exclusion = floor_zone(c.grain_max);  // as the run's classifier
       if (!(rc.bottom_exclusion < c.H)) continue;
       const RegimeResult r = classify(c.samples, c.H, false, true, rc);
       if (r.regime != Regime::terminal_velocity) continue;
@@ -417,7 +417,7 @@ int cmd_figures(const FiguresOptions& o) {
       c.p = r.p;
       c.zeta = std::round(r.zeta * 1e6) / 1e6;  // d_i / d_p as the run resolved it, to 6 decimals
       c.psi = std::round(r.p.rho_i / r.p.rho_p * 1e6) / 1e6;
-      c.H = r.H, c.z_max = r.z_max, c.regime = r.regime, c.samples = r.samples;
+      c.H = r.H, c.grain_max = r.grain_max, c.z_max = r.z_max, c.regime = r.regime, c.samples = r.samples;
       cases.push_back(std::move(c));
     }
   }

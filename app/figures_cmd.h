@@ -27,8 +27,9 @@ struct FigureCase {
   std::string name;
   model::Params p;  // the run's model parameters (C_D, k unused)
   double zeta = 0, psi = 0;
-  double H = 0;      // m, bed depth
-  double z_max = 0;  // m
+  double H = 0;          // m, bed depth
+  double grain_max = 0;  // m, the bed's largest grain d_p (1 + spread)
+  double z_max = 0;      // m
   std::string regime;
   std::vector<KinematicsSample> samples;
 };

@@ -32,6 +32,7 @@ int cmd_fit(const FitCmdOptions& o);
 struct RunForModel {
   model::Params p;
   double H = 0, z_max = 0, zeta = 0;
+  double grain_max = 0;  // m, the bed's largest grain d_p (1 + spread)
   std::string regime, name;
   std::vector<KinematicsSample> samples;
 };

@@ -386,7 +386,7 @@ int cmd_import_lammps(const ImportLammpsOptions& o) {
   }
   w.close();
   RegimeCriteria rc = s.regime;
-  rc.bottom_exclusion = s.bed_diameter;
+  rc.bottom_exclusion = floor_zone(s.bed_diameter * (1 + s.bed_spread));  // as the run's classifier
   const RegimeResult r = classify(run.samples, m.z_surface, run.arrested, run.bottom, rc);
   auto g = [](double v) { return format_number(v, 4); };
   H5mdWriter::write_result(

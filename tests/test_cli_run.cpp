@@ -659,7 +659,7 @@ TEST_F(CliFixture, AFloorImpactThatSqueezesTheLastGrainsEndsTheRunAtTheFloorWith
   const auto samples = r.samples();
   ASSERT_FALSE(samples.empty());
   const double grain = 0.005 * 1.1;  // the largest bed diameter
-  EXPECT_GT(samples.back().depth, r.meta().z_surface - kFloorImpactGrains * grain) << "stopped above the floor zone";
+  EXPECT_GT(samples.back().depth, r.meta().z_surface - kFloorZoneGrains * grain) << "stopped above the floor zone";
 
   const fs::path crushed = dir / "crushed";  // softer: a grain crushed half-way down, not at the floor
   EXPECT_EQ(run("run " + scene + " -q -o " + crushed.string() +
@@ -669,7 +669,7 @@ TEST_F(CliFixture, AFloorImpactThatSqueezesTheLastGrainsEndsTheRunAtTheFloorWith
       << output();
   EXPECT_NE(output().find("numerical failure: step "), std::string::npos) << output();
   const H5mdReader c((crushed / "run.h5").string());
-  EXPECT_LT(c.samples().back().depth, c.meta().z_surface - kFloorImpactGrains * grain);
+  EXPECT_LT(c.samples().back().depth, c.meta().z_surface - kFloorZoneGrains * grain);
 }
 
 }  // namespace

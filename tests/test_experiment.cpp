@@ -264,6 +264,32 @@ TEST(Experiment, ResumeFromCheckpointEqualsUninterrupted) {
 
 // ---- the experiment's rules in real runs ---------------------------------------------------------
 
+// The floor-impact decision: each condition, on its own, turns an impact into a numerical failure.
+TEST(ExperimentRules, AnOverlapIsTheFloorImpactOnlyInTheFloorZoneUnderTheIntruderWithinTheStepLimit) {
+  FloorImpactCheck c;  // the 8k map's psi = 350, zeta = 2 impact: a pair 12 mm under the intruder
+  c.kind = "overlap";
+  c.grain = 0.0055;
+  c.radius = 0.005;
+  c.gap = 0.0142;
+  c.dx = 0.0013, c.dy = -0.0122;
+  c.dt = 1.534e-6, c.dt_limit = 4.823e-6;
+  EXPECT_TRUE(is_floor_impact(c));
+  auto with = [&](auto change) {
+    FloorImpactCheck d = c;
+    change(d);
+    return is_floor_impact(d);
+  };
+  EXPECT_FALSE(with([](auto& d) { d.kind = "non-finite"; }));
+  EXPECT_FALSE(with([](auto& d) { d.gap = kFloorZoneGrains * 0.0055 + 1e-6; }));  // above the floor zone
+  EXPECT_TRUE(with([](auto& d) { d.gap = kFloorZoneGrains * 0.0055 - 1e-6; }));
+  EXPECT_FALSE(with([](auto& d) { d.dt = 1.0001 * d.dt_limit; }));  // a step above its limit
+  EXPECT_TRUE(with([](auto& d) { d.dt = d.dt_limit; }));
+  EXPECT_FALSE(with([](auto& d) { d.dy = +0.002; }));                    // above the intruder's centre
+  EXPECT_FALSE(with([](auto& d) { d.dx = -(0.005 + 0.0055) - 1e-6; }));  // off the column under it
+  EXPECT_TRUE(with([](auto& d) { d.dx = -(0.005 + 0.0055) + 1e-6; }));
+  EXPECT_TRUE(with([](auto& d) { d.is_intruder = true, d.dx = 0, d.dy = 0; }));  // the intruder's own overlap
+}
+
 // A light intruder (psi = 5) on the tiny bed must stop by the DEM stop rule: after it first moved,
 // its mean speed over the last run.arrest_time (20 ms) below run.arrest_speed (1 mm/s), i.e. its
 // depth within 20 um over that window. Checked on the run's own samples: the run ends at the first
