@@ -166,7 +166,20 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
   const auto t0 = Clock::now();
   auto last_flush = t0;
   const std::int64_t first_step = world_.step_count();
-  bool stop = false;
+  // the stop rules on the state as it is: after every step, and once before the first, so a run
+  // resumed from a checkpoint written on its stopping step (or its end re-run under new rules by
+  // --again, on the samples it had) stops there instead of one step or one sample later
+  auto stop_rules = [&] {
+    bool st =
+        arrested_ || (bottom_ && scene_.run_stop_at_bottom && world_.time() - bottom_time_ >= scene_.run_bounce_time);
+    if (world_.step_count() >= max_steps) {
+      res.time_limit = !arrested_ && !(bottom_ && scene_.run_stop_at_bottom);
+      st = true;
+    }
+    return st;
+  };
+  if (moved_ && at_rest(samples_, scene_.run_arrest_speed, scene_.run_arrest_time)) arrested_ = true;
+  bool stop = stop_rules();
   while (!stop) {
     const std::int64_t s = world_.step_count() + 1;
     const bool frame_due = s % frame_every_ == 0;
@@ -249,12 +262,7 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
       bottom_time_ = world_.time();
       log("t = " + std::to_string(world_.time()) + " s: the intruder reached the floor");
     }
-    if (arrested_) stop = true;
-    if (bottom_ && scene_.run_stop_at_bottom && world_.time() - bottom_time_ >= scene_.run_bounce_time) stop = true;
-    if (world_.step_count() >= max_steps) {
-      res.time_limit = !arrested_ && !(bottom_ && scene_.run_stop_at_bottom);
-      stop = true;
-    }
+    stop = stop_rules();
     if ((o.stop && o.stop->load(std::memory_order_relaxed)) ||
         (o.stop_after_steps >= 0 && world_.step_count() - first_step >= o.stop_after_steps)) {
       res.interrupted = !stop;

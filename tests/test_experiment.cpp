@@ -235,6 +235,13 @@ TEST(Experiment, ResumeFromCheckpointEqualsUninterrupted) {
   const PreparedBed bed = prepare_bed(s, quiet);
   Experiment whole(s, bed);
   const ExperimentResult ref = whole.run({});
+  // a run at its stopping state (as a checkpoint written on its stopping step restores it) stops
+  // there: the stop rules are applied before the first step too, so no step is added
+  const ExperimentResult again = whole.run({});
+  EXPECT_EQ(again.steps, ref.steps);
+  EXPECT_EQ(again.state_hash, ref.state_hash);
+  EXPECT_EQ(again.samples.size(), ref.samples.size());
+  EXPECT_EQ(again.regime.regime, ref.regime.regime);
 
   // interrupted after 1234 steps (a checkpoint is written there), then continued from the file
   Experiment first(s, bed);
