@@ -178,7 +178,13 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
     }
     return st;
   };
-  if (moved_ && at_rest(samples_, scene_.run_arrest_speed, scene_.run_arrest_time)) arrested_ = true;
+  // the arrest state from the samples under this scene's arrest keys: what a resumed run saved (the
+  // loop derives it from the same samples by the same rule), or, for --again under changed keys,
+  // re-derived either way
+  moved_ = false;
+  for (const KinematicsSample& k : samples_)
+    if (std::abs(k.velocity) >= scene_.run_arrest_speed) moved_ = true;
+  arrested_ = moved_ && at_rest(samples_, scene_.run_arrest_speed, scene_.run_arrest_time);
   bool stop = stop_rules();
   while (!stop) {
     const std::int64_t s = world_.step_count() + 1;

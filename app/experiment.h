@@ -92,6 +92,8 @@ class Experiment {
   std::int64_t sample_every() const { return sample_every_; }
   std::int64_t frame_every() const { return frame_every_; }
   /// Output counts at the last checkpoint (a resumed run truncates its files to these).
+  /// Writes the whole state (the World's and the runner's) to `path`, as the run's checkpoints do.
+  void save_checkpoint(const std::string& path) const;
   std::int64_t checkpoint_frames() const { return ck_frames_; }
   std::int64_t checkpoint_samples() const { return ck_samples_; }
   std::int64_t checkpoint_contacts() const { return ck_contacts_; }
@@ -114,7 +116,6 @@ class Experiment {
   Experiment(const Scene& s, World<2, double>&& w);
   KinematicsSample sample_now() const;
   Frame frame_now(const KinematicsSample& k) const;
-  void save_checkpoint(const std::string& path) const;
   void schedule();
 
   Scene scene_;

@@ -15,6 +15,7 @@
 #include "app/scene.h"
 #include "app/scene_text.h"
 #include "sim/core.h"
+#include "sim/regime.h"
 
 namespace qs {
 
@@ -235,20 +236,22 @@ std::vector<SceneKey> build_keys() {
              }});
   integer("bed.count", &Scene::bed_count, ranges::kMinBedCount, ranges::kMaxBedCount, "number of bed particles",
           Extra{"paper: 24,000", "", [](const Scene& s) {
-                  // the bed must be deeper than the floor zone the regime rule excludes (one d_p): its
-                  // depth at the densest packing of discs (0.9) is a lower bound
-                  // (0.74 for spheres in a 3D box)
+                  // the bed must be deeper than the floor zone the regime rule excludes (3 of the
+                  // largest grains, sim/regime.h floor_zone) plus one d_p to classify from: its depth
+                  // at the densest packing of discs (0.9) is a lower bound (0.74 for spheres in a 3D box)
                   const double d = s.bed_diameter, spread2 = s.bed_spread * s.bed_spread;
                   const double depth_min =
                       s.bed_dimension == 3 && s.bed_depth > 0
                           ? s.bed_count * std::numbers::pi / 6 * d * d * d * (1 + spread2) /
                                 (0.74 * s.bed_width * s.bed_depth)
                           : s.bed_count * std::numbers::pi * 0.25 * d * d * (1 + spread2 / 3) / (0.9 * s.bed_width);
-                  if (!(depth_min < 2 * s.bed_diameter)) return std::string();
+                  const double need = floor_zone(d * (1 + s.bed_spread)) + d;
+                  if (!(depth_min < need)) return std::string();
                   return "keys 'bed.count' = " + std::to_string(s.bed_count) +
                          " and 'bed.width' = " + num(s.bed_width) + " make a bed about " + num(depth_min) +
-                         " m deep; allowed: at least 2 bed.diameter (" + num(2 * s.bed_diameter) +
-                         " m; the regime rule excludes the last d_p above the floor)";
+                         " m deep; allowed: at least " + num(need) +
+                         " m (the floor zone the regime rule excludes, 3 of the largest grains d_p (1 + spread), "
+                         "plus one bed.diameter)";
                 }});
   real("bed.diameter", &Scene::bed_diameter, "mean particle diameter d_p", ranges::bed_diameter, Extra{"paper: 0.005"});
   real("bed.spread", &Scene::bed_spread, "relative half-width of the uniform size distribution", ranges::bed_spread,

@@ -340,6 +340,23 @@ TEST(ExperimentRules, ALightIntruderArrestsByTheStopRuleRegime1) {
   EXPECT_EQ(r.regime.z_max, zmax) << "Z_max is the deepest sample";
   EXPECT_GT(zmax, 0.0);
   EXPECT_LT(zmax, r.bed_depth);
+
+  // a checkpoint written on the stopping step: resumed, the run stops there (no step added); with a
+  // stricter arrest speed (a run.* key: the same physics), --again re-derives it as not at rest and
+  // the run goes on
+  const std::string ck = (cache / "stop.ck").string();
+  e.save_checkpoint(ck);
+  const ExperimentResult same = Experiment::from_checkpoint(s, ck).run({});
+  EXPECT_EQ(same.steps, r.steps);
+  EXPECT_EQ(same.state_hash, r.state_hash);
+  EXPECT_TRUE(same.arrested);
+  EXPECT_EQ(same.samples.size(), r.samples.size());
+  Scene strict = s;
+  strict.run_arrest_speed = 1e-6 / s.run_arrest_time;  // a depth range of at most 1 um over the window
+  strict.run_max_time = r.time + 0.01;
+  const ExperimentResult longer = Experiment::from_checkpoint(strict, ck).run({});
+  EXPECT_GT(longer.steps, r.steps) << "the stricter rule does not see it at rest at the old stop";
+  EXPECT_GT(longer.samples.size(), r.samples.size());
   std::printf(
       "[measured] ExperimentRules arrest: stopped at t = %.4f s, depth range %.3g um over the last %.g s, Z_max = %.3f "
       "mm\n",

@@ -133,10 +133,12 @@ TEST(Figures, ZmaxPanelsDrawEachZetasModelInItsColourAndPsiCAtTheSharedFit) {
 
 TEST(Figures, FinalPlateausMeasureTheConstantSpeedStretchBeforeTheFloorAtEachBand) {
   // a case that reached the floor: 0.3 m/s down to 0.4 H, then 1 m/s +-7 % (a sawtooth) to the
-  // floor: the +-5 % band sees no plateau, +-10 % and +-20 % see the last 60 % of H (less a grain)
+  // floor: the +-5 % band sees no plateau, +-10 % and +-20 % see the last 60 % of H less the floor
+  // zone (3 of the largest grains: made 50 mm here so that it shows, 0.15 H)
   FigureCase c;
   c.name = "synthetic";
   c.zeta = 2, c.p.d_i = 0.01, c.H = 1.0, c.regime = "accelerating";
+  c.grain_max = 0.05;
   double t = 0, z = 0;
   for (int i = 0; i <= 4000; ++i) {
     const double v = z < 0.4 ? 0.3 : 1.0 + 0.07 * ((i % 2) ? 1 : -1);
@@ -149,8 +151,8 @@ TEST(Figures, FinalPlateausMeasureTheConstantSpeedStretchBeforeTheFloorAtEachBan
   const auto q = final_plateaus({c});
   ASSERT_EQ(q.size(), 1u);
   EXPECT_LT(q[0].span[0], 0.01);
-  EXPECT_NEAR(q[0].span[1], 0.6, 0.02);  // from 0.4 to H - one grain (5 mm)
-  EXPECT_NEAR(q[0].span[2], 0.6, 0.02);
+  EXPECT_NEAR(q[0].span[1], 0.45, 0.01);  // from 0.4 to H - the floor zone (0.85)
+  EXPECT_NEAR(q[0].span[2], 0.45, 0.01);
   EXPECT_NEAR(q[0].v10, 1.0, 0.01);
 }
 
