@@ -99,9 +99,13 @@ class Sweep {
     write_summary(f_);
     const auto counts = tally();
     say("sweep " + f_.dir.string() + ": " + std::to_string(counts.first) + " of " + std::to_string(f_.cases.size()) +
-        " cases finished, " + std::to_string(counts.second) + " failed; summary in " + (f_.dir / "sweep.csv").string());
+        " cases finished, " + std::to_string(counts.second) + " failed" +
+        (interrupted_alone_ > 0 ? ", " + std::to_string(interrupted_alone_) +
+                                      " interrupted (`quicksand sweep --resume " + f_.dir.string() + "` resumes them)"
+                                : std::string()) +
+        "; summary in " + (f_.dir / "sweep.csv").string());
     if (rc != 0) return rc;
-    return counts.second > 0 ? 1 : 0;
+    return counts.second > 0 || interrupted_alone_ > 0 ? 1 : 0;
   }
 
  private:
@@ -380,8 +384,15 @@ class Sweep {
       running.erase(it);
       --left_total;
       const int code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      if (g_signal.load() != 0 && (code == 130 || code == 143)) {  // interrupted with the sweep: resumes later
+      if (code == 130 || code == 143) {  // interrupted (it checkpoints there): resumes with the sweep's next --resume
         add_partial_wall(c, wall);
+        // with the sweep, said once above; on its own (a signal to that run only), the case is not a
+        // failure: it is left to resume, and the others go on
+        if (g_signal.load() == 0) {
+          ++interrupted_alone_;
+          say("  " + c.name + ": interrupted on its own (exit " + std::to_string(code) + ") after " + duration(wall) +
+              "; not a failure: it resumes from its checkpoint on the sweep's next --resume");
+        }
         continue;
       }
       CaseStatus s;
@@ -485,6 +496,7 @@ class Sweep {
 
   SweepOptions o_;
   SweepFolder f_;
+  int interrupted_alone_ = 0;             // cases whose run was interrupted by a signal of its own (not the sweep's)
   std::size_t grid_n_ = 0, skipped_ = 0;  // cases of the product run / left out by [[skip]]
   std::string threads_arg_;
   int jobs_ = 1;

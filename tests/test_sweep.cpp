@@ -335,6 +335,41 @@ TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
   EXPECT_NE(output().find("holds another sweep"), std::string::npos) << output();
 }
 
+// A signal to one case's run only (a user's kill, an out-of-band SIGTERM): that case checkpoints
+// and is left to resume, not recorded as failed; the others go on; the sweep says so and exits 1,
+// and the next --resume resumes it (not started again).
+TEST_F(SweepCli, ACaseInterruptedOnItsOwnIsLeftToResumeNotFailed) {
+  std::ofstream(dir / "s.toml") << "base = \"tiny.toml\"\n[vary]\nintruder.psi = [150, 20]\n"
+                                   "[set]\nrun.max_time = 0.3\n";
+  const pid_t pid = spawn("sweep s.toml -o alone -j 1");
+  const fs::path lock = dir / "alone" / "psi=150" / ".quicksand.lock";
+  bool have_checkpoint = false;
+  for (int k = 0; k < 3000 && !have_checkpoint; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    have_checkpoint = fs::exists(dir / "alone" / "psi=150" / "checkpoint.bin") && fs::exists(lock);
+  }
+  ASSERT_TRUE(have_checkpoint);
+  pid_t case_pid = 0;
+  std::ifstream(lock) >> case_pid;  // the run's lock holds its pid
+  ASSERT_GT(case_pid, 0) << slurp(lock);
+  ASSERT_EQ(kill(case_pid, SIGINT), 0) << "the case's run had already ended";
+  int st = 0;
+  waitpid(pid, &st, 0);
+  const std::string out = slurp(dir / "bg.txt");
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 1) << out;  // not everything ran
+  EXPECT_NE(out.find("psi=150: interrupted on its own (exit 130)"), std::string::npos) << out;
+  EXPECT_EQ(out.find("FAILED"), std::string::npos) << out;
+  EXPECT_NE(out.find("psi=20: finished"), std::string::npos) << out;  // the other went on
+  EXPECT_NE(out.find("1 interrupted (`quicksand sweep --resume"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "alone" / ".sweep" / "psi=150.status"));
+  ASSERT_EQ(run("sweep --resume alone"), 0) << output();
+  EXPECT_NE(output().find("resuming psi=150"), std::string::npos) << output();
+  EXPECT_EQ(completed_runs(dir / "alone"), 2);  // each ran to its end once
+  const std::string csv = slurp(dir / "alone" / "sweep.csv");
+  EXPECT_EQ(csv.find("failed"), std::string::npos) << csv;
+}
+
 TEST_F(SweepCli, AFailingCaseIsRecordedAndTheOthersGoOn) {
   // the second case's bed cache cannot be written: that case fails, the others finish
   std::ofstream(dir / "s.toml") << "base = \"tiny.toml\"\n[vary]\nsettle.cache = [\"" << (dir / "beds").string()
