@@ -61,6 +61,17 @@ CaseStatus SweepFolder::status(const SweepCase& c) const {
 }
 
 void SweepFolder::write_status(const SweepCase& c, const CaseStatus& s) const {
+  // a finished case's result is copied beside its status first, so the records alone carry the
+  // summary (a folder kept without its run files, or restored from a copy of .sweep/, still has it)
+  if (s.exit == 0 && fs::exists(dir / c.name / "run.h5")) {
+    std::string text;
+    for (auto [k, v] : result_of(c)) {
+      for (char& ch : v)
+        if (ch == '\n' || ch == '\r') ch = ' ';
+      text += k + " = " + v + "\n";
+    }
+    write_text_atomic(result_path(c), text);
+  }
   write_text_atomic(status_path(c),
                     "exit = " + std::to_string(s.exit) + "\nreason = " + s.reason + "\nwall = " + fmt6(s.wall) + "\n");
 }
@@ -68,7 +79,20 @@ void SweepFolder::write_status(const SweepCase& c, const CaseStatus& s) const {
 std::map<std::string, std::string> SweepFolder::result_of(const SweepCase& c) const {
   std::map<std::string, std::string> out;
   const fs::path h5 = dir / c.name / "run.h5";
-  if (!fs::exists(h5)) return out;
+  if (!fs::exists(h5)) {
+    // the run file is gone: the copy the sweep kept when the case ended (write_status), if any
+    std::ifstream in(result_path(c));
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto eq = line.find(" = ");
+      if (eq != std::string::npos) out[line.substr(0, eq)] = line.substr(eq + 3);
+    }
+    if (in.is_open() && (out.count("z_max") == 0 || out.count("d_i") == 0)) {
+      out.clear();
+      out["error"] = result_path(c).string() + ": no z_max or d_i (a damaged record)";
+    }
+    return out;
+  }
   try {
     const H5mdReader rd(h5.string());
     for (const auto& [k, v] : rd.result()) out[k] = v;

@@ -17,7 +17,8 @@
 
 namespace qs {
 
-/// The record of one ended case (DIR/.sweep/<name>.status): "exit = N", "reason = ...", "wall = s".
+/// The record of one ended case (DIR/.sweep/<name>.status): "exit = N", "reason = ...", "wall = s";
+/// a finished one also has DIR/.sweep/<name>.result, its run file's /result and d_i.
 struct CaseStatus {
   bool present = false;  // false also for a damaged record: the case is looked at again
   int exit = -1;
@@ -41,9 +42,12 @@ struct SweepFolder {
   std::filesystem::path records() const { return dir / ".sweep"; }
   std::filesystem::path status_path(const SweepCase& c) const { return records() / (c.name + ".status"); }
   std::filesystem::path log_path(const SweepCase& c) const { return records() / "logs" / (c.name + ".log"); }
+  /// A finished case's result as "key = value" lines, kept when it ended (write_status).
+  std::filesystem::path result_path(const SweepCase& c) const { return records() / (c.name + ".result"); }
   CaseStatus status(const SweepCase& c) const;
   void write_status(const SweepCase& c, const CaseStatus& s) const;
-  /// A finished case's /result (numbers as round-trip text) plus "d_i"; "error" if unreadable.
+  /// A finished case's /result (numbers as round-trip text) plus "d_i", from its run file, or from
+  /// its .result record when the run file is gone; "error" if unreadable.
   std::map<std::string, std::string> result_of(const SweepCase& c) const;
 };
 

@@ -244,6 +244,7 @@ class Sweep {
   void retire_status(const SweepCase& c) {
     add_partial_wall(c, f_.status(c).wall);
     fs::remove(f_.status_path(c));
+    fs::remove(f_.result_path(c));
   }
 
   // The case's earlier attempts' wall time (.sweep/<case>.partial; 0 when none), and adding to it.

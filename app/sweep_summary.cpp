@@ -42,8 +42,11 @@ void write_summary(const SweepFolder& f) {
     out += csv_field(get("regime")) + "," + get("z_max") + "," + zd + "," + get("v_peak") + "," +
            (terminal ? get("v_terminal") : "") + "," + get("time") + "," + get("steps") + "," +
            (s.present ? fmt6(s.wall) : "") + "," + (s.present ? std::to_string(s.exit) : "") + "," + status + "," +
-           csv_field(s.present ? s.reason : "") + "," +
-           ((fs::exists(f.dir / c.name / "run.h5")) ? csv_field((fs::path(c.name) / "run.h5").string()) : "") + "\n";
+           csv_field(!get("error").empty() ? "result unreadable: " + get("error")
+                     : s.present           ? s.reason
+                                           : "") +
+           "," + ((fs::exists(f.dir / c.name / "run.h5")) ? csv_field((fs::path(c.name) / "run.h5").string()) : "") +
+           "\n";
   }
   write_text_atomic(f.dir / "sweep.csv", out);
 }

@@ -231,21 +231,23 @@ struct SweepCli : ::testing::Test {
     }
     return pid;
   }
-  // the summary without the wall-time column (it differs between attempts)
-  static std::string without_wall(const std::string& csv) {
+  // the summary without the wall-time column (it differs between attempts), and other columns named
+  static std::string without_wall(const std::string& csv, const std::string& also = "wall_s") {
     std::stringstream in(csv), out;
     std::string line;
-    int wall_col = -1;
+    int wall_col = -1, also_col = -1;
     while (std::getline(in, line)) {
       std::vector<std::string> f;
       std::stringstream ls(line);
       std::string x;
       while (std::getline(ls, x, ',')) f.push_back(x);
       if (wall_col < 0)
-        for (std::size_t i = 0; i < f.size(); ++i)
+        for (std::size_t i = 0; i < f.size(); ++i) {
           if (f[i] == "wall_s") wall_col = static_cast<int>(i);
+          if (f[i] == also) also_col = static_cast<int>(i);
+        }
       for (std::size_t i = 0; i < f.size(); ++i)
-        if (static_cast<int>(i) != wall_col) out << f[i] << ",";
+        if (static_cast<int>(i) != wall_col && static_cast<int>(i) != also_col) out << f[i] << ",";
       out << "\n";
     }
     return out.str();
@@ -283,6 +285,21 @@ TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
     EXPECT_EQ(run("figures whole"), 2);  // existing figures are not overwritten
     EXPECT_NE(output().find("--overwrite"), std::string::npos) << output();
   }
+  // the records alone (.sweep/, without the case folders and their run files) keep the summary: a
+  // sweep continued from a copy of them runs nothing and writes the same rows, less the run file
+  fs::create_directories(dir / "kept");
+  fs::copy(dir / "whole" / ".sweep", dir / "kept" / ".sweep", fs::copy_options::recursive);
+  ASSERT_EQ(run("sweep --resume kept"), 0) << output();
+  EXPECT_EQ(output().find("starting"), std::string::npos) << output();
+  const std::string kept = slurp(dir / "kept" / "sweep.csv");
+  EXPECT_EQ(without_wall(kept, "run_file"), without_wall(whole, "run_file"));
+  EXPECT_EQ(kept.find("run.h5"), std::string::npos) << kept;
+  // a damaged result record is named, not read as numbers
+  std::ofstream(dir / "kept" / ".sweep" / "psi=20.result", std::ios::trunc) << "regime = arrested\n";
+  ASSERT_EQ(run("sweep --resume kept"), 0) << output();
+  EXPECT_NE(slurp(dir / "kept" / "sweep.csv").find("psi=20.result: no z_max or d_i (a damaged record)"),
+            std::string::npos)
+      << slurp(dir / "kept" / "sweep.csv");
 
   // the same sweep, interrupted once its cases have checkpoints, then continued twice over
   const pid_t pid = spawn("sweep s.toml -o parts -j 2");
