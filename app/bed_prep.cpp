@@ -78,7 +78,7 @@ PreparedBed load(const std::string& path, const std::string& key, const Scene& s
     throw StateFileError(path,
                          "holds " + std::to_string(n) + " particles, the scene has " + std::to_string(s.bed_count));
   if (!(b.density > 0) || !std::isfinite(b.density)) throw StateFileError(path, "invalid density");
-  const double rmax = 0.5 * s.bed_diameter * (1 + s.bed_spread) * (1 + 1e-9);
+  const double rmax = 0.5 * s.bed_d_max() * (1 + 1e-9);
   for (std::size_t i = 0; i < n; ++i) {
     const auto& p = b.particles[i];
     if (!(p.radius > 0 && p.radius <= rmax) || !std::isfinite(p.x[0]) || !std::isfinite(p.x[1]) || p.x[0] < 0 ||
@@ -181,7 +181,7 @@ PreparedBed settle_world(const Scene& s, std::vector<ParticleSpec<2>> particles,
   if (!from) {
     // a sedimentation is not settled before the particles fell across the lattice gap from rest
     // and moved at all: a lattice that has not started falling is at rest too
-    const double pitch = s.bed_diameter * (1 + s.bed_spread) * (1 + s.settle_lattice_gap);
+    const double pitch = s.bed_d_max() * (1 + s.settle_lattice_gap);
     ctl.min_time = std::sqrt(2 * pitch / 9.81);
     ctl.require_motion = true;
   }

@@ -35,7 +35,7 @@ std::string duration(double s) {
 // of the smallest, mean and largest bed size (and the intruder), apart, in the scene's box
 double probe_dt(const Scene& s, double density, double damping, bool with_intruder) {
   std::vector<ParticleSpec<2>> p;
-  const double d = s.bed_diameter, dmax = d * (1 + s.bed_spread);
+  const double d = s.bed_diameter, dmax = s.bed_d_max();
   double y = dmax;
   for (const double f : {1 - s.bed_spread, 1.0, 1 + s.bed_spread}) {
     ParticleSpec<2> q;

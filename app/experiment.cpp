@@ -65,7 +65,7 @@ std::string scene_fingerprint(const Scene& s) {
 
 bool is_floor_impact(const FloorImpactCheck& c) {
   const bool under = c.is_intruder || (c.dy < 0 && std::abs(c.dx) <= c.radius + c.grain);
-  return c.kind == "overlap" && c.gap < floor_zone(c.grain) && c.dt <= c.dt_limit && under;
+  return c.kind == "overlap" && c.gap < floor_zone(c.grain, c.radius) && c.dt <= c.dt_limit && under;
 }
 
 Experiment::Experiment(const Scene& s, const PreparedBed& bed) : scene_(s), world_(make_world(s, bed)) {
@@ -206,7 +206,7 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
       FloorImpactCheck fc;
       fc.kind = e.kind;
       fc.gap = p.x[1][si] - R_;
-      fc.grain = scene_.bed_diameter * (1 + scene_.bed_spread);
+      fc.grain = scene_.bed_d_max();
       fc.radius = R_;
       fc.dt = world_.dt();
       fc.dt_limit = world_.limits().dt_limit;
@@ -263,7 +263,7 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
     // a grain trapped there is crushed against the floor by the intruder's momentum, so "touching"
     // would come only after the overlap guard stops the run
     const auto& p = world_.particles();
-    if (!bottom_ && p.x[1][world_.slot_of(intruder_)] - R_ < scene_.bed_diameter * (1 + scene_.bed_spread)) {
+    if (!bottom_ && p.x[1][world_.slot_of(intruder_)] - R_ < scene_.bed_d_max()) {
       bottom_ = true;
       bottom_time_ = world_.time();
       log("t = " + std::to_string(world_.time()) + " s: the intruder reached the floor");
@@ -315,7 +315,7 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
   res.stages = world_.stage_times();
   res.state_hash = state_hash(world_);
   RegimeCriteria rc = scene_.regime;
-  rc.bottom_exclusion = floor_zone(scene_.bed_diameter * (1 + scene_.bed_spread));
+  rc.bottom_exclusion = floor_zone(scene_.bed_d_max(), 0.5 * scene_.intruder_d());
   res.regime = classify(samples_, res.bed_depth, arrested_, bottom_, rc);
   return res;
 }

@@ -61,7 +61,7 @@ struct FloorImpactCheck {
 };
 
 /// An overlap failure is the floor impact (the run ends as having reached the floor) only when:
-/// kind == "overlap", gap < floor_zone(grain), dt <= dt_limit (a step above its limit is a numerical
+/// kind == "overlap", gap < floor_zone(grain, radius), dt <= dt_limit (a step above its limit is a numerical
 /// failure wherever it shows), and the failing particle is the intruder or a grain below its centre
 /// (dy < 0) at most radius + grain off its axis (|dx|). The 8k map's impacts all had |dx| <= 5.2 mm.
 bool is_floor_impact(const FloorImpactCheck& c);

@@ -132,8 +132,8 @@ std::vector<FinalPlateau> final_plateaus(const std::vector<FigureCase>& cases) {
     for (int k = 0; k < 3; ++k) {
       RegimeCriteria rc;
       rc.plateau_tolerance = tols[k];
-      rc.plateau_fraction = 1e-9;                     // any span: we want its length
-      rc.bottom_exclusion = floor_zone(c.grain_max);  // as the run's classifier
+      rc.plateau_fraction = 1e-9;                                    // any span: we want its length
+      rc.bottom_exclusion = floor_zone(c.grain_max, 0.5 * c.p.d_i);  // as the run's classifier
       if (!(rc.bottom_exclusion < c.H)) continue;
       const RegimeResult r = classify(c.samples, c.H, false, true, rc);
       if (r.regime != Regime::terminal_velocity) continue;

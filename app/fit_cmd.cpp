@@ -66,7 +66,7 @@ RunForModel read_run_for_model(const std::string& file, const ModelInput& over) 
   r.name = fs::path(file).parent_path().filename().string();
   if (r.name.empty()) r.name = s.name;
   r.zeta = p.d_i / s.bed_diameter;
-  r.grain_max = s.bed_diameter * (1 + s.bed_spread);
+  r.grain_max = s.bed_d_max();
   for (const auto& s : r.samples) r.z_max = std::max(r.z_max, s.depth);
   return r;
 }

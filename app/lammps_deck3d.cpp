@@ -32,7 +32,7 @@ int export_scene_3d(const Scene& s, const std::string& source, const fs::path& d
   const std::vector<ParticleSpec<3>> bed = generate_bed_3d(g, s.bed_depth);
   const std::size_t nbed = bed.size();
   const double rho_b = s.bed_density(), R = 0.5 * s.intruder_d(), W = s.bed_width, D = s.bed_depth;
-  if (!(s.intruder_d() < D - s.bed_diameter * (1 + s.bed_spread)))
+  if (!(s.intruder_d() < D - s.bed_d_max()))
     throw ParameterError(source + ": the intruder (" + format_number(s.intruder_d()) +
                          " m) does not fit the box depth bed.depth = " + format_number(D) +
                          " m minus one particle; allowed: a deeper box");
@@ -42,7 +42,7 @@ int export_scene_3d(const Scene& s, const std::string& source, const fs::path& d
   double dt = 0;
   {
     PreparedBed flat;
-    const double pitch = s.bed_diameter * (1 + s.bed_spread) * (1 + s.settle_lattice_gap);
+    const double pitch = s.bed_d_max() * (1 + s.settle_lattice_gap);
     const auto per_row = static_cast<std::size_t>(std::max(1.0, std::floor(W / pitch)));
     for (std::size_t k = 0; k < nbed; ++k) {  // the lattice's centres, apart whatever the radii
       ParticleSpec<2> p;

@@ -260,7 +260,7 @@ LammpsRun convert_lammps_run(const Scene& s, const LammpsExportFacts& ex, const 
       // the run's arrest rule (sim/regime.h, at_rest), once the intruder moved
       if (std::abs(k.velocity) >= s.run_arrest_speed) moved = true;
       if (moved && at_rest(run.samples, s.run_arrest_speed, s.run_arrest_time)) run.arrested = true;
-      if (y - R < s.bed_diameter * (1 + s.bed_spread)) run.bottom = true;
+      if (y - R < s.bed_d_max()) run.bottom = true;
       if (run.arrested || (run.bottom && s.run_stop_at_bottom)) break;
     }
   }
@@ -386,7 +386,7 @@ int cmd_import_lammps(const ImportLammpsOptions& o) {
   }
   w.close();
   RegimeCriteria rc = s.regime;
-  rc.bottom_exclusion = floor_zone(s.bed_diameter * (1 + s.bed_spread));  // as the run's classifier
+  rc.bottom_exclusion = floor_zone(s.bed_d_max(), 0.5 * s.intruder_d());  // as the run's classifier
   const RegimeResult r = classify(run.samples, m.z_surface, run.arrested, run.bottom, rc);
   auto g = [](double v) { return format_number(v, 4); };
   H5mdWriter::write_result(

@@ -119,9 +119,10 @@ struct Scene {
   std::set<std::string> base_set;
 
   // resolved values
-  double bed_density() const;  // kg/m^3
-  double intruder_d() const;   // m
-  double release_x() const;    // m: the intruder's release x, bed.width / 2 + intruder.offset
+  double bed_density() const;                                           // kg/m^3
+  double intruder_d() const;                                            // m
+  double bed_d_max() const { return bed_diameter * (1 + bed_spread); }  // m, the largest grain d_p (1 + spread)
+  double release_x() const;  // m: the intruder's release x, bed.width / 2 + intruder.offset
 };
 
 using KeyValue = std::variant<std::int64_t, double, bool, std::string>;

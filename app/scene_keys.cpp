@@ -236,22 +236,22 @@ std::vector<SceneKey> build_keys() {
              }});
   integer("bed.count", &Scene::bed_count, ranges::kMinBedCount, ranges::kMaxBedCount, "number of bed particles",
           Extra{"paper: 24,000", "", [](const Scene& s) {
-                  // the bed must be deeper than the floor zone the regime rule excludes (3 of the
-                  // largest grains, sim/regime.h floor_zone) plus one d_p to classify from: its depth
-                  // at the densest packing of discs (0.9) is a lower bound (0.74 for spheres in a 3D box)
+                  // the bed must be deeper than the floor zone the regime rule excludes (the intruder's
+                  // radius plus 3 of the largest grains, sim/regime.h floor_zone) plus one d_p to classify from: its
+                  // depth at the densest packing of discs (0.9) is a lower bound (0.74 for spheres in a 3D box)
                   const double d = s.bed_diameter, spread2 = s.bed_spread * s.bed_spread;
                   const double depth_min =
                       s.bed_dimension == 3 && s.bed_depth > 0
                           ? s.bed_count * std::numbers::pi / 6 * d * d * d * (1 + spread2) /
                                 (0.74 * s.bed_width * s.bed_depth)
                           : s.bed_count * std::numbers::pi * 0.25 * d * d * (1 + spread2 / 3) / (0.9 * s.bed_width);
-                  const double need = floor_zone(d * (1 + s.bed_spread)) + d;
+                  const double need = floor_zone(s.bed_d_max(), 0.5 * s.intruder_d()) + d;
                   if (!(depth_min < need)) return std::string();
                   return "keys 'bed.count' = " + std::to_string(s.bed_count) +
                          " and 'bed.width' = " + num(s.bed_width) + " make a bed about " + num(depth_min) +
                          " m deep; allowed: at least " + num(need) +
-                         " m (the floor zone the regime rule excludes, 3 of the largest grains d_p (1 + spread), "
-                         "plus one bed.diameter)";
+                         " m (the floor zone the regime rule excludes, the intruder's radius plus 3 of the largest "
+                         "grains d_p (1 + spread), plus one bed.diameter)";
                 }});
   real("bed.diameter", &Scene::bed_diameter, "mean particle diameter d_p", ranges::bed_diameter, Extra{"paper: 0.005"});
   real("bed.spread", &Scene::bed_spread, "relative half-width of the uniform size distribution", ranges::bed_spread,
@@ -259,7 +259,7 @@ std::vector<SceneKey> build_keys() {
   real_unit("bed.width", &Scene::bed_width, "inner box width", "m",
             Extra{"at least 4 largest particle diameters; project choice 0.72 (a 0.8 m bed of 24,000 discs)", "",
                   [](const Scene& s) {
-                    const double dmax = s.bed_diameter * (1 + s.bed_spread);
+                    const double dmax = s.bed_d_max();
                     return s.bed_width >= 4 * dmax && std::isfinite(s.bed_width)
                                ? std::string()
                                : range_complaint("bed.width", s.bed_width,
@@ -280,7 +280,7 @@ std::vector<SceneKey> build_keys() {
                     if (s.bed_dimension != 3)
                       return given ? "key 'bed.depth' is for a 3D bed; allowed: only with bed.dimension = 3"
                                    : std::string();
-                    const double dmax = s.bed_diameter * (1 + s.bed_spread);
+                    const double dmax = s.bed_d_max();
                     if (!given) return "bed.dimension = 3 needs 'bed.depth' (m), at least 2 largest particle diameters";
                     return s.bed_depth >= 2 * dmax && std::isfinite(s.bed_depth)
                                ? std::string()
@@ -307,7 +307,7 @@ std::vector<SceneKey> build_keys() {
                const std::string b =
                    both("intruder.zeta", "intruder.diameter", "give the size ratio or the diameter, not both")(s);
                if (!b.empty()) return b;
-               const double dmax = s.bed_diameter * (1 + s.bed_spread);
+               const double dmax = s.bed_d_max();
                return s.intruder_d() < s.bed_width - dmax
                           ? std::string()
                           : range_complaint(

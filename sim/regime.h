@@ -48,17 +48,22 @@ struct RegimeCriteria {
   double plateau_tolerance = 0.05;  // relative: a plateau is where max(v) - min(v) <= 2 * tol * mean(v)
   double plateau_fraction = 0.3;    // the plateau must span at least this fraction of the bed depth H
   double bottom_exclusion = 0.0;    // m: samples deeper than (H - bottom_exclusion) are ignored (the floor is felt
-                                    // there); runs pass floor_zone(the largest grain)
+                                    // there); runs pass floor_zone(largest grain, R)
   double min_speed = 1e-3;          // m/s: a plateau slower than this is not a terminal velocity
 };
 
-/// The floor zone, in the bed's largest grains d_p (1 + spread): the floor is felt within it. The
-/// runs' classifier ignores the samples there (bottom_exclusion = floor_zone(largest grain)), and an
+/// The floor zone: the gap between the intruder's surface and the floor within which the floor is
+/// felt, the intruder's radius R plus 3 of the bed's largest grains d_p (1 + spread). The runs'
+/// classifier ignores the samples there (bottom_exclusion = floor_zone(largest grain, R)), and an
 /// overlap failure with the intruder inside it is the floor impact (app/experiment.h), so a run that
 /// ends at the impact and one that reaches the floor softly are classified from the same samples.
-/// The 8k map's impacts came at 1.6-2.7 grains (9-15 mm); a crush half-way down is far above.
+/// The 8k map's 15 impacts (E x 0.01, 2026-12-17) came at gaps of 5.6-26.5 mm, 1.0-4.8 grains:
+/// 3 grains alone (16.5 mm) missed five at zeta = 3-5 (16.7-26.5 mm, 1.0-1.35 d_i), whose floor
+/// column is about an intruder size tall; R + 3 grains is 24-29 mm there. A crush mid-bed is far above.
 inline constexpr double kFloorZoneGrains = 3.0;
-inline double floor_zone(double largest_grain) { return kFloorZoneGrains * largest_grain; }
+inline double floor_zone(double largest_grain, double intruder_radius) {
+  return intruder_radius + kFloorZoneGrains * largest_grain;
+}
 
 /// Throws ParameterError naming the field and the allowed range: plateau_tolerance in (0, 1),
 /// plateau_fraction in (0, 1], bottom_exclusion >= 0 (finite), min_speed > 0 (finite).

@@ -134,7 +134,7 @@ TEST(Figures, ZmaxPanelsDrawEachZetasModelInItsColourAndPsiCAtTheSharedFit) {
 TEST(Figures, FinalPlateausMeasureTheConstantSpeedStretchBeforeTheFloorAtEachBand) {
   // a case that reached the floor: 0.3 m/s down to 0.4 H, then 1 m/s +-7 % (a sawtooth) to the
   // floor: the +-5 % band sees no plateau, +-10 % and +-20 % see the last 60 % of H less the floor
-  // zone (3 of the largest grains: made 50 mm here so that it shows, 0.15 H)
+  // zone (R + 3 of the largest grains: made 5 + 150 mm here so that it shows, 0.155 H)
   FigureCase c;
   c.name = "synthetic";
   c.zeta = 2, c.p.d_i = 0.01, c.H = 1.0, c.regime = "accelerating";
@@ -151,8 +151,8 @@ TEST(Figures, FinalPlateausMeasureTheConstantSpeedStretchBeforeTheFloorAtEachBan
   const auto q = final_plateaus({c});
   ASSERT_EQ(q.size(), 1u);
   EXPECT_LT(q[0].span[0], 0.01);
-  EXPECT_NEAR(q[0].span[1], 0.45, 0.01);  // from 0.4 to H - the floor zone (0.85)
-  EXPECT_NEAR(q[0].span[2], 0.45, 0.01);
+  EXPECT_NEAR(q[0].span[1], 0.445, 0.003);  // from 0.4 to H - the floor zone (0.845)
+  EXPECT_NEAR(q[0].span[2], 0.445, 0.003);
   EXPECT_NEAR(q[0].v10, 1.0, 0.01);
 }
 

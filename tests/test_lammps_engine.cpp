@@ -202,7 +202,7 @@ TEST_F(LammpsCli, ExportedSceneRunsInLammpsAndAgreesAtFirstContact) {
 // 1969): measured 0.54 (the side walls, 8 d_p apart, loosen it below the bulk 0.58-0.60).
 TEST_F(LammpsCli, A3DSceneIsSedimentedAndRunByLammpsAndComesBackAsAProjection) {
   const std::string Q = QS_BINARY;
-  std::ofstream(dir / "s3.toml") << "name = \"tiny3d\"\n[bed]\ndimension = 3\ncount = 400\nwidth = 0.04\n"
+  std::ofstream(dir / "s3.toml") << "name = \"tiny3d\"\n[bed]\ndimension = 3\ncount = 500\nwidth = 0.04\n"
                                     "depth = 0.04\n[bed.material]\nE = 3.37e7\n[intruder.material]\nE = 2.1e9\n"
                                     "[settle]\ndamping = 20.0\nspeed = 5e-3\nmax_time = 1.0\n"
                                     "[run]\nmax_time = 0.03\n[output]\nframe_interval = 0.01\n"
@@ -219,7 +219,7 @@ TEST_F(LammpsCli, A3DSceneIsSedimentedAndRunByLammpsAndComesBackAsAProjection) {
 
   ASSERT_EQ(sh(Q + " export-scene s3.toml -o deck"), 0) << output();
   const double W = 0.04, D = 0.04;
-  {  // the lattice: 400 spheres inside the 3D box, none overlapping
+  {  // the lattice: 500 spheres inside the 3D box, none overlapping
     std::ifstream in(dir / "deck" / "bed.data");
     std::string line;
     std::vector<std::array<double, 4>> p;  // x y z r
@@ -230,7 +230,7 @@ TEST_F(LammpsCli, A3DSceneIsSedimentedAndRunByLammpsAndComesBackAsAProjection) {
       double id, type, d, rho, x, y, z;
       if (atoms && (ls >> id >> type >> d >> rho >> x >> y >> z)) p.push_back({x, y, z, 0.5 * d});
     }
-    ASSERT_EQ(p.size(), 400u);
+    ASSERT_EQ(p.size(), 500u);
     for (std::size_t i = 0; i < p.size(); ++i) {
       EXPECT_TRUE(p[i][0] >= p[i][3] && p[i][0] <= W - p[i][3] && p[i][2] >= p[i][3] && p[i][2] <= D - p[i][3]) << i;
       for (std::size_t j = 0; j < i; ++j) {
@@ -249,7 +249,7 @@ TEST_F(LammpsCli, A3DSceneIsSedimentedAndRunByLammpsAndComesBackAsAProjection) {
     EXPECT_TRUE(fs::exists(dir / "deck" / f)) << f;
   ASSERT_EQ(sh(Q + " import-lammps deck/particles.dump deck/contacts.dump -o lammps3d.h5"), 0) << output();
   const H5mdReader rd((dir / "lammps3d.h5").string());
-  EXPECT_EQ(rd.meta().n_particles, 401u);
+  EXPECT_EQ(rd.meta().n_particles, 501u);
   EXPECT_GE(rd.counts().frames, 3);
   const auto k = rd.samples();
   ASSERT_GE(k.size(), 20u);
