@@ -139,6 +139,12 @@ std::vector<TradeVariant> trade_variants(bool quick, const Scene& base) {
   add("frames=0.05", "output frame interval (s)", "0.05", {{"output.frame_interval", "0.05"}});
   add("frames=0.001", "output frame interval (s)", "0.001", {{"output.frame_interval", "0.001"}});
   add("dt=0.05", "time step (x t_R)", "0.05", {{"numerics.dt_fraction", "0.05"}});
+  // appended after the first 8k study had started, so that its variants keep their order: the
+  // re-equilibration at the run's density (base 0.2 s on the 8k bed) and the kinematics interval
+  // (the arrest rule is decided on the samples)
+  for (const char* r : {"0.05", "0.5"})
+    add(std::string("reequil=") + r, "re-equilibration time (s)", r, {{"settle.reequilibrate_time", r}});
+  add("kinematics=0.001", "output kinematics interval (s)", "0.001", {{"output.kinematics_interval", "0.001"}});
   return v;
 }
 int cmd_trade(const TradeOptions& o) {

@@ -229,7 +229,10 @@ TEST(Trade, TheBedLeversFollowTheBaseSceneAndAreLeftOutForAGivenPacking) {
   EXPECT_TRUE(has("depth=4000"));
   EXPECT_TRUE(has("depth=12000"));
   EXPECT_TRUE(has("seed=2"));
+  EXPECT_TRUE(has("reequil=0.05") && has("reequil=0.5"));  // the re-equilibration time, either side of 0.2 s
   EXPECT_EQ(v.front().name, "reference");
+  EXPECT_EQ(v[1].name, "preset=balanced");  // the presets run first
+  EXPECT_EQ(v.back().name, "kinematics=0.001");
   s.bed_file = "beds/some.data";
   const auto g = trade_variants(false, s);
   EXPECT_TRUE(std::none_of(g.begin(), g.end(), [](const TradeVariant& t) {
