@@ -172,7 +172,7 @@ std::vector<Axes> fig2_panels(const std::vector<FigureCase>& cases, double zeta)
   std::set<double> seen;
   std::vector<const FigureCase*> pick;
   for (const auto& c : cases)
-    if (c.zeta == zeta && seen.insert(c.psi).second) pick.push_back(&c);
+    if (c.zeta == zeta && !c.samples.empty() && seen.insert(c.psi).second) pick.push_back(&c);  // curves only
   std::sort(pick.begin(), pick.end(), [](const FigureCase* a, const FigureCase* b) { return a->psi < b->psi; });
   for (std::size_t k = 0; k < pick.size(); ++k) {
     const FigureCase& c = *pick[k];
@@ -386,6 +386,7 @@ int cmd_figures(const FiguresOptions& o) {
   const fs::path out = o.outdir.empty() ? fs::path(o.dirs.front()) / "figures" : fs::path(o.outdir);
   std::vector<FigureCase> cases;
   std::vector<std::string> missing;
+  int from_records = 0;  // cases read from their sweep record (no run file, no curve)
   for (const std::string& d : o.dirs) {
     const fs::path dir = d;
     const fs::path csv = dir / "sweep.csv";
@@ -400,20 +401,32 @@ int cmd_figures(const FiguresOptions& o) {
       if (it == head.end()) throw ParameterError(csv.string() + ": no column '" + name + "'");
       return static_cast<std::size_t>(it - head.begin());
     };
-    const std::size_t c_status = col("status"), c_file = col("run_file");
+    const std::size_t c_status = col("status"), c_file = col("run_file"), c_case = col("case");
     while (std::getline(in, line)) {
       const auto f = split_csv_line(line);
       if (f.size() != head.size())
         throw ParameterError(csv.string() + ": a row with " + std::to_string(f.size()) + " fields; the header has " +
                              std::to_string(head.size()));
-      if (f[c_status] != "finished" || f[c_file].empty()) {
+      // a finished case whose folder is gone: what its record kept (no curve for the Fig. 2 panels)
+      const fs::path record = dir / ".sweep" / (f[c_case] + ".result");
+      if (f[c_status] != "finished" || (f[c_file].empty() && !fs::is_regular_file(record))) {
         missing.push_back(line.substr(0, line.find(",regime")) + " (" + f[c_status] + ")");
         continue;
       }
-      const RunForModel r = read_run_for_model((dir / f[c_file]).string());
+      RunForModel r;
+      if (!f[c_file].empty()) {
+        r = read_run_for_model((dir / f[c_file]).string());
+      } else {
+        std::map<std::string, std::string> fields;
+        std::ifstream rec(record);
+        std::string l;
+        while (std::getline(rec, l))
+          if (const auto eq = l.find(" = "); eq != std::string::npos) fields[l.substr(0, eq)] = l.substr(eq + 3);
+        r = run_for_model_from_record(fields, record.string());
+        ++from_records;
+      }
       FigureCase c;
-      c.name = (o.dirs.size() > 1 ? dir.filename().string() + "/" : std::string()) +
-               fs::path(f[c_file]).parent_path().string();
+      c.name = (o.dirs.size() > 1 ? dir.filename().string() + "/" : std::string()) + f[c_case];
       c.p = r.p;
       c.zeta = std::round(r.zeta * 1e6) / 1e6;  // d_i / d_p as the run resolved it, to 6 decimals
       c.psi = std::round(r.p.rho_i / r.p.rho_p * 1e6) / 1e6;
@@ -437,6 +450,11 @@ int cmd_figures(const FiguresOptions& o) {
   std::printf("quicksand figures %s: %zu finished cases%s\n", where.c_str(), cases.size(),
               missing.empty() ? "" : (", " + std::to_string(missing.size()) + " not finished").c_str());
   for (const auto& m : missing) std::printf("  missing: %s\n", m.c_str());
+  if (from_records > 0)
+    std::printf(
+        "  %d of them from their sweep records (the run files are gone): in Z_max(psi), the fits and the "
+        "regime map, not in the Fig. 2 panels\n",
+        from_records);
   std::printf("%8s %8s %5s  %-40s %14s\n", "zeta", "psi", "runs", "regimes", "Z_max/d_i");
   for (double zeta : zetas)
     for (double psi : distinct(cases, [](const FigureCase& c) { return c.psi; })) {

@@ -10,8 +10,10 @@
 
 #include "app/cmd_util.h"
 #include "app/h5md.h"
+#include "app/model_keys.h"
 #include "app/plot_cmd.h"
 #include "app/scene.h"
+#include "app/scene_text.h"
 #include "sim/core.h"
 #include "sim/material.h"
 #include "sim/model/fit.h"
@@ -68,6 +70,41 @@ RunForModel read_run_for_model(const std::string& file, const ModelInput& over) 
   r.zeta = p.d_i / s.bed_diameter;
   r.grain_max = s.bed_d_max();
   for (const auto& s : r.samples) r.z_max = std::max(r.z_max, s.depth);
+  return r;
+}
+
+namespace {
+
+// the fields of a record, one list for both directions
+template <class R, class F>
+void visit_record(R& r, F&& f) {
+  f("d_i", r.p.d_i), f("rho_i", r.p.rho_i), f("rho_p", r.p.rho_p), f("eps", r.p.eps), f("D", r.p.D);
+  f("mu_w", r.p.mu_w), f("K", r.p.K), f("g", r.p.g), f("slab", r.p.slab);
+  f("H", r.H), f("z_max", r.z_max), f("zeta", r.zeta), f("grain_max", r.grain_max);
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> record_fields(const RunForModel& r) {
+  std::vector<std::pair<std::string, std::string>> out;
+  visit_record(r,
+               [&](const char* k, double v) { out.emplace_back(std::string("figures.") + k, scene_text::exact(v)); });
+  out.emplace_back("figures.regime", r.regime);
+  out.emplace_back("figures.name", r.name);
+  return out;
+}
+
+RunForModel run_for_model_from_record(const std::map<std::string, std::string>& fields, const std::string& file) {
+  RunForModel r;
+  auto field = [&](const std::string& k) -> const std::string& {
+    const auto it = fields.find("figures." + k);
+    if (it == fields.end()) throw ParameterError(file + ": no field 'figures." + k + "' (a damaged record?)");
+    return it->second;
+  };
+  visit_record(r, [&](const char* k, double& v) { v = parse_number(file + ": field 'figures." + k + "'", field(k)); });
+  r.regime = field("regime");
+  r.name = field("name");
+  model::validate(r.p);
   return r;
 }
 

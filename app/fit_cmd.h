@@ -3,6 +3,7 @@
 // arrested runs (Eq. 8) and whole depth-time curves; the runs' parameters read typed through the
 // scene's key table, the wall friction mixed as the simulator mixes it (mixed_friction).
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -37,5 +38,13 @@ struct RunForModel {
   std::vector<KinematicsSample> samples;
 };
 RunForModel read_run_for_model(const std::string& file, const ModelInput& over = {});
+
+/// A RunForModel without its samples as "figures.<field>" = value pairs (numbers exact): what a
+/// sweep keeps of a finished case beside its status (app/sweep_folder.h), so that the figures can
+/// place the case in Z_max(psi), the fits and the regime map when its run file is gone.
+std::vector<std::pair<std::string, std::string>> record_fields(const RunForModel& r);
+/// Back from those pairs (the rest of a record is ignored; no samples); a field missing or not a
+/// number throws ParameterError naming `file` and the field.
+RunForModel run_for_model_from_record(const std::map<std::string, std::string>& fields, const std::string& file);
 
 }  // namespace qs

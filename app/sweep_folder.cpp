@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "app/fit_cmd.h"
 #include "app/h5md.h"
 
 namespace qs {
@@ -64,8 +65,13 @@ void SweepFolder::write_status(const SweepCase& c, const CaseStatus& s) const {
   // a finished case's result is copied beside its status first, so the records alone carry the
   // summary (a folder kept without its run files, or restored from a copy of .sweep/, still has it)
   if (s.exit == 0 && fs::exists(dir / c.name / "run.h5")) {
+    auto fields = result_of(c);
+    try {  // what the figures need of it (fit_cmd.h); a run they cannot read keeps its result alone
+      for (auto& [k, v] : record_fields(read_run_for_model((dir / c.name / "run.h5").string()))) fields[k] = v;
+    } catch (const std::exception&) {
+    }
     std::string text;
-    for (auto [k, v] : result_of(c)) {
+    for (auto [k, v] : fields) {
       for (char& ch : v)
         if (ch == '\n' || ch == '\r') ch = ' ';
       text += k + " = " + v + "\n";

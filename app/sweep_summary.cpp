@@ -23,7 +23,7 @@ void write_summary(const SweepFolder& f) {
   for (const auto& a : f.spec.axes) out += csv_field(a.key) + ",";
   out +=
       "regime,z_max_m,z_max_over_d_i,v_peak_m_s,v_terminal_m_s,stop_time_s,steps,wall_s,exit,status,reason,"
-      "run_file\n";
+      "run_file,case\n";
   for (const auto& c : f.cases) {
     for (const auto& [k, v] : c.values) out += csv_field(v) + ",";
     const CaseStatus s = f.status(c);
@@ -46,7 +46,7 @@ void write_summary(const SweepFolder& f) {
                      : s.present           ? s.reason
                                            : "") +
            "," + ((fs::exists(f.dir / c.name / "run.h5")) ? csv_field((fs::path(c.name) / "run.h5").string()) : "") +
-           "\n";
+           "," + csv_field(c.name) + "\n";
   }
   write_text_atomic(f.dir / "sweep.csv", out);
 }

@@ -13,6 +13,7 @@
 #include <iostream>
 
 #include "app/figures_cmd.h"
+#include "app/fit_cmd.h"
 #include "render/gl_build.h"
 #include "sim/core.h"
 #if QS_WITH_GL
@@ -129,6 +130,40 @@ TEST(Figures, ZmaxPanelsDrawEachZetasModelInItsColourAndPsiCAtTheSharedFit) {
   ASSERT_NE(grey, panels[2].series.end());
   EXPECT_EQ(grey->color, 7);
   EXPECT_EQ(grey->x.size(), 4u);  // zeta = 3.5, psi = 60 and 150, two seeds each
+}
+
+// What a sweep keeps of a finished case for the figures reads back exactly, and a damaged record is
+// refused naming the file and the field.
+TEST(Figures, ACaseRecordReadsBackExactlyAndAMissingFieldIsNamed) {
+  RunForModel r;
+  r.p.d_i = 0.0175, r.p.rho_i = 4900, r.p.rho_p = 4900.0 / 35, r.p.eps = 0.1834567891234567, r.p.D = 0.24;
+  r.p.mu_w = 0.5, r.H = 0.8246, r.z_max = 0.3585123456789, r.zeta = 3.5, r.grain_max = 0.0055;
+  r.regime = "arrested", r.name = "offset=0_zeta=3.5_psi=35";
+  std::map<std::string, std::string> f;
+  for (const auto& [k, v] : record_fields(r)) f[k] = v;
+  const RunForModel b = run_for_model_from_record(f, "x.result");
+  EXPECT_EQ(b.p.d_i, r.p.d_i);
+  EXPECT_EQ(b.p.rho_p, r.p.rho_p);
+  EXPECT_EQ(b.p.eps, r.p.eps);
+  EXPECT_EQ(b.p.D, r.p.D);
+  EXPECT_EQ(b.p.mu_w, r.p.mu_w);
+  EXPECT_EQ(b.p.K, r.p.K);
+  EXPECT_EQ(b.H, r.H);
+  EXPECT_EQ(b.z_max, r.z_max);
+  EXPECT_EQ(b.zeta, r.zeta);
+  EXPECT_EQ(b.grain_max, r.grain_max);
+  EXPECT_EQ(b.regime, r.regime);
+  EXPECT_EQ(b.name, r.name);
+  EXPECT_TRUE(b.samples.empty());
+  f.erase("figures.eps");
+  try {
+    run_for_model_from_record(f, "x.result");
+    ADD_FAILURE() << "a record without eps was read";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("x.result: no field 'figures.eps'"), std::string::npos) << e.what();
+  }
+  f["figures.eps"] = "0.18x";
+  EXPECT_THROW(run_for_model_from_record(f, "x.result"), ParameterError);
 }
 
 TEST(Figures, FinalPlateausMeasureTheConstantSpeedStretchBeforeTheFloorAtEachBand) {

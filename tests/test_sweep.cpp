@@ -294,6 +294,19 @@ TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
   const std::string kept = slurp(dir / "kept" / "sweep.csv");
   EXPECT_EQ(without_wall(kept, "run_file"), without_wall(whole, "run_file"));
   EXPECT_EQ(kept.find("run.h5"), std::string::npos) << kept;
+  if (QS_WITH_GL) {  // the figures take the kept cases from their records: the same table and fits
+    ASSERT_EQ(run("figures whole -o whole-again --width 640 --height 320"), 0) << output();
+    const std::string from_runs = output();
+    ASSERT_EQ(run("figures kept --width 640 --height 320"), 0) << output();
+    const std::string from_records = output();
+    EXPECT_NE(from_records.find("3 of them from their sweep records"), std::string::npos) << from_records;
+    auto table = [](const std::string& s) {  // the table and Eq. 8's fits (the drag fit needs the curves)
+      const auto a = s.find("    zeta");
+      return s.substr(a, std::min(s.find("drag-extended", a), s.find("wrote", a)) - a);
+    };
+    EXPECT_EQ(table(from_records), table(from_runs));
+    EXPECT_EQ(from_records.find("drag-extended"), std::string::npos) << from_records;
+  }
   // a damaged result record is named, not read as numbers
   std::ofstream(dir / "kept" / ".sweep" / "psi=20.result", std::ios::trunc) << "regime = arrested\n";
   ASSERT_EQ(run("sweep --resume kept"), 0) << output();
