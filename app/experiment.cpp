@@ -194,8 +194,8 @@ ExperimentResult Experiment::run(const ExperimentOptions& o) {
       world_.step(frame_due && o.sink && (scene_.output_contacts || scene_.render_enabled));
     } catch (const NumericalFailure& e) {
       // The floor impact: a heavy intruder arriving at 1-3 m/s squeezes the last grain layers
-      // against the floor past the overlap guard (on the 8k map, 9-15 mm above the floor, i.e. 1.6-2.7
-      // of the largest grains, the pair in the column under the intruder, at most 5.2 mm off its axis).
+      // against the floor past the overlap guard (on the 8k map 5.6-26.5 mm above the floor, up to about
+      // an intruder size at zeta = 3-5, the pair in the column under the intruder, at most 12 mm off its axis).
       // The run was sound until then, so it ends as having reached the floor, its regime classified
       // from the samples above the floor zone, and says so. Only then: the step within its stability
       // limit, the intruder inside the floor zone, and the failing particle (the intruder or a grain)

@@ -401,20 +401,27 @@ int cmd_figures(const FiguresOptions& o) {
       if (it == head.end()) throw ParameterError(csv.string() + ": no column '" + name + "'");
       return static_cast<std::size_t>(it - head.begin());
     };
-    const std::size_t c_status = col("status"), c_file = col("run_file"), c_case = col("case");
+    const std::size_t c_status = col("status"), c_file = col("run_file");
+    // the case's folder name: its own column, or (a summary written before it had one) the run file's folder
+    const bool have_case = std::find(head.begin(), head.end(), "case") != head.end();
+    const std::size_t c_case = have_case ? col("case") : 0;
     while (std::getline(in, line)) {
       const auto f = split_csv_line(line);
       if (f.size() != head.size())
         throw ParameterError(csv.string() + ": a row with " + std::to_string(f.size()) + " fields; the header has " +
                              std::to_string(head.size()));
-      // a finished case whose folder is gone: what its record kept (no curve for the Fig. 2 panels)
-      const fs::path record = dir / ".sweep" / (f[c_case] + ".result");
-      if (f[c_status] != "finished" || (f[c_file].empty() && !fs::is_regular_file(record))) {
-        missing.push_back(line.substr(0, line.find(",regime")) + " (" + f[c_status] + ")");
+      const std::string name = have_case ? f[c_case] : fs::path(f[c_file]).parent_path().string();
+      // a finished case whose run file is gone: what its record kept (no curve for the Fig. 2 panels)
+      const bool have_run = !f[c_file].empty() && fs::is_regular_file(dir / f[c_file]);
+      const fs::path record = dir / ".sweep" / (name + ".result");
+      const std::string row = line.substr(0, line.find(",regime"));
+      if (f[c_status] != "finished" || (!have_run && (name.empty() || !fs::is_regular_file(record)))) {
+        missing.push_back(row + " (" + f[c_status] + (f[c_status] == "finished" ? ", no run file or record" : "") +
+                          ")");
         continue;
       }
       RunForModel r;
-      if (!f[c_file].empty()) {
+      if (have_run) {
         r = read_run_for_model((dir / f[c_file]).string());
       } else {
         std::map<std::string, std::string> fields;
@@ -422,11 +429,16 @@ int cmd_figures(const FiguresOptions& o) {
         std::string l;
         while (std::getline(rec, l))
           if (const auto eq = l.find(" = "); eq != std::string::npos) fields[l.substr(0, eq)] = l.substr(eq + 3);
-        r = run_for_model_from_record(fields, record.string());
+        try {
+          r = run_for_model_from_record(fields, record.string());
+        } catch (const ParameterError& e) {  // named with the others not drawn; the rest are drawn
+          missing.push_back(row + " (" + e.what() + ")");
+          continue;
+        }
         ++from_records;
       }
       FigureCase c;
-      c.name = (o.dirs.size() > 1 ? dir.filename().string() + "/" : std::string()) + f[c_case];
+      c.name = (o.dirs.size() > 1 ? dir.filename().string() + "/" : std::string()) + name;
       c.p = r.p;
       c.zeta = std::round(r.zeta * 1e6) / 1e6;  // d_i / d_p as the run resolved it, to 6 decimals
       c.psi = std::round(r.p.rho_i / r.p.rho_p * 1e6) / 1e6;

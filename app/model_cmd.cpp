@@ -64,7 +64,8 @@ ModelReport evaluate(const Params& p, double H, double d_p) {
   } else if (tr.stop == model::Stop::bottom) {
     // the DEM's classifier on the model's curve: the same criteria decide terminal velocity
     RegimeCriteria c;
-    // the runs' floor zone, of the mean grain (the model has no size spread: 10 % less than a run's at 0.1)
+    // the runs' floor zone, R + 3 grains, of the mean grain (the model has no size spread: 3 x 0.1 d_p less than a
+    // run's at spread 0.1)
     c.bottom_exclusion = std::min(floor_zone(d_p, 0.5 * p.d_i), 0.5 * H);
     r.regime = regime_name(classify(model_samples(p, H, tr.t_stop, 2000), H, false, true, c).regime);
   } else {

@@ -23,7 +23,10 @@ std::string read_text(const fs::path& p) {
 }
 
 void write_text_atomic(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp" + std::to_string(getpid());  // concurrent writers (array tasks)
+  char host[256] = "";
+  gethostname(host, sizeof host - 1);
+  // concurrent writers: array tasks, on one node or several sharing the file system
+  const fs::path tmp = p.string() + ".tmp" + std::string(host) + "-" + std::to_string(getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out << text;
@@ -61,23 +64,33 @@ CaseStatus SweepFolder::status(const SweepCase& c) const {
   return s;
 }
 
+void SweepFolder::keep_result(const SweepCase& c) const {
+  const fs::path h5 = dir / c.name / "run.h5", rec = result_path(c);
+  std::error_code ec;
+  if (!fs::exists(h5) || (fs::exists(rec) && fs::last_write_time(rec, ec) >= fs::last_write_time(h5, ec))) return;
+  auto fields = result_of(c);
+  if (fields.count("error")) return;  // nothing to keep of a run file that cannot be read
+  try {  // what the figures need of it (fit_cmd.h); a run they cannot read keeps its result alone
+    for (auto& [k, v] : record_fields(read_run_for_model(h5.string()))) fields[k] = v;
+  } catch (const std::exception&) {
+  }
+  std::string text;
+  for (auto [k, v] : fields) {
+    for (char& ch : v)
+      if (ch == '\n' || ch == '\r') ch = ' ';
+    text += k + " = " + v + "\n";
+  }
+  write_text_atomic(rec, text);
+}
+
 void SweepFolder::write_status(const SweepCase& c, const CaseStatus& s) const {
   // a finished case's result is copied beside its status first, so the records alone carry the
-  // summary (a folder kept without its run files, or restored from a copy of .sweep/, still has it)
-  if (s.exit == 0 && fs::exists(dir / c.name / "run.h5")) {
-    auto fields = result_of(c);
-    try {  // what the figures need of it (fit_cmd.h); a run they cannot read keeps its result alone
-      for (auto& [k, v] : record_fields(read_run_for_model((dir / c.name / "run.h5").string()))) fields[k] = v;
-    } catch (const std::exception&) {
-    }
-    std::string text;
-    for (auto [k, v] : fields) {
-      for (char& ch : v)
-        if (ch == '\n' || ch == '\r') ch = ' ';
-      text += k + " = " + v + "\n";
-    }
-    write_text_atomic(result_path(c), text);
-  }
+  // summary (a folder kept without its run files, or restored from a copy of .sweep/, still has it);
+  // a case that failed this time keeps no result of an earlier attempt
+  if (s.exit == 0)
+    keep_result(c);
+  else
+    fs::remove(result_path(c));
   write_text_atomic(status_path(c),
                     "exit = " + std::to_string(s.exit) + "\nreason = " + s.reason + "\nwall = " + fmt6(s.wall) + "\n");
 }
@@ -93,7 +106,10 @@ std::map<std::string, std::string> SweepFolder::result_of(const SweepCase& c) co
       const auto eq = line.find(" = ");
       if (eq != std::string::npos) out[line.substr(0, eq)] = line.substr(eq + 3);
     }
-    if (in.is_open() && (out.count("z_max") == 0 || out.count("d_i") == 0)) {
+    if (!in.is_open()) {
+      if (status(c).present)
+        out["error"] = "no run file (" + h5.string() + ") and no record " + result_path(c).string();
+    } else if (out.count("z_max") == 0 || out.count("d_i") == 0) {
       out.clear();
       out["error"] = result_path(c).string() + ": no z_max or d_i (a damaged record)";
     }

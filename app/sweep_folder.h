@@ -46,6 +46,9 @@ struct SweepFolder {
   std::filesystem::path result_path(const SweepCase& c) const { return records() / (c.name + ".result"); }
   CaseStatus status(const SweepCase& c) const;
   void write_status(const SweepCase& c, const CaseStatus& s) const;
+  /// Writes the case's .result record from its run file, when there is one newer than the record
+  /// (a case continued with `run --resume DIR --again` rewrites its run file; the summary refreshes it).
+  void keep_result(const SweepCase& c) const;
   /// A finished case's /result (numbers as round-trip text) plus "d_i", from its run file, or from
   /// its .result record when the run file is gone; "error" if unreadable.
   std::map<std::string, std::string> result_of(const SweepCase& c) const;

@@ -28,7 +28,10 @@ void write_summary(const SweepFolder& f) {
     for (const auto& [k, v] : c.values) out += csv_field(v) + ",";
     const CaseStatus s = f.status(c);
     std::map<std::string, std::string> r;
-    if (s.present && s.exit == 0) r = f.result_of(c);
+    if (s.present && s.exit == 0) {
+      f.keep_result(c);  // a record missing (a case ended before records) or older than its run file
+      r = f.result_of(c);
+    }
     auto get = [&](const char* k) {
       const auto it = r.find(k);
       return it == r.end() ? std::string() : it->second;

@@ -6,21 +6,31 @@
 # case, small enough for git (docs/data/). To continue from them on another machine, copy DEST back
 # to where the folder was (the sweep file's and base scene's paths must hold the same files) and run
 # the same command: the finished cases are not run again.
-#   examples/keep-records.sh SRC DEST
+#   examples/keep-records.sh SRC DEST      (QS=path/to/quicksand if it is not on PATH)
 set -euo pipefail
 if [ $# -ne 2 ]; then echo "usage: $0 SRC DEST (a sweep folder or a trade study folder)" >&2; exit 2; fi
 src=$1 dest=$2
-keep_sweep() {  # $1 sweep folder, $2 destination
+QS=${QS:-quicksand}
+keep_sweep() {  # $1 sweep folder, $2 destination (its earlier copy replaced: retired records go too)
   [ -d "$1/.sweep" ] || { echo "$0: $1 is not a sweep folder (no .sweep/)" >&2; exit 2; }
+  # the summary first: it writes the record of any finished case that has none (ended before
+  # records existed) or whose run file is newer (`run --resume --again`); exit 1 = cases not finished
+  "$QS" sweep "$1" --collect > /dev/null || [ $? -eq 1 ] || { echo "$0: $QS sweep $1 --collect failed" >&2; exit 2; }
+  rm -rf "$2/.sweep"
   mkdir -p "$2/.sweep"
   for f in sweep.toml base.toml base_path refined.tsv; do [ -f "$1/.sweep/$f" ] && cp "$1/.sweep/$f" "$2/.sweep/"; done
   find "$1/.sweep" -maxdepth 1 \( -name '*.status' -o -name '*.result' -o -name '*.partial' \) -exec cp {} "$2/.sweep/" \;
   [ -f "$1/sweep.csv" ] && cp "$1/sweep.csv" "$2/"
+  for s in "$2"/.sweep/*.status; do  # a finished case without a record: named (its run file is unreadable)
+    [ -e "$s" ] || continue
+    if grep -qx 'exit = 0' "$s" && [ ! -f "${s%.status}.result" ]; then echo "$0: no record of $(basename "${s%.status}")" >&2; fi
+  done
   return 0
 }
 if [ -d "$src/specs" ]; then  # a trade study: its variants are sweep folders
+  rm -rf "$dest/specs"
   mkdir -p "$dest/specs"
-  cp "$src"/specs/*.toml "$dest/specs/"
+  find "$src/specs" -maxdepth 1 -name '*.toml' -exec cp {} "$dest/specs/" \;
   for f in trade.csv trade.md pareto.png; do [ -f "$src/$f" ] && cp "$src/$f" "$dest/"; done
   for d in "$src"/*/; do
     [ -d "$d/.sweep" ] && keep_sweep "${d%/}" "$dest/$(basename "$d")"

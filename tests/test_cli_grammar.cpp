@@ -316,7 +316,7 @@ TEST_F(Cli, TheBedCacheIsTheSameFromTwoWorkingDirectories) {
   fs::create_directories(dir / "cwd1");
   fs::create_directories(dir / "cwd2");
   const std::string tiny =
-      "[bed]\ncount = 40\nwidth = 0.04\n[bed.material]\nE = 3.37e7\n[wall.material]\nE = 3.37e7\n"
+      "[bed]\ncount = 50\nwidth = 0.04\n[bed.material]\nE = 3.37e7\n[wall.material]\nE = 3.37e7\n"
       "[settle]\nspeed = 5e-3\nmax_time = 0.5\n";
   // 1. default: XDG_CACHE_HOME
   std::ofstream(dir / "a.toml") << tiny;

@@ -658,8 +658,8 @@ TEST_F(CliFixture, AFloorImpactThatSqueezesTheLastGrainsEndsTheRunAtTheFloorWith
   const H5mdReader r((out / "run.h5").string());
   const auto samples = r.samples();
   ASSERT_FALSE(samples.empty());
-  const double grain = 0.005 * 1.1, R = 0.005;  // the largest bed diameter, the intruder's radius
-  EXPECT_GT(samples.back().depth, r.meta().z_surface - floor_zone(grain, R)) << "stopped above the floor zone";
+  const double zone = 0.005 + 3 * 0.0055;  // the floor zone: R + 3 of the largest grains, 21.5 mm
+  EXPECT_GT(samples.back().depth, r.meta().z_surface - zone) << "stopped above the floor zone";
 
   const fs::path crushed = dir / "crushed";  // softer: a grain crushed half-way down, not at the floor
   EXPECT_EQ(run("run " + scene + " -q -o " + crushed.string() +
@@ -669,7 +669,7 @@ TEST_F(CliFixture, AFloorImpactThatSqueezesTheLastGrainsEndsTheRunAtTheFloorWith
       << output();
   EXPECT_NE(output().find("numerical failure: step "), std::string::npos) << output();
   const H5mdReader c((crushed / "run.h5").string());
-  EXPECT_LT(c.samples().back().depth, c.meta().z_surface - floor_zone(grain, R));
+  EXPECT_LT(c.samples().back().depth, c.meta().z_surface - zone);
 }
 
 }  // namespace

@@ -287,8 +287,8 @@ TEST(ExperimentRules, AnOverlapIsTheFloorImpactOnlyInTheFloorZoneUnderTheIntrude
     return is_floor_impact(d);
   };
   EXPECT_FALSE(with([](auto& d) { d.kind = "non-finite"; }));
-  EXPECT_FALSE(with([](auto& d) { d.gap = floor_zone(0.0055, 0.005) + 1e-6; }));  // above the floor zone (R + 3 grains)
-  EXPECT_TRUE(with([](auto& d) { d.gap = floor_zone(0.0055, 0.005) - 1e-6; }));
+  EXPECT_FALSE(with([](auto& d) { d.gap = 0.0215 + 1e-6; }));  // above the floor zone, R + 3 grains = 21.5 mm
+  EXPECT_TRUE(with([](auto& d) { d.gap = 0.0215 - 1e-6; }));
   // the seed-2 zeta = 5 impact (R = 12.5 mm) 26.5 mm up: inside R + 3 grains (29 mm), outside 3 grains
   EXPECT_TRUE(with([](auto& d) { d.radius = 0.0125, d.gap = 0.0265; }));
   EXPECT_FALSE(with([](auto& d) { d.radius = 0.0125, d.gap = 0.0291; }));

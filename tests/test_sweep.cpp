@@ -285,19 +285,21 @@ TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
     EXPECT_EQ(run("figures whole"), 2);  // existing figures are not overwritten
     EXPECT_NE(output().find("--overwrite"), std::string::npos) << output();
   }
-  // the records alone (.sweep/, without the case folders and their run files) keep the summary: a
-  // sweep continued from a copy of them runs nothing and writes the same rows, less the run file
+  // a record missing (a case that ended before records, or one lost) is written again from the run file
+  const std::string record20 = slurp(dir / "whole" / ".sweep" / "psi=20.result");
+  EXPECT_NE(record20.find("figures.eps = "), std::string::npos) << record20;
+  fs::remove(dir / "whole" / ".sweep" / "psi=20.result");
+  ASSERT_EQ(run("sweep --resume whole"), 0) << output();
+  EXPECT_EQ(slurp(dir / "whole" / ".sweep" / "psi=20.result"), record20);
+  // the records alone (.sweep/ and sweep.csv, as examples/keep-records.sh keeps them: no case folders,
+  // no run files) keep the summary and the figures' table
   fs::create_directories(dir / "kept");
   fs::copy(dir / "whole" / ".sweep", dir / "kept" / ".sweep", fs::copy_options::recursive);
-  ASSERT_EQ(run("sweep --resume kept"), 0) << output();
-  EXPECT_EQ(output().find("starting"), std::string::npos) << output();
-  const std::string kept = slurp(dir / "kept" / "sweep.csv");
-  EXPECT_EQ(without_wall(kept, "run_file"), without_wall(whole, "run_file"));
-  EXPECT_EQ(kept.find("run.h5"), std::string::npos) << kept;
+  fs::copy(dir / "whole" / "sweep.csv", dir / "kept" / "sweep.csv");
   if (QS_WITH_GL) {  // the figures take the kept cases from their records: the same table and fits
     ASSERT_EQ(run("figures whole -o whole-again --width 640 --height 320"), 0) << output();
     const std::string from_runs = output();
-    ASSERT_EQ(run("figures kept --width 640 --height 320"), 0) << output();
+    ASSERT_EQ(run("figures kept --width 640 --height 320"), 0) << output();  // sweep.csv names run files gone
     const std::string from_records = output();
     EXPECT_NE(from_records.find("3 of them from their sweep records"), std::string::npos) << from_records;
     auto table = [](const std::string& s) {  // the table and Eq. 8's fits (the drag fit needs the curves)
@@ -307,6 +309,17 @@ TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
     EXPECT_EQ(table(from_records), table(from_runs));
     EXPECT_EQ(from_records.find("drag-extended"), std::string::npos) << from_records;
   }
+  // continued from them, the sweep runs nothing and writes the same rows, less the run file
+  ASSERT_EQ(run("sweep --resume kept"), 0) << output();
+  EXPECT_EQ(output().find("starting"), std::string::npos) << output();
+  const std::string kept = slurp(dir / "kept" / "sweep.csv");
+  EXPECT_EQ(without_wall(kept, "run_file"), without_wall(whole, "run_file"));
+  EXPECT_EQ(kept.find("run.h5"), std::string::npos) << kept;
+  // a finished case with neither its run file nor its record is named, not left blank
+  fs::remove(dir / "kept" / ".sweep" / "psi=60.result");
+  ASSERT_EQ(run("sweep --resume kept"), 0) << output();
+  EXPECT_NE(slurp(dir / "kept" / "sweep.csv").find("and no record"), std::string::npos)
+      << slurp(dir / "kept" / "sweep.csv");
   // a damaged result record is named, not read as numbers
   std::ofstream(dir / "kept" / ".sweep" / "psi=20.result", std::ios::trunc) << "regime = arrested\n";
   ASSERT_EQ(run("sweep --resume kept"), 0) << output();
