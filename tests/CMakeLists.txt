@@ -72,4 +72,8 @@ if(QS_WITH_GL)
                      $<TARGET_FILE:quicksand> ${QS_INTEROP}/work-${client})
     set_tests_properties(Interop.${name} PROPERTIES FIXTURES_REQUIRED interop_run SKIP_RETURN_CODE 77 TIMEOUT 300)
   endforeach()
+  # Debian's pvbatch renders through Xvfb, whose window creation failed three times in a row
+  # (vtkXOpenGLRenderWindow::CreateAWindow, SIGABRT) with two other tests running on the 2 cores
+  # (2026-12-25), and passed alone: it runs with nothing beside it
+  set_tests_properties(Interop.ParaView PROPERTIES RUN_SERIAL TRUE)
 endif()

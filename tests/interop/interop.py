@@ -17,6 +17,7 @@ import re
 import shutil
 import struct
 import subprocess
+import time
 import sys
 
 SKIP = 77
@@ -143,11 +144,13 @@ def check_paraview(run_dir, qs, work):
     # Debian's ParaView renders through X (vtkXOpenGLRenderWindow) even off-screen: give it a virtual
     # display of its own (Xvfb -displayfd picks a free one and says when it is ready; xvfb-run -a
     # races with other X servers starting at the same time)
-    for attempt in range(3):
+    for attempt in range(5):
         p, x_failed = run_pvbatch(cmd)
         if not x_failed:
             break
-        print(f"attempt {attempt + 1}: the X display failed (not the file), trying a new one", flush=True)
+        print(f"attempt {attempt + 1}: the X display failed (not the file), trying a new one in {2 ** attempt} s",
+              flush=True)
+        time.sleep(2 ** attempt)
     print(p.stdout[-4000:], p.stderr[-2000:])
     expect(p.returncode == 0, f"pvbatch exit code {p.returncode} (139: a crash)")
     expect(os.path.exists(png), "ParaView rendered the picture")
