@@ -356,7 +356,10 @@ class Sweep {
       const int sig = g_signal.load();
       if (sig != 0) {
         for (const auto& [pid, r] : running) kill(pid, sig);
-        for (const auto& [pid, r] : running) waitpid(pid, nullptr, 0);
+        for (const auto& [pid, r] : running) {  // their wall time so far counts in the case's wall_s
+          waitpid(pid, nullptr, 0);
+          add_partial_wall(f_.cases[r.idx], std::chrono::duration<double>(Clock::now() - r.t0).count());
+        }
         say("sweep interrupted (" + std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + "); " +
             std::to_string(running.size()) +
             " running cases were interrupted with it and resume from their "

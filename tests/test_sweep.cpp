@@ -341,6 +341,14 @@ TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
   ASSERT_TRUE(WIFEXITED(st));
   const int first = WEXITSTATUS(st);
   EXPECT_TRUE(first == 130 || first == 0) << slurp(dir / "bg.txt");  // 0 only if it had already ended
+  // a case interrupted with the sweep keeps the wall time it ran (wall_s counts every attempt)
+  for (const char* c : {"psi=20", "psi=60", "psi=150"})
+    if (fs::exists(dir / "parts" / c) && !fs::exists(dir / "parts" / ".sweep" / (std::string(c) + ".status"))) {
+      std::ifstream in(dir / "parts" / ".sweep" / (std::string(c) + ".partial"));
+      double before = 0;
+      EXPECT_TRUE(in >> before) << c << ": no .partial after the interrupt";
+      EXPECT_GT(before, 0.0) << c;
+    }
   ASSERT_EQ(run("sweep s.toml -o parts -j 2"), 0) << output();
   ASSERT_EQ(run("sweep --resume parts"), 0) << output();  // nothing left: runs nothing
   EXPECT_EQ(output().find("starting"), std::string::npos) << output();
