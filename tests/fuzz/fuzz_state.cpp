@@ -34,7 +34,7 @@ std::string wrap(const std::string& kind, const std::string& payload) {
 
 qs::Scene small_scene() {
   qs::Scene s = qs::quick_scene();
-  s.bed_count = 30;
+  s.bed_count = 40;  // deeper than the floor zone (R + 3 grains) plus a grain
   s.bed_width = 0.03;
   s.render_enabled = false;
   return s;

@@ -68,7 +68,7 @@ work=$(mktemp -d)
 cat > "$work/s.toml" <<TOML
 name = "seed"
 [bed]
-count = 30
+count = 40
 width = 0.03
 [settle]
 speed = 1e-2
