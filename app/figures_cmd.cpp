@@ -13,6 +13,7 @@
 #include "app/fit_cmd.h"
 #include "app/model_cmd.h"
 #include "app/plot_cmd.h"
+#include "app/sweep_folder.h"
 #include "render/gl_build.h"
 #include "sim/core.h"
 #include "sim/model/fit.h"
@@ -424,13 +425,8 @@ int cmd_figures(const FiguresOptions& o) {
       if (have_run) {
         r = read_run_for_model((dir / f[c_file]).string());
       } else {
-        std::map<std::string, std::string> fields;
-        std::ifstream rec(record);
-        std::string l;
-        while (std::getline(rec, l))
-          if (const auto eq = l.find(" = "); eq != std::string::npos) fields[l.substr(0, eq)] = l.substr(eq + 3);
         try {
-          r = run_for_model_from_record(fields, record.string());
+          r = run_for_model_from_record(read_record(record), record.string());
         } catch (const ParameterError& e) {  // named with the others not drawn; the rest are drawn
           missing.push_back(row + " (" + e.what() + ")");
           continue;

@@ -22,6 +22,16 @@ std::string read_text(const fs::path& p) {
   return ss.str();
 }
 
+std::map<std::string, std::string> read_record(const fs::path& p, bool* opened) {
+  std::map<std::string, std::string> out;
+  std::ifstream in(p);
+  if (opened) *opened = in.is_open();
+  std::string line;
+  while (std::getline(in, line))
+    if (const auto eq = line.find(" = "); eq != std::string::npos) out[line.substr(0, eq)] = line.substr(eq + 3);
+  return out;
+}
+
 void write_text_atomic(const fs::path& p, const std::string& text) {
   char host[256] = "";
   gethostname(host, sizeof host - 1);
@@ -100,13 +110,9 @@ std::map<std::string, std::string> SweepFolder::result_of(const SweepCase& c) co
   const fs::path h5 = dir / c.name / "run.h5";
   if (!fs::exists(h5)) {
     // the run file is gone: the copy the sweep kept when the case ended (write_status), if any
-    std::ifstream in(result_path(c));
-    std::string line;
-    while (std::getline(in, line)) {
-      const auto eq = line.find(" = ");
-      if (eq != std::string::npos) out[line.substr(0, eq)] = line.substr(eq + 3);
-    }
-    if (!in.is_open()) {
+    bool opened = false;
+    out = read_record(result_path(c), &opened);
+    if (!opened) {
       if (status(c).present)
         out["error"] = "no run file (" + h5.string() + ") and no record " + result_path(c).string();
     } else if (out.count("z_max") == 0 || out.count("d_i") == 0) {

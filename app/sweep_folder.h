@@ -29,6 +29,9 @@ struct CaseStatus {
 /// Writes `text` to `p` atomically (a temporary file in the same folder, then rename).
 void write_text_atomic(const std::filesystem::path& p, const std::string& text);
 std::string read_text(const std::filesystem::path& p);
+/// The "key = value" lines of a record file (the first " = " splits; other lines are skipped); empty
+/// when the file cannot be opened, `opened` (if given) then false.
+std::map<std::string, std::string> read_record(const std::filesystem::path& p, bool* opened = nullptr);
 
 /// "%.6g" for summary fields and messages.
 std::string fmt6(double v);
