@@ -159,6 +159,21 @@ std::string trade_markdown(const std::vector<TradeRow>& rows) {
        << (r.noise_zmax > 0 ? pct(r.noise_zmax).substr(1) : std::string("-")) << " | " << pct(r.err_vpeak) << " | "
        << (r.has_vt ? pct(r.err_vt) : std::string("-")) << " | " << pct(r.err_stop) << " | " << regime << " |\n";
   }
+  // variants with fewer finished runs than the reference: their rows cover only what has run
+  std::vector<std::pair<std::string, int>> runs;  // variant, finished runs, in the table's order
+  int ref_runs = 0;
+  for (const TradeRow& r : rows) {
+    if (r.variant == kTradeReference) ref_runs += r.n;
+    auto it = std::find_if(runs.begin(), runs.end(), [&](const auto& p) { return p.first == r.variant; });
+    if (it == runs.end()) it = runs.insert(runs.end(), {r.variant, 0});
+    it->second += r.n;
+  }
+  std::string partial;
+  for (const auto& [variant, n] : runs)
+    if (n < ref_runs)
+      partial += (partial.empty() ? "" : ", ") + variant + " (" + std::to_string(n) + " of " +
+                 std::to_string(ref_runs) + " runs)";
+  if (!partial.empty()) os << "\nNot finished yet (their rows cover the runs that have finished): " << partial << ".\n";
   return os.str();
 }
 
@@ -214,27 +229,37 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
   std::vector<std::string> levers;
   for (const auto& v : variants)
     if (std::find(levers.begin(), levers.end(), v.lever) == levers.end()) levers.push_back(v.lever);
+  // the reference's runs over all its cases: a variant with fewer is still running (or failed in
+  // part), and its point, the worst over the cases it has, is drawn hollow and labelled so
+  int ref_runs = 0;
+  for (const auto& r : rows)
+    if (r.variant == kTradeReference) ref_runs += r.n;
   int color = 0;
   std::vector<Series> bars;
   for (const std::string& lever : levers) {
-    Series s;
+    Series s, partial;
     s.label = lever;
-    s.markers = true;
-    s.color = color++;
+    s.markers = partial.markers = partial.hollow = true;
+    s.color = partial.color = color++;
+    int partial_runs = 0, partial_of = 0;
     for (const auto& v : variants) {
       if (v.lever != lever) continue;
       std::vector<double> cost;
       double worst = -1, se = 0;
+      int runs = 0;
       for (const auto& r : rows)
         if (r.variant == v.name) {
           cost.push_back(r.cost_steps);
+          runs += r.n;
           if (std::abs(r.err_zmax) > worst) worst = std::abs(r.err_zmax), se = r.se_zmax;
         }
       if (cost.empty()) continue;
       std::sort(cost.begin(), cost.end());
       const double x = std::log10(std::max(1e-6, cost[cost.size() / 2]));
-      s.x.push_back(x);
-      s.y.push_back(100 * worst);
+      Series& into = runs < ref_runs ? partial : s;
+      if (runs < ref_runs) partial_runs += runs, partial_of += ref_runs;
+      into.x.push_back(x);
+      into.y.push_back(100 * worst);
       if (se > 0) {
         Series b{"", {x, x}, {100 * std::max(0.0, worst - se), 100 * (worst + se)}};
         b.color = s.color;
@@ -242,6 +267,11 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
       }
     }
     if (!s.x.empty()) a.series.push_back(s);
+    if (!partial.x.empty()) {
+      partial.label =
+          lever + ", partial: " + std::to_string(partial_runs) + " of " + std::to_string(partial_of) + " runs so far";
+      a.series.push_back(partial);
+    }
   }
   double noise = 0;
   for (const auto& r : rows)

@@ -379,7 +379,15 @@ DrawList plot_draw_list(const std::vector<Axes>& panels, const PlotOptions& opt)
         const double r = 4 * kLineHalfWidth;
         for (std::size_t i = 0; i < sr.x.size(); ++i) {
           const auto q0 = L.to_pixel(sr.x[i], sr.y[i]);
-          line.push_back({q0[0] - r, q0[1], q0[0] + r, q0[1], r, 1.0, col});
+          if (!sr.hollow) {
+            line.push_back({q0[0] - r, q0[1], q0[0] + r, q0[1], r, 1.0, col});
+            continue;
+          }
+          const double x = q0[0], y = q0[1], e = r - 1;  // the four sides, 2 px wide, inside the square
+          line.push_back({x - r, y - e, x + r, y - e, 1.0, 1.0, col});
+          line.push_back({x - r, y + e, x + r, y + e, 1.0, 1.0, col});
+          line.push_back({x - e, y - r, x - e, y + r, 1.0, 1.0, col});
+          line.push_back({x + e, y - r, x + e, y + r, 1.0, 1.0, col});
         }
         continue;
       }
@@ -421,6 +429,8 @@ DrawList plot_draw_list(const std::vector<Axes>& panels, const PlotOptions& opt)
         const std::size_t k = L.legend_series[row];
         const int c = a.series[k].color;
         rect_into(rects, s[0], s[1], s[2], s[3], plot_color(c >= 0 ? static_cast<std::size_t>(c) : k));
+        if (a.series[k].markers && a.series[k].hollow)  // an outlined swatch for hollow markers
+          rect_into(rects, s[0] + 2, s[1] + 2, s[2] - 2, s[3] - 2, kPlotBackground);
         text(a.series[k].label, s[2] + m.pad, (s[1] + s[3]) / 2.0 + mid);
       }
     }

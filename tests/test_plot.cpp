@@ -186,6 +186,39 @@ TEST(PlotLegend, TwoSeriesGetALegend) {
   EXPECT_TRUE(near_has(img, p[0], p[1], qs::plot_color(1)));
 }
 
+TEST(PlotMarkers, FilledSquaresAndHollowOnesWithOutlinedSwatches) {
+  qs::PlotOptions o;
+  o.width = 400, o.height = 300;
+  QS_MAKE_OR_SKIP(ctx, first_backend(), o.width, o.height);
+  qs::Axes a;
+  a.series.push_back({"filled", {0.2}, {0.2}});
+  a.series.push_back({"hollow", {0.73}, {0.73}});  // off the grid lines
+  a.series[0].markers = a.series[1].markers = true;
+  a.series[1].hollow = true;
+  a.series[0].color = a.series[1].color = 3;
+  a.xmin = a.ymin = 0, a.xmax = a.ymax = 1;
+  const std::vector<qs::Axes> panels{a};
+  const auto lay = qs::plot_layout(panels, o);
+  const qs::Image img = qs::plot_panels(*ctx, panels, o);
+  const Rgb c = qs::plot_color(3);
+  const auto f = lay[0].to_pixel(0.2, 0.2), h = lay[0].to_pixel(0.73, 0.73);
+  // the filled square is the colour at its centre and 3 px out; the hollow one is background at
+  // its centre and the colour on its 2 px rim, 3 px out
+  EXPECT_EQ(px(img, static_cast<int>(f[0]), static_cast<int>(f[1])), c);
+  EXPECT_EQ(px(img, static_cast<int>(f[0]) + 2, static_cast<int>(f[1])), c);
+  EXPECT_EQ(px(img, static_cast<int>(h[0]), static_cast<int>(h[1])), qs::kPlotBackground)
+      << str(px(img, static_cast<int>(h[0]), static_cast<int>(h[1])));
+  EXPECT_TRUE(near_has(img, h[0] + 3, h[1], c));
+  EXPECT_TRUE(near_has(img, h[0], h[1] - 3, c));
+  // the legend: a filled swatch, and an outlined one
+  ASSERT_EQ(lay[0].swatches.size(), 2u);
+  const auto& s0 = lay[0].swatches[0];
+  const auto& s1 = lay[0].swatches[1];
+  EXPECT_EQ(px(img, (s0[0] + s0[2]) / 2, (s0[1] + s0[3]) / 2), c);
+  EXPECT_EQ(px(img, (s1[0] + s1[2]) / 2, (s1[1] + s1[3]) / 2), qs::kPlotBackground);
+  EXPECT_EQ(px(img, s1[0], (s1[1] + s1[3]) / 2), c);
+}
+
 TEST(PlotInput, RefusedNamingPanelAndSeries) {
   qs::PlotOptions o;
   o.width = 400, o.height = 300;

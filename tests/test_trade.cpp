@@ -14,6 +14,7 @@
 #include "app/preset.h"
 #include "app/scene.h"
 #include "app/trade_cmd.h"
+#include "app/trade_table.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -215,6 +216,45 @@ TEST(Trade, EnsemblesCompareTheirMeansWithTheStandardErrorOfTheDifference) {
   EXPECT_NE(md.find("| E=0.1 | 2, 35 | 3 / 3 |"), std::string::npos) << md;
   EXPECT_NE(md.find("2 of 3 members"), std::string::npos) << md;
   EXPECT_NE(md.find("| yes |"), std::string::npos) << md;  // 20 % against an SE of 8.2 %
+}
+
+TEST(Trade, AVariantWithFewerRunsThanTheReferenceIsMarkedPartialInTheTableAndDrawnHollow) {
+  const std::vector<TradeVariant> v = {
+      {"reference", "reference", "accurate", {}}, {"E=0.1", "E", "0.1", {}}, {"E=0.01", "E", "0.01", {}}};
+  std::vector<TradeCase> c;
+  for (const char* psi : {"35", "100"})
+    for (const char* m : {"0", "-0.01"}) {  // the reference and E=0.1: 2 cases x 2 members
+      c.push_back({"reference", "2", psi, "arrested", "finished", 0.10, 0.5, -1, 0.3, 1000, 10, 801, m});
+      c.push_back({"E=0.1", "2", psi, "arrested", "finished", 0.11, 0.5, -1, 0.3, 300, 3, 801, m});
+    }
+  c.push_back({"E=0.01", "2", "35", "arrested", "finished", 0.13, 0.5, -1, 0.3, 100, 1, 801, "0"});  // 1 of 4
+  c.push_back({"E=0.01", "2", "100", "", "interrupted", 0, 0, -1, 0, 0, 0, 801, "0"});
+  const auto rows = trade_rows(v, c);
+  ASSERT_EQ(rows.size(), 5u);
+  const std::string md = trade_markdown(rows);
+  EXPECT_NE(md.find("Not finished yet (their rows cover the runs that have finished): E=0.01 (1 of 4 runs)."),
+            std::string::npos)
+      << md;
+  EXPECT_EQ(md.find("E=0.1 ("), std::string::npos) << "E=0.1 has all 4 runs: " << md;
+
+  const auto panels = pareto_panels(v, rows);
+  ASSERT_EQ(panels.size(), 1u);
+  const Series* full = nullptr;
+  const Series* partial = nullptr;
+  for (const Series& s : panels[0].series) {
+    if (s.label == "E") full = &s;
+    if (s.label == "E, partial: 1 of 4 runs so far") partial = &s;
+  }
+  ASSERT_NE(full, nullptr);
+  ASSERT_NE(partial, nullptr);
+  EXPECT_FALSE(full->hollow);
+  EXPECT_TRUE(partial->hollow && partial->markers);
+  EXPECT_EQ(full->color, partial->color) << "one lever, one colour";
+  ASSERT_EQ(full->x.size(), 1u);
+  ASSERT_EQ(partial->x.size(), 1u);
+  EXPECT_NEAR(full->y[0], 10.0, 1e-9);     // 0.11 against 0.10
+  EXPECT_NEAR(partial->y[0], 30.0, 1e-9);  // 0.13 against 0.10, over the one case it has
+  EXPECT_NEAR(partial->x[0], std::log10(0.1), 1e-12);
 }
 
 TEST(Trade, TheBedLeversFollowTheBaseSceneAndAreLeftOutForAGivenPacking) {
