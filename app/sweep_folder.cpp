@@ -3,7 +3,10 @@
 
 #include <unistd.h>
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -53,24 +56,24 @@ std::string fmt6(double v) {
 }
 
 CaseStatus SweepFolder::status(const SweepCase& c) const {
+  // a status without a whole integer exit code (torn, or edited by hand) counts as absent: the case
+  // runs again rather than being trusted; so does one whose wall time is not a finite number
   CaseStatus s;
-  std::ifstream in(status_path(c));
-  if (!in) return s;
-  std::string line;
-  bool have_exit = false;
-  while (std::getline(in, line)) {
-    const auto eq = line.find(" = ");
-    if (eq == std::string::npos) continue;
-    const std::string k = line.substr(0, eq), v = line.substr(eq + 3);
-    try {
-      if (k == "exit") s.exit = std::stoi(v), have_exit = true;
-      if (k == "wall") s.wall = std::stod(v);
-    } catch (const std::exception&) {
-      have_exit = false;
-    }
-    if (k == "reason") s.reason = v;
+  const auto f = read_record(status_path(c));
+  const auto exit = f.find("exit");
+  if (exit == f.end()) return s;
+  const std::string& e = exit->second;
+  int code = 0;
+  const auto [end, err] = std::from_chars(e.data(), e.data() + e.size(), code);
+  if (e.empty() || err != std::errc() || end != e.data() + e.size()) return s;
+  if (const auto w = f.find("wall"); w != f.end()) {
+    char* wend = nullptr;
+    const double v = std::strtod(w->second.c_str(), &wend);
+    if (w->second.empty() || !wend || *wend != '\0' || !std::isfinite(v)) return s;
+    s.wall = v;
   }
-  s.present = have_exit;
+  s.exit = code, s.present = true;
+  if (const auto r = f.find("reason"); r != f.end()) s.reason = r->second;
   return s;
 }
 

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "app/sweep.h"
+#include "app/sweep_folder.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -475,6 +476,34 @@ TEST_F(SweepCli, AFailingCaseIsRecordedAndTheOthersGoOn) {
   const std::vector<double> w2 = failed_walls();
   ASSERT_EQ(w2.size(), 2u);
   for (double w : w2) EXPECT_GT(w, 1000.0) << "the first attempt's wall time was not kept";
+}
+
+TEST(SweepFolder, AStatusIsTrustedOnlyWithAWholeExitCodeAndAFiniteWallTime) {
+  const fs::path dir = fs::temp_directory_path() / ("qs_sweep_status_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  SweepFolder f;
+  f.dir = dir;
+  fs::create_directories(f.records());
+  const SweepCase c{"psi=10", {{"intruder.psi", "10"}}};
+  EXPECT_FALSE(f.status(c).present) << "no record yet";
+
+  f.write_status(c, CaseStatus{true, 3, "overlap guard: 5 % of d_p", 12.5});
+  const CaseStatus s = f.status(c);
+  EXPECT_TRUE(s.present);
+  EXPECT_EQ(s.exit, 3);
+  EXPECT_EQ(s.reason, "overlap guard: 5 % of d_p");
+  EXPECT_EQ(s.wall, 12.5);
+
+  // damaged records are not trusted: the case is looked at again
+  for (const char* text : {"exit = 0abc\nwall = 1\n", "exit = \nwall = 1\n", "exit = 0\nwall = nan\n",
+                           "exit = 0\nwall = 12s\n", "reason = finished\nwall = 1\n", "exit=0\n"}) {
+    std::ofstream(f.status_path(c)) << text;
+    EXPECT_FALSE(f.status(c).present) << text;
+  }
+  std::ofstream(f.status_path(c)) << "exit = 0\nreason = finished\n";  // no wall: 0 s
+  EXPECT_TRUE(f.status(c).present);
+  EXPECT_EQ(f.status(c).wall, 0.0);
+  fs::remove_all(dir);
 }
 
 }  // namespace
