@@ -84,7 +84,10 @@ std::string spec_text(const TradeVariant& v, const Study& st, const std::string&
   t += "\n";
   if (!base.empty()) t += "base = \"" + base + "\"\n";
   t += "[vary]\n";
-  for (const auto& [k, l] : st.axes) t += k + " = " + l + "\n";
+  for (const auto& [k, l] : st.axes) {  // the study's axes, as the variant narrows them
+    const auto n = std::find_if(v.axes.begin(), v.axes.end(), [&k = k](const auto& a) { return a.first == k; });
+    t += k + " = " + (n != v.axes.end() ? n->second : l) + "\n";
+  }
   t += "\n[set]\n";
   for (const auto& [k, val] : st.sets) t += k + " = " + val + "\n";
   for (const auto& [k, val] : v.sets) t += k + " = " + val + "\n";
@@ -104,6 +107,8 @@ std::vector<TradeVariant> trade_variants(bool quick, const Scene& base) {
     add("E=0.01", "stiffness E x", "0.01", {{"numerics.stiffness_scale", "0.01"}});
     add("dt=0.35", "time step (x t_R)", "0.35", {{"numerics.dt_fraction", "0.35"}});
     add("frozen=4", "frozen far field (awake within, d_i)", "4", {{"numerics.frozen_far_field", "true"}});
+    add("frames=0.005", "output frame interval (s)", "0.005", {{"output.frame_interval", "0.005"}});
+    v.back().exact = true;
     return v;
   }
   // in order of priority: the presets and the levers they use first, then the step halved (the
@@ -136,8 +141,13 @@ std::vector<TradeVariant> trade_variants(bool quick, const Scene& base) {
     add("depth=" + half, "bed depth (particles)", half, {{"bed.count", half}});
     add("depth=" + more, "bed depth (particles)", more, {{"bed.count", more}});
   }
-  add("frames=0.05", "output frame interval (s)", "0.05", {{"output.frame_interval", "0.05"}});
-  add("frames=0.001", "output frame interval (s)", "0.001", {{"output.frame_interval", "0.001"}});
+  // the frame interval changes what is written, not the stepping (the table checks the final state
+  // hashes), so it is measured at the cheapest case alone, with every member
+  for (const char* f : {"0.05", "0.001"}) {
+    add(std::string("frames=") + f, "output frame interval (s)", f, {{"output.frame_interval", f}});
+    v.back().axes = {{"intruder.zeta", "[2]"}, {"intruder.psi", "[35]"}};
+    v.back().exact = true;
+  }
   add("dt=0.05", "time step (x t_R)", "0.05", {{"numerics.dt_fraction", "0.05"}});
   // appended after the first 8k study had started, so that its variants keep their order: the
   // re-equilibration at the run's density (base 0.2 s on the 8k bed) and the kinematics interval
@@ -193,7 +203,7 @@ int cmd_trade(const TradeOptions& o) {
     }
     const auto rows = trade_rows(variants, cases);
     write_atomic(dir / "trade.csv", trade_csv(rows));
-    write_atomic(dir / "trade.md", trade_markdown(rows));
+    write_atomic(dir / "trade.md", trade_markdown(rows, variants));
     return rows;
   };
 

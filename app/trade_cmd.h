@@ -17,7 +17,11 @@
 // sinking is chaotic, so one run per variant cannot resolve a few per cent), and whether the
 // regime is the same; DIR/pareto.png plots the cost ratio (particle-steps) against the worst
 // |Z_max error| over the cases, with its standard error, one series per lever. The table is a
-// pure function of the sweeps' CSV rows (trade_rows), tested.
+// pure function of the sweeps' CSV rows (trade_rows), tested. A variant may narrow the cases
+// (TradeVariant::axes) and may be exact: an output interval changes what is written, not the
+// stepping, so it runs at the cheapest case only, and the table checks each member's final state
+// hash against the reference's. A variant with fewer finished runs than it plans is named under
+// the table and drawn hollow.
 
 #include <string>
 #include <vector>
@@ -29,7 +33,16 @@ struct TradeVariant {
   std::string lever;                                      // series of the Pareto plot, e.g. "time step (x t_R)"
   std::string label;                                      // the lever's value as shown, e.g. "0.1"
   std::vector<std::pair<std::string, std::string>> sets;  // scene keys of this variant
+  // Axes of the study this variant narrows (key, TOML list), e.g. {"intruder.psi", "[35]"}: it runs
+  // at those cases only (with every member), and is complete when it has them.
+  std::vector<std::pair<std::string, std::string>> axes;
+  // The variant must give the reference's trajectory bit for bit (an output interval, say): the
+  // table checks each member's final state hash against the reference's same member.
+  bool exact = false;
 };
+
+/// Whether variant v runs the case (zeta, psi): v.axes does not narrow it away.
+bool trade_planned(const TradeVariant& v, const std::string& zeta, const std::string& psi);
 
 /// The study's variants, reference first. quick: the reduced list of the CI test. The bed's
 /// width and depth levers are half the base scene's (and, for depth, 1.5x), at the same grain
@@ -42,8 +55,9 @@ struct TradeCase {
   std::string variant, zeta, psi;
   std::string regime, status;
   double z_max = 0, v_peak = 0, v_terminal = -1, stop_time = 0, steps = 0, wall = 0;
-  double particles = 0;  // bed count + 1
-  std::string member;    // the ensemble member: its release offset (intruder.offset, m); "" = the only one
+  double particles = 0;    // bed count + 1
+  std::string member;      // the ensemble member: its release offset (intruder.offset, m); "" = the only one
+  std::string state_hash;  // the final state's hash (hex) from the case's sweep record; "" = none
 };
 
 /// A row of the table: a variant's ensemble at one zeta and psi against the reference's ensemble
@@ -60,14 +74,18 @@ struct TradeRow {
   double se_zmax = 0, noise_zmax = 0;
   bool has_vt = false, same_regime = false;
   int regime_agree = 0;  // members of the variant whose regime is the reference's majority regime
+  // exact variants: members whose final state hash was compared with the reference's same member,
+  // and how many of them were equal
+  int hash_checked = 0, hash_equal = 0;
 };
 
 /// One row per variant and (zeta, psi) that has finished members on both sides, in the order the
 /// variant's cases first appear.
 std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, const std::vector<TradeCase>& cases);
 
-/// The table as Markdown (one line per variant and case).
-std::string trade_markdown(const std::vector<TradeRow>& rows);
+/// The table as Markdown (one line per variant and case), then the variants that have fewer
+/// finished runs than they plan (the reference's runs at the cases trade_planned gives them).
+std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<TradeVariant>& variants = {});
 
 struct TradeOptions {
   std::string scene;              // base scene file; empty = the built-in quick scene

@@ -16,6 +16,7 @@
 
 #include "app/binio.h"
 #include "app/csv.h"
+#include "app/sweep_folder.h"
 #include "sim/core.h"
 
 namespace qs {
@@ -44,6 +45,42 @@ std::string trade_g(double v, int digits) {
   std::snprintf(b, sizeof b, "%.*g", digits, v);
   return b;
 }
+
+bool trade_planned(const TradeVariant& v, const std::string& zeta, const std::string& psi) {
+  // the values of a TOML list "[a, b]" as written (the sweep names its cases with the same text)
+  const auto in_list = [](const std::string& list, const std::string& value) {
+    std::string item;
+    for (char ch : list + ",") {
+      if (ch == ',' || ch == ']') {
+        if (item == value) return true;
+        item.clear();
+      } else if (ch != '[' && ch != ' ') {
+        item += ch;
+      }
+    }
+    return false;
+  };
+  for (const auto& [key, list] : v.axes) {
+    if (key == "intruder.zeta" && !in_list(list, zeta)) return false;
+    if (key == "intruder.psi" && !in_list(list, psi)) return false;
+  }
+  return true;
+}
+
+namespace {
+
+// the runs variant `name` plans: the reference's finished runs at the cases it runs (all of them
+// when the variant is not in `variants`)
+int planned_runs(const std::string& name, const std::vector<TradeVariant>& variants,
+                 const std::vector<TradeRow>& rows) {
+  const auto v = std::find_if(variants.begin(), variants.end(), [&](const TradeVariant& x) { return x.name == name; });
+  int n = 0;
+  for (const TradeRow& r : rows)
+    if (r.variant == kTradeReference && (v == variants.end() || trade_planned(*v, r.zeta, r.psi))) n += r.n;
+  return n;
+}
+
+}  // namespace
 
 namespace {
 
@@ -110,6 +147,14 @@ std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, cons
       row.regime = majority(e), row.ref_regime = majority(r);
       row.same_regime = row.regime == row.ref_regime;
       for (const TradeCase* c : e) row.regime_agree += c->regime == row.ref_regime;
+      if (v.exact)
+        for (const TradeCase* c : e) {
+          const auto same =
+              std::find_if(r.begin(), r.end(), [&](const TradeCase* x) { return x->member == c->member; });
+          if (same == r.end() || c->state_hash.empty() || (*same)->state_hash.empty()) continue;
+          ++row.hash_checked;
+          row.hash_equal += c->state_hash == (*same)->state_hash;
+        }
       const auto cost = [](const TradeCase& c) { return c.steps * c.particles; };
       row.cost_steps = moments_of(e, cost).mean / std::max(1.0, moments_of(r, cost).mean);
       const auto wall = [](const TradeCase& c) { return c.wall; };
@@ -138,7 +183,7 @@ std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, cons
   return rows;
 }
 
-std::string trade_markdown(const std::vector<TradeRow>& rows) {
+std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<TradeVariant>& variants) {
   std::ostringstream os;
   os << "| variant | zeta, psi | runs | cost: particle-steps | cost: wall | Z_max | +- SE | resolved | "
         "single-run scatter | peak speed | v_t | stop time | regime |\n"
@@ -153,26 +198,31 @@ std::string trade_markdown(const std::vector<TradeRow>& rows) {
                                                                          : "") +
                                                    ")"
                                              : r.regime + " (ref " + r.ref_regime + ")";
+    const std::string exact = r.hash_checked == 0 ? ""
+                              : r.hash_equal == r.hash_checked
+                                  ? "; the reference's trajectory bit for bit (" + std::to_string(r.hash_equal) +
+                                        " of " + std::to_string(r.hash_checked) + " final state hashes equal)"
+                                  : "; **not** the reference's trajectory (" + std::to_string(r.hash_equal) + " of " +
+                                        std::to_string(r.hash_checked) + " final state hashes equal)";
     os << "| " << r.variant << " | " << r.zeta << ", " << r.psi << " | " << r.n << " / " << r.n_ref << " | "
        << trade_g(r.cost_steps, 3) << " | " << trade_g(r.cost_wall, 3) << " | " << pct(r.err_zmax) << " | "
        << (r.se_zmax > 0 ? pct(r.se_zmax).substr(1) : std::string("-")) << " | " << resolved << " | "
        << (r.noise_zmax > 0 ? pct(r.noise_zmax).substr(1) : std::string("-")) << " | " << pct(r.err_vpeak) << " | "
-       << (r.has_vt ? pct(r.err_vt) : std::string("-")) << " | " << pct(r.err_stop) << " | " << regime << " |\n";
+       << (r.has_vt ? pct(r.err_vt) : std::string("-")) << " | " << pct(r.err_stop) << " | " << regime << exact
+       << " |\n";
   }
-  // variants with fewer finished runs than the reference: their rows cover only what has run
+  // variants with fewer finished runs than they plan: their rows cover only what has run
   std::vector<std::pair<std::string, int>> runs;  // variant, finished runs, in the table's order
-  int ref_runs = 0;
   for (const TradeRow& r : rows) {
-    if (r.variant == kTradeReference) ref_runs += r.n;
     auto it = std::find_if(runs.begin(), runs.end(), [&](const auto& p) { return p.first == r.variant; });
     if (it == runs.end()) it = runs.insert(runs.end(), {r.variant, 0});
     it->second += r.n;
   }
   std::string partial;
   for (const auto& [variant, n] : runs)
-    if (n < ref_runs)
-      partial += (partial.empty() ? "" : ", ") + variant + " (" + std::to_string(n) + " of " +
-                 std::to_string(ref_runs) + " runs)";
+    if (const int planned = planned_runs(variant, variants, rows); n < planned)
+      partial += (partial.empty() ? "" : ", ") + variant + " (" + std::to_string(n) + " of " + std::to_string(planned) +
+                 " runs)";
   if (!partial.empty()) os << "\nNot finished yet (their rows cover the runs that have finished): " << partial << ".\n";
   return os.str();
 }
@@ -192,6 +242,7 @@ std::vector<TradeCase> read_trade_cases(const fs::path& dir, const TradeVariant&
   };
   const std::size_t cz = col.count("intruder.zeta") ? col["intruder.zeta"] : head.size();
   const std::size_t cm = col.count("intruder.offset") ? col["intruder.offset"] : head.size();
+  const std::size_t cc = col.count("case") ? col["case"] : head.size();
   const std::size_t cp = need("intruder.psi"), creg = need("regime"), czm = need("z_max_m"), cvp = need("v_peak_m_s"),
                     cvt = need("v_terminal_m_s"), cst = need("stop_time_s"), csteps = need("steps"),
                     cwall = need("wall_s"), cstat = need("status");
@@ -213,6 +264,10 @@ std::vector<TradeCase> read_trade_cases(const fs::path& dir, const TradeVariant&
     c.steps = num(f[csteps], 0);
     c.wall = num(f[cwall], 0);
     c.particles = particles;
+    if (cc < f.size() && !f[cc].empty()) {  // the hash from the case's record (sweep_folder.h)
+      const auto rec = read_record(dir / ".sweep" / (f[cc] + ".result"));
+      if (const auto h = rec.find("state_hash"); h != rec.end()) c.state_hash = h->second;
+    }
     out.push_back(c);
   }
   return out;
@@ -229,11 +284,8 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
   std::vector<std::string> levers;
   for (const auto& v : variants)
     if (std::find(levers.begin(), levers.end(), v.lever) == levers.end()) levers.push_back(v.lever);
-  // the reference's runs over all its cases: a variant with fewer is still running (or failed in
-  // part), and its point, the worst over the cases it has, is drawn hollow and labelled so
-  int ref_runs = 0;
-  for (const auto& r : rows)
-    if (r.variant == kTradeReference) ref_runs += r.n;
+  // a variant with fewer finished runs than it plans is still running (or failed in part): its
+  // point, the worst over the cases it has, is drawn hollow and labelled so
   int color = 0;
   std::vector<Series> bars;
   for (const std::string& lever : levers) {
@@ -256,8 +308,9 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
       if (cost.empty()) continue;
       std::sort(cost.begin(), cost.end());
       const double x = std::log10(std::max(1e-6, cost[cost.size() / 2]));
-      Series& into = runs < ref_runs ? partial : s;
-      if (runs < ref_runs) partial_runs += runs, partial_of += ref_runs;
+      const int planned = planned_runs(v.name, variants, rows);
+      Series& into = runs < planned ? partial : s;
+      if (runs < planned) partial_runs += runs, partial_of += planned;
       into.x.push_back(x);
       into.y.push_back(100 * worst);
       if (se > 0) {

@@ -141,13 +141,20 @@ TEST(TradeCli, QuickStudyOnTheTinyBedWritesTheTableWithTheCostsTheStepRulesImply
     f.push_back(cur);
     rows[f[0]] = f;
   }
-  ASSERT_EQ(rows.size(), 4u) << slurp(dir / "study" / "trade.md");
+  ASSERT_EQ(rows.size(), 5u) << slurp(dir / "study" / "trade.md");
   EXPECT_EQ(std::stod(rows["reference"][5]), 1.0);
   EXPECT_EQ(std::stod(rows["reference"][7]), 0.0);
   // E x 0.01 at the Rayleigh rule: 10x fewer steps; 0.35 t_R instead of 0.2: 0.2 / 0.35
   EXPECT_NEAR(std::stod(rows["E=0.01"][5]), 0.1, 0.002);
   EXPECT_NEAR(std::stod(rows["dt=0.35"][5]), 0.2 / 0.35, 0.002);
   EXPECT_EQ(std::stod(rows["frozen=4"][5]), 1.0);  // the same steps (the saving is in the wall time)
+  // another frame interval steps exactly as the reference: error 0, the final state hashes equal
+  EXPECT_EQ(std::stod(rows["frames=0.005"][5]), 1.0);
+  EXPECT_EQ(std::stod(rows["frames=0.005"][7]), 0.0);
+  EXPECT_NE(slurp(dir / "study" / "trade.md")
+                .find("the reference's trajectory bit for bit (1 of 1 final state hashes equal)"),
+            std::string::npos)
+      << slurp(dir / "study" / "trade.md");
   EXPECT_TRUE(fs::file_size(dir / "study" / "pareto.png") > 1000);
   // again: every case is finished, nothing runs, the same table
   const std::string table = slurp(dir / "study" / "trade.csv");
@@ -255,6 +262,44 @@ TEST(Trade, AVariantWithFewerRunsThanTheReferenceIsMarkedPartialInTheTableAndDra
   EXPECT_NEAR(full->y[0], 10.0, 1e-9);     // 0.11 against 0.10
   EXPECT_NEAR(partial->y[0], 30.0, 1e-9);  // 0.13 against 0.10, over the one case it has
   EXPECT_NEAR(partial->x[0], std::log10(0.1), 1e-12);
+}
+
+TEST(Trade, ANarrowedVariantIsCompleteAtItsOwnCasesAndAnExactOneComparesStateHashesMemberByMember) {
+  std::vector<TradeVariant> v = {{"reference", "reference", "accurate", {}}, {"frames=0.05", "frames", "0.05", {}}};
+  v[1].axes = {{"intruder.zeta", "[2]"}, {"intruder.psi", "[35]"}};
+  v[1].exact = true;
+  EXPECT_TRUE(trade_planned(v[1], "2", "35"));
+  EXPECT_FALSE(trade_planned(v[1], "2", "100"));
+  EXPECT_FALSE(trade_planned(v[1], "3.5", "35"));
+  EXPECT_TRUE(trade_planned(v[0], "3.5", "100")) << "no axes: every case";
+  TradeVariant two = v[1];
+  two.axes = {{"intruder.psi", "[35, 100]"}};
+  EXPECT_TRUE(trade_planned(two, "3.5", "100"));
+  EXPECT_FALSE(trade_planned(two, "3.5", "10")) << "a value is matched whole, not as a prefix";
+
+  std::vector<TradeCase> c;
+  const char* m[] = {"0", "-0.01", "0.01"};
+  for (int k = 0; k < 3; ++k) {
+    for (const char* psi : {"35", "100"}) {
+      TradeCase r{"reference", "2", psi, "arrested", "finished", 0.1, 0.5, -1, 0.3, 1000, 10, 801, m[k]};
+      r.state_hash = std::string(psi) + "-" + m[k];
+      c.push_back(r);
+    }
+    TradeCase f{"frames=0.05", "2", "35", "arrested", "finished", 0.1, 0.5, -1, 0.3, 1000, 9, 801, m[k]};
+    f.state_hash = k < 2 ? std::string("35-") + m[k] : "other";  // the third member differs
+    c.push_back(f);
+  }
+  const auto rows = trade_rows(v, c);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[2].hash_checked, 3);
+  EXPECT_EQ(rows[2].hash_equal, 2);
+  EXPECT_EQ(rows[0].hash_checked, 0) << "the reference is not checked against itself";
+  const std::string md = trade_markdown(rows, v);
+  EXPECT_NE(md.find("**not** the reference's trajectory (2 of 3 final state hashes equal)"), std::string::npos) << md;
+  EXPECT_EQ(md.find("Not finished yet"), std::string::npos) << "3 of the 3 runs it plans: " << md;
+  // without the variants, it would count the reference's 6 runs
+  EXPECT_NE(trade_markdown(rows).find("frames=0.05 (3 of 6 runs)"), std::string::npos);
+  for (const Series& s : pareto_panels(v, rows)[0].series) EXPECT_FALSE(s.hollow) << s.label;
 }
 
 TEST(Trade, TheBedLeversFollowTheBaseSceneAndAreLeftOutForAGivenPacking) {
