@@ -309,7 +309,7 @@ int main(int argc, char** argv) {
       "trade", "the speed/accuracy trade: reference and lever cases (resumable sweeps), table and Pareto PNG");
   trade_cmd->add_option("scene", trd.scene, "base scene (TOML); default: the built-in quick scene");
   trade_cmd->add_option("-o,--output", trd.outdir, "study folder (default trade/<scene name>)");
-  trade_cmd->add_flag("--quick", trd.quick, "the small study of the CI test: one case, three levers");
+  trade_cmd->add_flag("--quick", trd.quick, "the small study of the CI test: one case, four levers");
   trade_cmd->add_option("--only", trd.only, "run only these variants (and the reference); repeatable")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
