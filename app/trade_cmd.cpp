@@ -124,16 +124,31 @@ std::vector<TradeVariant> trade_variants(bool quick, const Scene& base) {
   const bool given_bed = !base.bed_file.empty();
   if (!given_bed)  // other packings of the same protocol: the noise floor beyond release positions
     for (const char* b : {"2", "3"}) add(std::string("seed=") + b, "packing (bed seed)", b, {{"bed.seed", b}});
-  for (const char* f : {"2", "4", "8"})
+  // Narrowed variants run at fewer cases (every member): the levers that trade work, not physics
+  // (the skin, the output intervals), the bracketing settings of a lever measured in full at one
+  // setting (frozen 2 and 8 around 4), and the expensive step 0.05 t_R (4x the reference), where
+  // the cheapest case, zeta = 2, psi = 35 (an eighth of the reference's particle-steps), or psi = 35
+  // at both sizes, tells what the lever does for a fraction of the cost (docs/trade.md).
+  const std::vector<std::pair<std::string, std::string>> cheapest = {{"intruder.zeta", "[2]"},
+                                                                     {"intruder.psi", "[35]"}};
+  const std::vector<std::pair<std::string, std::string>> psi35 = {{"intruder.psi", "[35]"}};
+  for (const char* f : {"2", "4", "8"}) {
     add(std::string("frozen=") + f, "frozen far field (awake within, d_i)", f,
         {{"numerics.frozen_far_field", "true"}, {"numerics.freeze_distance", f}});
+    if (std::string(f) != "4") v.back().axes = cheapest;
+  }
   add("law=linear", "linear spring-dashpot", "linear", {{"numerics.law", "\"linear\""}});
   for (const char* f : {"0.05", "0.1"})
     add(std::string("contact-rule=") + f, "contact-duration rule (x t_c)", f,
         {{"numerics.time_rule", "\"contact\""}, {"numerics.dt_fraction", f}});
-  for (const char* s : {"0.0005", "0.002"}) add(std::string("skin=") + s, "Verlet skin (m)", s, {{"numerics.skin", s}});
-  for (const char* s : {"1e-3", "1e-5"})
+  for (const char* s : {"0.0005", "0.002"}) {
+    add(std::string("skin=") + s, "Verlet skin (m)", s, {{"numerics.skin", s}});
+    v.back().axes = cheapest;
+  }
+  for (const char* s : {"1e-3", "1e-5"}) {
     add(std::string("settle=") + s, "settling criterion (m/s)", s, {{"settle.speed", s}});
+    v.back().axes = psi35;
+  }
   if (!given_bed) {  // half the width at the same depth; half and 1.5x the depth at the same width
     const std::string half = std::to_string(base.bed_count / 2), more = std::to_string(base.bed_count * 3 / 2);
     const std::string w = trade_g(0.5 * base.bed_width, 6);
@@ -145,16 +160,22 @@ std::vector<TradeVariant> trade_variants(bool quick, const Scene& base) {
   // hashes), so it is measured at the cheapest case alone, with every member
   for (const char* f : {"0.05", "0.001"}) {
     add(std::string("frames=") + f, "output frame interval (s)", f, {{"output.frame_interval", f}});
-    v.back().axes = {{"intruder.zeta", "[2]"}, {"intruder.psi", "[35]"}};
+    v.back().axes = cheapest;
     v.back().exact = true;
   }
   add("dt=0.05", "time step (x t_R)", "0.05", {{"numerics.dt_fraction", "0.05"}});
+  v.back().axes = cheapest;
   // appended after the first 8k study had started, so that its variants keep their order: the
   // re-equilibration at the run's density (base 0.2 s on the 8k bed) and the kinematics interval
   // (the arrest rule is decided on the samples)
-  for (const char* r : {"0.05", "0.5"})
+  for (const char* r : {"0.05", "0.5"}) {
     add(std::string("reequil=") + r, "re-equilibration time (s)", r, {{"settle.reequilibrate_time", r}});
+    v.back().axes = psi35;
+  }
+  // the stepping is the reference's; the samples decide the arrest and the regime: an arrest and
+  // the floor case
   add("kinematics=0.001", "output kinematics interval (s)", "0.001", {{"output.kinematics_interval", "0.001"}});
+  v.back().axes = {{"intruder.zeta", "[3.5]"}};
   return v;
 }
 int cmd_trade(const TradeOptions& o) {

@@ -318,6 +318,23 @@ TEST(Trade, TheBedLeversFollowTheBaseSceneAndAreLeftOutForAGivenPacking) {
   EXPECT_EQ(v.front().name, "reference");
   EXPECT_EQ(v[1].name, "preset=balanced");  // the presets run first
   EXPECT_EQ(v.back().name, "kinematics=0.001");
+  // the narrowed levers run where docs/trade.md says; the presets and the step halved everywhere
+  auto get = [&](const std::string& name) {
+    return *std::find_if(v.begin(), v.end(), [&](const TradeVariant& t) { return t.name == name; });
+  };
+  for (const char* n : {"preset=balanced", "preset=fast", "dt=0.1", "frozen=4", "law=linear", "seed=2"})
+    EXPECT_TRUE(get(n).axes.empty()) << n;
+  for (const char* n : {"skin=0.0005", "frozen=8", "frames=0.001", "dt=0.05"}) {
+    EXPECT_TRUE(trade_planned(get(n), "2", "35")) << n;
+    EXPECT_FALSE(trade_planned(get(n), "2", "100")) << n;
+    EXPECT_FALSE(trade_planned(get(n), "3.5", "35")) << n;
+  }
+  EXPECT_TRUE(trade_planned(get("settle=1e-5"), "3.5", "35"));
+  EXPECT_FALSE(trade_planned(get("settle=1e-5"), "3.5", "100"));
+  EXPECT_TRUE(trade_planned(get("kinematics=0.001"), "3.5", "100"));
+  EXPECT_FALSE(trade_planned(get("kinematics=0.001"), "2", "35"));
+  EXPECT_TRUE(get("frames=0.05").exact);
+  EXPECT_FALSE(get("skin=0.002").exact);
   s.bed_file = "beds/some.data";
   const auto g = trade_variants(false, s);
   EXPECT_TRUE(std::none_of(g.begin(), g.end(), [](const TradeVariant& t) {
