@@ -382,11 +382,31 @@ Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fit
   return a;
 }
 
+std::string describe_not_drawn(const std::vector<NotDrawn>& cases, std::size_t names) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> by_why;  // in the order first met
+  std::string out;
+  for (const NotDrawn& c : cases) {
+    if (c.fault) continue;
+    auto it = std::find_if(by_why.begin(), by_why.end(), [&](const auto& p) { return p.first == c.why; });
+    if (it == by_why.end()) it = by_why.insert(by_why.end(), {c.why, {}});
+    it->second.push_back(c.name);
+  }
+  for (const auto& [why, list] : by_why) {
+    out += "  " + why + " (" + std::to_string(list.size()) + "): ";
+    for (std::size_t k = 0; k < list.size() && k < names; ++k) out += (k ? ", " : "") + list[k];
+    if (list.size() > names) out += " and " + std::to_string(list.size() - names) + " more (sweep.csv lists them)";
+    out += "\n";
+  }
+  for (const NotDrawn& c : cases)
+    if (c.fault) out += "  not drawn: " + c.name + " (" + c.why + ")\n";
+  return out;
+}
+
 int cmd_figures(const FiguresOptions& o) {
   if (o.dirs.empty()) throw ParameterError("figures: no sweep folder given");
   const fs::path out = o.outdir.empty() ? fs::path(o.dirs.front()) / "figures" : fs::path(o.outdir);
   std::vector<FigureCase> cases;
-  std::vector<std::string> missing;
+  std::vector<NotDrawn> missing;
   int from_records = 0;  // cases read from their sweep record (no run file, no curve)
   for (const std::string& d : o.dirs) {
     const fs::path dir = d;
@@ -415,10 +435,14 @@ int cmd_figures(const FiguresOptions& o) {
       // a finished case whose run file is gone: what its record kept (no curve for the Fig. 2 panels)
       const bool have_run = !f[c_file].empty() && fs::is_regular_file(dir / f[c_file]);
       const fs::path record = dir / ".sweep" / (name + ".result");
-      const std::string row = line.substr(0, line.find(",regime"));
-      if (f[c_status] != "finished" || (!have_run && (name.empty() || !fs::is_regular_file(record)))) {
-        missing.push_back(row + " (" + f[c_status] + (f[c_status] == "finished" ? ", no run file or record" : "") +
-                          ")");
+      const std::string shown = (o.dirs.size() > 1 ? dir.filename().string() + "/" : std::string()) +
+                                (name.empty() ? line.substr(0, line.find(",regime")) : name);
+      if (f[c_status] != "finished") {
+        missing.push_back({shown, f[c_status].empty() ? std::string("no status") : f[c_status]});
+        continue;
+      }
+      if (!have_run && (name.empty() || !fs::is_regular_file(record))) {
+        missing.push_back({shown, "finished, but no run file or record", true});
         continue;
       }
       RunForModel r;
@@ -428,7 +452,7 @@ int cmd_figures(const FiguresOptions& o) {
         try {
           r = run_for_model_from_record(read_record(record), record.string());
         } catch (const ParameterError& e) {  // named with the others not drawn; the rest are drawn
-          missing.push_back(row + " (" + e.what() + ")");
+          missing.push_back({shown, e.what(), true});
           continue;
         }
         ++from_records;
@@ -456,8 +480,8 @@ int cmd_figures(const FiguresOptions& o) {
 
   const SweepFits fits = fit_sweep(cases);
   std::printf("quicksand figures %s: %zu finished cases%s\n", where.c_str(), cases.size(),
-              missing.empty() ? "" : (", " + std::to_string(missing.size()) + " not finished").c_str());
-  for (const auto& m : missing) std::printf("  missing: %s\n", m.c_str());
+              missing.empty() ? "" : (", " + std::to_string(missing.size()) + " not drawn").c_str());
+  std::fputs(describe_not_drawn(missing).c_str(), stdout);
   if (from_records > 0)
     std::printf(
         "  %d of them from their sweep records (the run files are gone): in Z_max(psi), the fits and the "

@@ -87,6 +87,17 @@ std::vector<Axes> zmax_panels(const std::vector<FigureCase>& cases, const SweepF
 /// model's psi_c(zeta) with the shared C_D.
 Axes regime_map_panel(const std::vector<FigureCase>& cases, const SweepFits& fits);
 
+/// A case the figures leave out: its name and why (its sweep status, e.g. "not started", or what
+/// is wrong with its files).
+struct NotDrawn {
+  std::string name, why;
+  bool fault = false;  // a finished case whose files cannot be read: always named one by one
+};
+
+/// The lines `figures` prints for the cases it leaves out: one per status ("  not started (89):
+/// a, b, ... and 79 more (sweep.csv lists them)", at most `names` names each), then each fault.
+std::string describe_not_drawn(const std::vector<NotDrawn>& cases, std::size_t names = 10);
+
 struct FiguresOptions {
   std::vector<std::string> dirs;  // the sweep folders (their finished cases drawn together)
   std::string outdir;             // default: the first DIR/figures

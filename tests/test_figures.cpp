@@ -58,6 +58,19 @@ std::vector<FigureCase> synthetic_cases() {
   return out;
 }
 
+TEST(Figures, CasesLeftOutAreCountedByStatusWithTheirNamesAndEachFaultIsNamed) {
+  std::vector<NotDrawn> c;
+  for (int k = 0; k < 12; ++k) c.push_back({"psi=" + std::to_string(k), "not started"});
+  c.push_back({"psi=99", "interrupted"});
+  c.push_back({"psi=7b", "psi=7b.result: no z_max or d_i (a damaged record)", true});
+  const std::string s = describe_not_drawn(c, 3);
+  EXPECT_EQ(s,
+            "  not started (12): psi=0, psi=1, psi=2 and 9 more (sweep.csv lists them)\n"
+            "  interrupted (1): psi=99\n"
+            "  not drawn: psi=7b (psi=7b.result: no z_max or d_i (a damaged record))\n");
+  EXPECT_EQ(describe_not_drawn({}), "");
+}
+
 TEST(Figures, BoundariesAreBracketedBetweenNeighbouringRegimes) {
   const auto b = regime_boundaries(synthetic_cases());
   ASSERT_EQ(b.size(), 2u);  // zeta = 2: none; zeta = 3.5: arrested | terminal, terminal | accelerating
