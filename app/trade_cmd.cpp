@@ -96,6 +96,10 @@ std::string spec_text(const TradeVariant& v, const Study& st, const std::string&
 
 }  // namespace
 
+std::string trade_spec_text(const TradeVariant& v, const std::string& base, bool quick, int members, double spacing) {
+  return spec_text(v, study(quick, members, spacing), base, quick);
+}
+
 std::vector<TradeVariant> trade_variants(bool quick, const Scene& base) {
   std::vector<TradeVariant> v;
   v.push_back({kTradeReference, "reference", "accurate", {}});
@@ -107,7 +111,8 @@ std::vector<TradeVariant> trade_variants(bool quick, const Scene& base) {
     add("E=0.01", "stiffness E x", "0.01", {{"numerics.stiffness_scale", "0.01"}});
     add("dt=0.35", "time step (x t_R)", "0.35", {{"numerics.dt_fraction", "0.35"}});
     add("frozen=4", "frozen far field (awake within, d_i)", "4", {{"numerics.frozen_far_field", "true"}});
-    add("frames=0.005", "output frame interval (s)", "0.005", {{"output.frame_interval", "0.005"}});
+    const std::string f = trade_g(0.5 * base.output_frame_interval, 6);  // half the scene's: more output
+    add("frames=" + f, "output frame interval (s)", f, {{"output.frame_interval", f}});
     v.back().exact = true;
     return v;
   }
@@ -199,9 +204,25 @@ int cmd_trade(const TradeOptions& o) {
       for (const auto& v : variants) list += (list.empty() ? "" : ", ") + v.name;
       throw ParameterError("--only: no variant '" + name + "'; the variants are: " + list);
     }
-  // every variant's scene is checked before anything runs (a bad key is refused, nothing written)
+  // every variant's scene is checked before anything runs (a bad key is refused, nothing written),
+  // and the cases it keeps: each narrowed axis is one of the study's, each value one of its values
   std::map<std::string, double> particles;
-  for (const TradeVariant& v : variants) {
+  for (TradeVariant& v : variants) {
+    int runs = 1;
+    for (const auto& [key, list] : st.axes) {
+      const auto all = trade_list_items(list);
+      const auto n = std::find_if(v.axes.begin(), v.axes.end(), [&k = key](const auto& a) { return a.first == k; });
+      const auto kept = n == v.axes.end() ? all : trade_list_items(n->second);
+      for (const std::string& x : kept)
+        if (std::none_of(all.begin(), all.end(), [&](const std::string& y) { return trade_same_value(x, y); }))
+          throw ParameterError("trade variant " + v.name + ": " + key + " = " + x + " is not one of the study's " +
+                               list);
+      runs *= static_cast<int>(kept.size());
+    }
+    for (const auto& [key, list] : v.axes)
+      if (std::none_of(st.axes.begin(), st.axes.end(), [&k = key](const auto& a) { return a.first == k; }))
+        throw ParameterError("trade variant " + v.name + ": narrows " + key + ", which the study does not vary");
+    v.planned_runs = runs;
     Scene s = base;
     for (const auto& [k, val] : st.sets) apply_setting(s, k + "=" + set_text(val));
     for (const auto& [k, val] : v.sets) apply_setting(s, k + "=" + set_text(val));
@@ -232,10 +253,11 @@ int cmd_trade(const TradeOptions& o) {
   for (const TradeVariant& v : variants) {
     if (!selected(v)) continue;
     const fs::path spec = dir / "specs" / (v.name + ".toml");
-    const std::string text = spec_text(v, st, base_path, o.quick);
+    const std::string text = trade_spec_text(v, base_path, o.quick, members, spacing);
     if (fs::exists(spec) && slurp(spec) != text)
       throw ParameterError(spec.string() + " differs from this study's variant '" + v.name +
-                           "' (another quicksand or another scene made it); use another -o folder");
+                           "' (another quicksand, another scene or another --members made it, or this quicksand "
+                           "runs the variant at other cases: docs/trade.md); use another -o folder");
     if (!fs::exists(spec)) write_atomic(spec, text);
     if (!o.quiet) std::printf("trade: variant %s (%s = %s)\n", v.name.c_str(), v.lever.c_str(), v.label.c_str());
     std::fflush(stdout);

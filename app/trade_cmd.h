@@ -39,10 +39,22 @@ struct TradeVariant {
   // The variant must give the reference's trajectory bit for bit (an output interval, say): the
   // table checks each member's final state hash against the reference's same member.
   bool exact = false;
+  // The runs the study plans for it: the members x the cases it keeps (set by `trade`); 0 when
+  // unknown (the table then counts the reference's finished runs at its cases).
+  int planned_runs = 0;
 };
 
+/// The items of a TOML list "[a, b]" (spaces, tabs and quotes dropped).
+std::vector<std::string> trade_list_items(const std::string& list);
+/// Whether two values of a sweep axis are the same: numerically when both are numbers ("3.5",
+/// "3.50"), else as text.
+bool trade_same_value(const std::string& a, const std::string& b);
 /// Whether variant v runs the case (zeta, psi): v.axes does not narrow it away.
 bool trade_planned(const TradeVariant& v, const std::string& zeta, const std::string& psi);
+/// The sweep file of variant v in a study of `members` release positions `spacing` m apart (the
+/// text DIR/specs/<variant>.toml holds; a changed text is refused on resume). base: the base
+/// scene's absolute path, "" for the built-in quick scene.
+std::string trade_spec_text(const TradeVariant& v, const std::string& base, bool quick, int members, double spacing);
 
 /// The study's variants, reference first. quick: the reduced list of the CI test. The bed's
 /// width and depth levers are half the base scene's (and, for depth, 1.5x), at the same grain
@@ -63,8 +75,10 @@ struct TradeCase {
 /// A row of the table: a variant's ensemble at one zeta and psi against the reference's ensemble
 /// there (the members are release positions on the same packing; one member = one run). Errors
 /// are of the ensemble means, relative to the reference's mean; se_zmax is the standard error of
-/// that difference, sqrt(sd_v^2 / n_v + sd_r^2 / n_r) / mean_r (0 when neither side has two
-/// members), and noise_zmax the reference's single-run scatter, sd_r / mean_r.
+/// that difference, sqrt(sd_v^2 / n_v + sd_r^2 / n_r) / mean_r (0 when the reference has fewer
+/// than two members), and noise_zmax the reference's single-run scatter, sd_r / mean_r. A variant with
+/// fewer members than the reference (still running) is compared with the reference's same
+/// members, a side with one run taking the whole reference ensemble's sd in the standard error.
 struct TradeRow {
   std::string variant, lever, label, zeta, psi, regime, ref_regime;  // regimes: the members' majority
   int n = 0, n_ref = 0;                  // finished members of the variant and of the reference
@@ -74,17 +88,18 @@ struct TradeRow {
   double se_zmax = 0, noise_zmax = 0;
   bool has_vt = false, same_regime = false;
   int regime_agree = 0;  // members of the variant whose regime is the reference's majority regime
-  // exact variants: members whose final state hash was compared with the reference's same member,
-  // and how many of them were equal
+  // exact variants: members whose final state hash was compared with the reference's same member
+  // (a member without a hash on either side is not), and how many of them were equal
   int hash_checked = 0, hash_equal = 0;
+  bool exact = false;  // the variant is exact (the check applies)
 };
 
 /// One row per variant and (zeta, psi) that has finished members on both sides, in the order the
 /// variant's cases first appear.
 std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, const std::vector<TradeCase>& cases);
 
-/// The table as Markdown (one line per variant and case), then the variants that have fewer
-/// finished runs than they plan (the reference's runs at the cases trade_planned gives them).
+/// The table as Markdown (one line per variant and case), then the variants (the reference
+/// included) that have fewer finished runs than they plan, and those of `variants` with none.
 std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<TradeVariant>& variants = {});
 
 struct TradeOptions {

@@ -46,19 +46,31 @@ std::string trade_g(double v, int digits) {
   return b;
 }
 
-bool trade_planned(const TradeVariant& v, const std::string& zeta, const std::string& psi) {
-  // the values of a TOML list "[a, b]" as written (the sweep names its cases with the same text)
-  const auto in_list = [](const std::string& list, const std::string& value) {
-    std::string item;
-    for (char ch : list + ",") {
-      if (ch == ',' || ch == ']') {
-        if (item == value) return true;
-        item.clear();
-      } else if (ch != '[' && ch != ' ') {
-        item += ch;
-      }
+std::vector<std::string> trade_list_items(const std::string& list) {
+  std::vector<std::string> out;
+  std::string item;
+  for (char ch : list + ",") {
+    if (ch == ',' || ch == ']') {
+      if (!item.empty()) out.push_back(item);
+      item.clear();
+    } else if (ch != '[' && ch != ' ' && ch != '\t' && ch != '"') {
+      item += ch;
     }
-    return false;
+  }
+  return out;
+}
+
+bool trade_same_value(const std::string& a, const std::string& b) {
+  char *ea = nullptr, *eb = nullptr;
+  const double x = std::strtod(a.c_str(), &ea), y = std::strtod(b.c_str(), &eb);
+  if (!a.empty() && !b.empty() && *ea == '\0' && *eb == '\0') return x == y;
+  return a == b;
+}
+
+bool trade_planned(const TradeVariant& v, const std::string& zeta, const std::string& psi) {
+  const auto in_list = [](const std::string& list, const std::string& value) {
+    const auto items = trade_list_items(list);
+    return std::any_of(items.begin(), items.end(), [&](const std::string& i) { return trade_same_value(i, value); });
   };
   for (const auto& [key, list] : v.axes) {
     if (key == "intruder.zeta" && !in_list(list, zeta)) return false;
@@ -69,11 +81,12 @@ bool trade_planned(const TradeVariant& v, const std::string& zeta, const std::st
 
 namespace {
 
-// the runs variant `name` plans: the reference's finished runs at the cases it runs (all of them
-// when the variant is not in `variants`)
+// the runs variant `name` plans: as the study set it, else the reference's finished runs at the
+// cases it runs (all of them when the variant is not in `variants`)
 int planned_runs(const std::string& name, const std::vector<TradeVariant>& variants,
                  const std::vector<TradeRow>& rows) {
   const auto v = std::find_if(variants.begin(), variants.end(), [&](const TradeVariant& x) { return x.name == name; });
+  if (v != variants.end() && v->planned_runs > 0) return v->planned_runs;
   int n = 0;
   for (const TradeRow& r : rows)
     if (r.variant == kTradeReference && (v == variants.end() || trade_planned(*v, r.zeta, r.psi))) n += r.n;
@@ -140,13 +153,20 @@ std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, cons
     for (const auto& [key, e] : ensembles(v.name)) {
       const auto it = std::find_if(ref.begin(), ref.end(), [&k = key](const auto& r) { return r.first == k; });
       if (it == ref.end()) continue;
-      const auto& r = it->second;
+      const auto& r_all = it->second;
+      // the reference's members that the variant has (a variant still running has the first
+      // release positions only): the errors compare the same positions; all of them if none match
+      std::vector<const TradeCase*> r;
+      for (const TradeCase* c : r_all)
+        if (std::any_of(e.begin(), e.end(), [&](const TradeCase* x) { return x->member == c->member; })) r.push_back(c);
+      if (r.empty()) r = r_all;
       TradeRow row;
       row.variant = v.name, row.lever = v.lever, row.label = v.label, row.zeta = key.first, row.psi = key.second;
-      row.n = static_cast<int>(e.size()), row.n_ref = static_cast<int>(r.size());
+      row.n = static_cast<int>(e.size()), row.n_ref = static_cast<int>(r_all.size());
       row.regime = majority(e), row.ref_regime = majority(r);
       row.same_regime = row.regime == row.ref_regime;
       for (const TradeCase* c : e) row.regime_agree += c->regime == row.ref_regime;
+      row.exact = v.exact;
       if (v.exact)
         for (const TradeCase* c : e) {
           const auto same =
@@ -162,10 +182,14 @@ std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, cons
       auto rel = [](double a, double b) { return b != 0 ? (a - b) / b : 0.0; };
       const Moments zv = moments_of(e, [](const TradeCase& c) { return c.z_max; });
       const Moments zr = moments_of(r, [](const TradeCase& c) { return c.z_max; });
+      const Moments za = moments_of(r_all, [](const TradeCase& c) { return c.z_max; });
       row.err_zmax = rel(zv.mean, zr.mean);
-      if (zr.mean != 0) {
-        row.se_zmax = std::sqrt(zv.sd * zv.sd / zv.n + zr.sd * zr.sd / zr.n) / zr.mean;
-        row.noise_zmax = zr.sd / zr.mean;
+      if (zr.mean != 0 && za.mean != 0) {
+        // a side with one run takes the whole reference ensemble's sd as its single-run scatter
+        const double sv = zv.n > 1 ? zv.sd : za.sd, sr = zr.n > 1 ? zr.sd : za.sd;
+        if (v.name != kTradeReference)  // the reference against itself: no difference to have an error
+          row.se_zmax = std::sqrt(sv * sv / zv.n + sr * sr / zr.n) / zr.mean;
+        row.noise_zmax = za.sd / za.mean;
       }
       row.err_vpeak = rel(moments_of(e, [](const TradeCase& c) { return c.v_peak; }).mean,
                           moments_of(r, [](const TradeCase& c) { return c.v_peak; }).mean);
@@ -198,12 +222,17 @@ std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<
                                                                          : "") +
                                                    ")"
                                              : r.regime + " (ref " + r.ref_regime + ")";
-    const std::string exact = r.hash_checked == 0 ? ""
-                              : r.hash_equal == r.hash_checked
-                                  ? "; the reference's trajectory bit for bit (" + std::to_string(r.hash_equal) +
-                                        " of " + std::to_string(r.hash_checked) + " final state hashes equal)"
-                                  : "; **not** the reference's trajectory (" + std::to_string(r.hash_equal) + " of " +
-                                        std::to_string(r.hash_checked) + " final state hashes equal)";
+    std::string exact;
+    if (r.exact) {
+      const std::string counts = std::to_string(r.hash_equal) + " of " + std::to_string(r.hash_checked) +
+                                 " final state hashes equal" +
+                                 (r.hash_checked < r.n ? "; " + std::to_string(r.n - r.hash_checked) + " of " +
+                                                             std::to_string(r.n) + " runs had no hash to compare"
+                                                       : "");
+      exact = r.hash_checked == 0              ? "; exact: **not checked** (no state hashes to compare)"
+              : r.hash_equal == r.hash_checked ? "; the reference's trajectory bit for bit (" + counts + ")"
+                                               : "; **not** the reference's trajectory (" + counts + ")";
+    }
     os << "| " << r.variant << " | " << r.zeta << ", " << r.psi << " | " << r.n << " / " << r.n_ref << " | "
        << trade_g(r.cost_steps, 3) << " | " << trade_g(r.cost_wall, 3) << " | " << pct(r.err_zmax) << " | "
        << (r.se_zmax > 0 ? pct(r.se_zmax).substr(1) : std::string("-")) << " | " << resolved << " | "
@@ -218,12 +247,16 @@ std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<
     if (it == runs.end()) it = runs.insert(runs.end(), {r.variant, 0});
     it->second += r.n;
   }
-  std::string partial;
+  std::string partial, none;
   for (const auto& [variant, n] : runs)
     if (const int planned = planned_runs(variant, variants, rows); n < planned)
       partial += (partial.empty() ? "" : ", ") + variant + " (" + std::to_string(n) + " of " + std::to_string(planned) +
                  " runs)";
+  for (const TradeVariant& v : variants)
+    if (std::none_of(runs.begin(), runs.end(), [&](const auto& p) { return p.first == v.name; }))
+      none += (none.empty() ? "" : ", ") + v.name;
   if (!partial.empty()) os << "\nNot finished yet (their rows cover the runs that have finished): " << partial << ".\n";
+  if (!none.empty()) os << "\nNo finished run to compare yet: " << none << ".\n";
   return os.str();
 }
 
@@ -284,15 +317,26 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
   std::vector<std::string> levers;
   for (const auto& v : variants)
     if (std::find(levers.begin(), levers.end(), v.lever) == levers.end()) levers.push_back(v.lever);
-  // a variant with fewer finished runs than it plans is still running (or failed in part): its
-  // point, the worst over the cases it has, is drawn hollow and labelled so
+  // the cases a narrowed variant keeps, for its label: "zeta = 2, psi = 35"
+  const auto cases_of = [](const TradeVariant& v) {
+    std::string t;
+    for (const auto& [key, list] : v.axes) {
+      std::string items;
+      for (const std::string& i : trade_list_items(list)) items += (items.empty() ? "" : ", ") + i;
+      t += (t.empty() ? "" : "; ") + key.substr(key.rfind('.') + 1) + " = " + items;
+    }
+    return t;
+  };
+  // Per lever: the variants complete at every case; those complete at the fewer cases they keep
+  // (their label says which); and those with fewer finished runs than they plan, still running or
+  // failed in part, drawn hollow (the worst over the cases they have).
   int color = 0;
-  std::vector<Series> bars;
+  std::vector<Series> bars, marks;
   for (const std::string& lever : levers) {
-    Series s, partial;
+    Series s, narrowed, partial;
     s.label = lever;
-    s.markers = partial.markers = partial.hollow = true;
-    s.color = partial.color = color++;
+    s.markers = narrowed.markers = partial.markers = partial.hollow = true;
+    s.color = narrowed.color = partial.color = color++;
     int partial_runs = 0, partial_of = 0;
     for (const auto& v : variants) {
       if (v.lever != lever) continue;
@@ -309,8 +353,9 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
       std::sort(cost.begin(), cost.end());
       const double x = std::log10(std::max(1e-6, cost[cost.size() / 2]));
       const int planned = planned_runs(v.name, variants, rows);
-      Series& into = runs < planned ? partial : s;
+      Series& into = runs < planned ? partial : v.axes.empty() ? s : narrowed;
       if (runs < planned) partial_runs += runs, partial_of += planned;
+      if (&into == &narrowed && narrowed.label.empty()) narrowed.label = lever + ", at " + cases_of(v) + " only";
       into.x.push_back(x);
       into.y.push_back(100 * worst);
       if (se > 0) {
@@ -319,17 +364,21 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
         bars.push_back(std::move(b));
       }
     }
-    if (!s.x.empty()) a.series.push_back(s);
+    if (!s.x.empty()) marks.push_back(s);
+    if (!narrowed.x.empty()) marks.push_back(narrowed);
     if (!partial.x.empty()) {
       partial.label =
           lever + ", partial: " + std::to_string(partial_runs) + " of " + std::to_string(partial_of) + " runs so far";
-      a.series.push_back(partial);
+      marks.push_back(partial);
     }
   }
+  // the error bars first, so that the markers (hollow ones too) are drawn over them
+  a.series = std::move(bars);
+  for (auto& m : marks) a.series.push_back(std::move(m));
   double noise = 0;
   for (const auto& r : rows)
     if (r.variant == kTradeReference) noise = std::max(noise, r.noise_zmax);
-  if (noise > 0 && !a.series.empty()) {  // the noise floor across the plot
+  if (noise > 0 && a.series.size() > 0) {  // the noise floor across the plot
     double lo = 1e300, hi = -1e300;
     for (const auto& s : a.series)
       for (double x : s.x) lo = std::min(lo, x), hi = std::max(hi, x);
@@ -337,20 +386,22 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
     f.color = color;
     a.series.push_back(std::move(f));
   }
-  for (auto& b : bars) a.series.push_back(std::move(b));
   return {a};
 }
 
 std::string trade_csv(const std::vector<TradeRow>& rows) {
   std::ostringstream csv;
   csv << "variant,lever,value,zeta,psi,cost_particle_steps,cost_wall,err_z_max,err_v_peak,err_v_terminal,"
-         "err_stop_time,regime,reference_regime,same_regime,runs,reference_runs,se_z_max,reference_scatter_z_max\n";
+         "err_stop_time,regime,reference_regime,same_regime,runs,reference_runs,se_z_max,reference_scatter_z_max,"
+         "hashes_checked,hashes_equal\n";
   for (const auto& r : rows)
     csv << r.variant << ",\"" << r.lever << "\"," << r.label << "," << r.zeta << "," << r.psi << ","
         << trade_g(r.cost_steps, 6) << "," << trade_g(r.cost_wall, 6) << "," << trade_g(r.err_zmax, 6) << ","
         << trade_g(r.err_vpeak, 6) << "," << (r.has_vt ? trade_g(r.err_vt, 6) : "") << "," << trade_g(r.err_stop, 6)
         << "," << r.regime << "," << r.ref_regime << "," << (r.same_regime ? 1 : 0) << "," << r.n << "," << r.n_ref
-        << "," << trade_g(r.se_zmax, 6) << "," << trade_g(r.noise_zmax, 6) << "\n";
+        << "," << trade_g(r.se_zmax, 6) << "," << trade_g(r.noise_zmax, 6) << ","
+        << (r.exact ? std::to_string(r.hash_checked) : "") << "," << (r.exact ? std::to_string(r.hash_equal) : "")
+        << "\n";
   return csv.str();
 }
 

@@ -28,8 +28,9 @@ std::string trade_csv(const std::vector<TradeRow>& rows);
 
 /// The Pareto plot (pareto.png): per lever one point per variant, x = the median particle-step
 /// cost, y = the worst |Z_max error| (%), with a bar of +-1 standard error at that case, and the
-/// reference's largest single-run scatter across the plot. A variant with fewer finished runs
-/// than the reference is drawn hollow, its label saying how many of them it has.
+/// reference's largest single-run scatter across the plot. A variant at fewer cases (narrowed) is
+/// its lever's second series, its label naming the cases; one with fewer finished runs than it
+/// plans is drawn hollow, its label saying how many of them it has.
 std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const std::vector<TradeRow>& rows);
 
 }  // namespace qs

@@ -276,6 +276,13 @@ TEST(Trade, ANarrowedVariantIsCompleteAtItsOwnCasesAndAnExactOneComparesStateHas
   two.axes = {{"intruder.psi", "[35, 100]"}};
   EXPECT_TRUE(trade_planned(two, "3.5", "100"));
   EXPECT_FALSE(trade_planned(two, "3.5", "10")) << "a value is matched whole, not as a prefix";
+  two.axes = {{"intruder.zeta", "[ 3.50,\t2.0 ]"}};  // values compared as numbers, as the sweep does
+  EXPECT_TRUE(trade_planned(two, "3.5", "35"));
+  EXPECT_TRUE(trade_planned(two, "2", "35"));
+  EXPECT_FALSE(trade_planned(two, "5", "35"));
+  EXPECT_EQ(trade_list_items("[0, -0.01, \"a\"]"), (std::vector<std::string>{"0", "-0.01", "a"}));
+  EXPECT_TRUE(trade_same_value("1e-3", "0.001"));
+  EXPECT_FALSE(trade_same_value("linear", "hertz"));
 
   std::vector<TradeCase> c;
   const char* m[] = {"0", "-0.01", "0.01"};
@@ -289,7 +296,7 @@ TEST(Trade, ANarrowedVariantIsCompleteAtItsOwnCasesAndAnExactOneComparesStateHas
     f.state_hash = k < 2 ? std::string("35-") + m[k] : "other";  // the third member differs
     c.push_back(f);
   }
-  const auto rows = trade_rows(v, c);
+  auto rows = trade_rows(v, c);
   ASSERT_EQ(rows.size(), 3u);
   EXPECT_EQ(rows[2].hash_checked, 3);
   EXPECT_EQ(rows[2].hash_equal, 2);
@@ -299,7 +306,72 @@ TEST(Trade, ANarrowedVariantIsCompleteAtItsOwnCasesAndAnExactOneComparesStateHas
   EXPECT_EQ(md.find("Not finished yet"), std::string::npos) << "3 of the 3 runs it plans: " << md;
   // without the variants, it would count the reference's 6 runs
   EXPECT_NE(trade_markdown(rows).find("frames=0.05 (3 of 6 runs)"), std::string::npos);
-  for (const Series& s : pareto_panels(v, rows)[0].series) EXPECT_FALSE(s.hollow) << s.label;
+  bool narrowed_label = false;
+  const auto panels = pareto_panels(v, rows);  // (kept: a range-for over a temporary's member dangles)
+  ASSERT_EQ(panels.size(), 1u);
+  for (const Series& s : panels[0].series) {
+    EXPECT_FALSE(s.hollow) << s.label;
+    narrowed_label |= s.label == "frames, at zeta = 2; psi = 35 only";
+  }
+  EXPECT_TRUE(narrowed_label);
+  // a member without a hash is said so, not counted as checked
+  c[2].state_hash.clear();
+  rows = trade_rows(v, c);
+  EXPECT_EQ(rows[2].hash_checked, 2);
+  EXPECT_NE(trade_markdown(rows, v).find("1 of 3 runs had no hash to compare"), std::string::npos)
+      << trade_markdown(rows, v);
+  // the study's planned runs win over the reference's finished ones: a partial reference, and a
+  // variant with no finished run, are named
+  v[0].planned_runs = 12;
+  v[1].planned_runs = 3;
+  v.push_back({"dt=0.05", "time step", "0.05", {}});
+  const std::string md2 = trade_markdown(rows, v);
+  EXPECT_NE(md2.find("reference (6 of 12 runs)"), std::string::npos) << md2;
+  EXPECT_NE(md2.find("No finished run to compare yet: dt=0.05."), std::string::npos) << md2;
+}
+
+TEST(Trade, AVariantStillRunningIsComparedWithTheReferencesSameReleasePositions) {
+  const std::vector<TradeVariant> v = {{"reference", "reference", "accurate", {}}, {"dt=0.1", "dt", "0.1", {}}};
+  std::vector<TradeCase> c;
+  const double zr[] = {0.083, 0.094, 0.089};  // offsets 0, -0.01, +0.01: mean 0.0887, sd 0.0055
+  const char* m[] = {"0", "-0.01", "0.01"};
+  for (int k = 0; k < 3; ++k)
+    c.push_back({"reference", "2", "35", "arrested", "finished", zr[k], 0.5, -1, 0.3, 1000, 10, 801, m[k]});
+  c.push_back({"dt=0.1", "2", "35", "arrested", "finished", 0.0835, 0.5, -1, 0.3, 2000, 20, 801, "0"});
+  const auto rows = trade_rows(v, c);
+  ASSERT_EQ(rows.size(), 2u);
+  const TradeRow& r = rows[1];
+  EXPECT_NEAR(r.err_zmax, 0.0835 / 0.083 - 1, 1e-12) << "against offset 0, not the three-position mean";
+  EXPECT_NEAR(r.cost_steps, 2.0, 1e-12);
+  EXPECT_EQ(r.n, 1);
+  EXPECT_EQ(r.n_ref, 3);
+  const double sd =
+      std::sqrt((std::pow(0.083 - 0.0886667, 2) + std::pow(0.094 - 0.0886667, 2) + std::pow(0.089 - 0.0886667, 2)) / 2);
+  EXPECT_NEAR(r.se_zmax, std::sqrt(2 * sd * sd) / 0.083, 1e-6) << "one run a side: the ensemble's sd for both";
+  EXPECT_NEAR(r.noise_zmax, sd / 0.0886667, 1e-5);
+  EXPECT_EQ(rows[0].se_zmax, 0.0) << "the reference against itself has no error bar";
+  EXPECT_NEAR(rows[0].noise_zmax, r.noise_zmax, 1e-15);
+}
+
+TEST(Trade, TheSpecsOfTheCommittedStudyAreWhatThisQuicksandWritesSoItResumes) {
+  // docs/data/trade8k/study/specs holds the sweep files the 8k study was started with; a study
+  // refuses to resume when a variant's text changed, so these must come out byte for byte
+  const fs::path specs = fs::path(QS_SOURCE_DIR) / "docs" / "data" / "trade8k" / "study" / "specs";
+  const Scene base = load_scene((fs::path(QS_SOURCE_DIR) / "examples" / "trade8k.toml").string());
+  const auto variants = trade_variants(false, base);
+  int compared = 0;
+  for (const auto& e : fs::directory_iterator(specs)) {
+    const std::string name = e.path().stem().string(), text = slurp(e.path());
+    const auto v =
+        std::find_if(variants.begin(), variants.end(), [&](const TradeVariant& t) { return t.name == name; });
+    ASSERT_NE(v, variants.end()) << name << " is no longer a variant";
+    const auto b = text.find("base = \"");
+    ASSERT_NE(b, std::string::npos) << name;
+    const std::string base_path = text.substr(b + 8, text.find('"', b + 8) - b - 8);  // as recorded
+    EXPECT_EQ(trade_spec_text(*v, base_path, false, 3, 2 * base.bed_diameter), text) << name;
+    ++compared;
+  }
+  EXPECT_GE(compared, 6);
 }
 
 TEST(Trade, TheBedLeversFollowTheBaseSceneAndAreLeftOutForAGivenPacking) {
@@ -320,7 +392,9 @@ TEST(Trade, TheBedLeversFollowTheBaseSceneAndAreLeftOutForAGivenPacking) {
   EXPECT_EQ(v.back().name, "kinematics=0.001");
   // the narrowed levers run where docs/trade.md says; the presets and the step halved everywhere
   auto get = [&](const std::string& name) {
-    return *std::find_if(v.begin(), v.end(), [&](const TradeVariant& t) { return t.name == name; });
+    const auto it = std::find_if(v.begin(), v.end(), [&](const TradeVariant& t) { return t.name == name; });
+    if (it == v.end()) ADD_FAILURE() << "no variant " << name;
+    return it == v.end() ? TradeVariant{} : *it;
   };
   for (const char* n : {"preset=balanced", "preset=fast", "dt=0.1", "frozen=4", "law=linear", "seed=2"})
     EXPECT_TRUE(get(n).axes.empty()) << n;
