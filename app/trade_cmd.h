@@ -35,7 +35,7 @@ struct TradeVariant {
   std::vector<std::pair<std::string, std::string>> sets;  // scene keys of this variant
   // Axes of the study this variant narrows (key, TOML list), e.g. {"intruder.psi", "[35]"}: it runs
   // at those cases only (with every member), and is complete when it has them.
-  std::vector<std::pair<std::string, std::string>> axes;
+  std::vector<std::pair<std::string, std::string>> axes{};
   // The variant must give the reference's trajectory bit for bit (an output interval, say): the
   // table checks each member's final state hash against the reference's same member.
   bool exact = false;
@@ -67,9 +67,9 @@ struct TradeCase {
   std::string variant, zeta, psi;
   std::string regime, status;
   double z_max = 0, v_peak = 0, v_terminal = -1, stop_time = 0, steps = 0, wall = 0;
-  double particles = 0;    // bed count + 1
-  std::string member;      // the ensemble member: its release offset (intruder.offset, m); "" = the only one
-  std::string state_hash;  // the final state's hash (hex) from the case's sweep record; "" = none
+  double particles = 0;      // bed count + 1
+  std::string member;        // the ensemble member: its release offset (intruder.offset, m); "" = the only one
+  std::string state_hash{};  // the final state's hash (hex) from the case's sweep record; "" = none
 };
 
 /// A row of the table: a variant's ensemble at one zeta and psi against the reference's ensemble
