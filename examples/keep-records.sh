@@ -27,6 +27,11 @@ keep_sweep() {  # $1 sweep folder, $2 destination (its earlier copy replaced: re
   done
   return 0
 }
+# The records name the base scene by the absolute path it was given; the checkout's own path is
+# replaced by @REPO@ so that the copy names no machine (restore: docs/data/README.md).
+repo=$(cd "$(dirname "$0")/.." && pwd)
+unrepo() { find "$1" \( -name base_path -o -name 'sweep.toml' -o -path '*/specs/*.toml' \) -type f -exec sed -i "s#$repo/#@REPO@/#g" {} +; }
+trap 'unrepo "$dest"' EXIT
 if [ -d "$src/specs" ]; then  # a trade study: its variants are sweep folders
   rm -rf "$dest/specs"
   mkdir -p "$dest/specs"
