@@ -61,9 +61,8 @@ std::vector<std::string> trade_list_items(const std::string& list) {
 }
 
 bool trade_same_value(const std::string& a, const std::string& b) {
-  char *ea = nullptr, *eb = nullptr;
-  const double x = std::strtod(a.c_str(), &ea), y = std::strtod(b.c_str(), &eb);
-  if (!a.empty() && !b.empty() && *ea == '\0' && *eb == '\0') return x == y;
+  const double x = num(a, std::nan("")), y = num(b, std::nan(""));  // num: the table's number reader
+  if (!std::isnan(x) && !std::isnan(y)) return x == y;
   return a == b;
 }
 
