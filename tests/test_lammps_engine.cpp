@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include "app/h5md.h"
 #include "app/lammps_dump.h"
@@ -192,6 +193,73 @@ TEST_F(LammpsCli, ExportedSceneRunsInLammpsAndAgreesAtFirstContact) {
               v_2, 100 * (v_2 / v_q - 1));
   EXPECT_NEAR(f_2, f_q, 0.02 * f_q);
   EXPECT_NEAR(v_2, v_q, 0.01 * v_q);
+}
+
+// The restitution LAMMPS actually achieves with the deck's contact law (issue 12 asks for it when
+// the two codes are compared): the deck's own pair_coeff, timestep and floor lines, one head-on
+// collision at a time with no gravity, for the bed-bed pair, the bed-intruder pair and a grain on
+// the floor, at 0.1 and 1 m/s. Tsuji's polynomial is a fit, so the e it achieves is checked, not
+// assumed: within 1 % of the scene's e, the tolerance quicksand's own binary collisions meet at
+// 0.2 t_R (Restitution*, tests/test_collision.cpp). Measured: -0.23 to -0.08 % (bed-bed 0.49916 at
+// 0.1 m/s, 0.49958 at 1 m/s); quicksand's own bed pair at 0.2 t_R gives -0.06 and +0.34 %.
+TEST_F(LammpsCli, TheDecksContactLawAchievesTheScenesRestitutionInLammps) {
+  const std::string Q = QS_BINARY;
+  ASSERT_EQ(sh(Q + " export-scene tiny.toml -o deck"), 0) << output();
+  std::ifstream deck(dir / "deck" / "in.quicksand.lmp");
+  std::string line, law, floor;
+  while (std::getline(deck, line)) {
+    if (line.rfind("pair_style", 0) == 0 || line.rfind("pair_coeff", 0) == 0 || line.rfind("timestep", 0) == 0)
+      law += line + "\n";
+    if (line.rfind("fix floor", 0) == 0) floor = line + "\n";
+  }
+  ASSERT_NE(law.find("pair_coeff 1 2"), std::string::npos) << law;
+  ASSERT_NE(floor.find("yplane 0.0"), std::string::npos) << "the deck's floor is the plane y = 0: " << floor;
+  const double e = 0.5;  // tiny.toml's restitution (the default), the same for every material
+
+  // type b = 0 is the floor; the pair closes at v along x (along y onto the floor), the gap 1 um
+  auto measure = [&](int a, int b, double v) {
+    const double r = 2.5e-3, rb = b == 2 ? 5e-3 : r;
+    std::ostringstream in;
+    in.precision(17);
+    in << "units si\ndimension 2\natom_style sphere\natom_modify map array\nboundary f f p\n"
+          "comm_modify vel yes\nregion box block -0.05 0.05 -0.05 0.05 -0.5 0.5\ncreate_box 2 box\n";
+    if (b == 0) {
+      in << "create_atoms " << a << " single 0 " << r + 1e-6 << " 0\nset atom 1 diameter " << 2 * r
+         << " density 490\nvelocity all set 0 " << -v << " 0\n";
+    } else {
+      in << "create_atoms " << a << " single " << -(r + 5e-7) << " 0.01 0\ncreate_atoms " << b << " single "
+         << rb + 5e-7 << " 0.01 0\nset atom 1 diameter " << 2 * r << " density 490\nset atom 2 diameter " << 2 * rb
+         << " density 4900\nvelocity all set 0 0 0\nset atom 1 vx " << v / 2 << "\nset atom 2 vx " << -v / 2 << "\n";
+    }
+    in << law << (b == 0 ? floor : "") << "neighbor 0.001 bin\nfix integ all nve/sphere\nfix 2d all enforce2d\n";
+    if (b == 0)
+      in << "variable gap equal y[1]-" << r << "\nvariable dv equal vy[1]\n";
+    else
+      in << "variable gap equal x[2]-x[1]-" << r + rb << "\nvariable dv equal vx[2]-vx[1]\n";
+    in << "variable n equal round(0.02/dt)\nrun ${n}\nprint \"RESULT $(v_gap:%.10g) $(v_dv:%.17g)\"\n";
+    const std::string name = "pair" + std::to_string(a) + std::to_string(b) + "_" + std::to_string(v);
+    std::ofstream(dir / (name + ".in")) << in.str();
+    const int rc = sh("lmp -in " + name + ".in -log " + name + ".log -screen none");
+    std::ifstream log(dir / (name + ".log"));
+    std::string text;
+    double gap = -1, dv = 0;
+    while (std::getline(log, line)) {
+      text += line + "\n";
+      if (line.rfind("RESULT ", 0) == 0) std::istringstream(line.substr(7)) >> gap >> dv;
+    }
+    EXPECT_EQ(rc, 0) << name << ".in:\n" << in.str() << "its log:\n" << text;
+    EXPECT_GT(gap, 0) << name << ": the bodies are apart again at the end";
+    EXPECT_GT(dv, 0) << name << ": the bodies separate";
+    return dv / v;
+  };
+  for (double v : {0.1, 1.0})
+    for (auto [a, b, what] :
+         {std::tuple{1, 1, "bed-bed"}, std::tuple{1, 2, "bed-intruder"}, std::tuple{1, 0, "grain-floor"}}) {
+      const double got = measure(a, b, v);
+      std::printf("[measured] LAMMPS %s e at %g m/s: %.5f (%+.3f %% of the scene's %g)\n", what, v, got,
+                  100 * (got / e - 1), e);
+      EXPECT_NEAR(got, e, 0.01 * e) << what << " at " << v << " m/s";
+    }
 }
 
 // A 3D scene (bed.dimension = 3) is LAMMPS' job: run and bed refuse it, export-scene writes the
