@@ -12,7 +12,10 @@
 # quicksand stops at 83 mm at 0.25 s and LAMMPS goes on to 95 mm at 0.32 s, past the 0.34 s that
 # 1.15 x the stop time gave), imported, and compared. OUT/crosscheck.csv gets one line per case:
 # zeta, psi, offset, Z_max and peak speed from both codes, their relative differences, the regimes
-# and the wall seconds. A case already in the CSV is skipped, so the script resumes.
+# and the wall seconds. A case already in the CSV is skipped, so the script resumes. Then
+# OUT/crosscheck.md summarises each (zeta, psi) over its release positions: both codes' mean Z_max
+# with its standard deviation, the difference of the means with its standard error, and the
+# per-position differences' mean and spread (issue 12 asks for the differences with their spread).
 # Needs: quicksand on PATH (or QS=...), lmp (and mpirun with NP > 1), python3.
 set -eu
 QS=${QS:-quicksand}
@@ -52,3 +55,30 @@ print(",".join(str(x) for x in [sys.argv[3], par["intruder.zeta"], par["intruder
 EOF
   tail -n 1 "$csv"
 done
+python3 - "$csv" > "$out/crosscheck.md" << 'EOF'
+import csv, math, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+groups = {}
+for r in rows:
+    groups.setdefault((float(r["zeta"]), float(r["psi"])), []).append(r)
+def msd(x):
+    m = sum(x) / len(x)
+    return m, (math.sqrt(sum((v - m) ** 2 for v in x) / (len(x) - 1)) if len(x) > 1 else float("nan"))
+def mm(m, s):
+    return f"{m:.1f}" + ("" if math.isnan(s) else f" +- {s:.1f}")
+def pct(x):
+    return "n/a" if math.isnan(x) else f"{100 * x:+.1f} %"
+print("| zeta | psi | positions | Z_max quicksand (mm, mean +- sd) | Z_max LAMMPS (mm, mean +- sd) "
+      "| difference of the means +- SE | per-position difference, mean +- sd | regimes (quicksand / LAMMPS) |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+for (zeta, psi), g in sorted(groups.items()):
+    q = [1e3 * float(r["z_max_quicksand_m"]) for r in g]
+    l = [1e3 * float(r["z_max_lammps_m"]) for r in g]
+    (mq, sq), (ml, sl) = msd(q), msd(l)
+    se = math.sqrt((sq ** 2 + sl ** 2) / len(g)) / mq if len(g) > 1 else float("nan")
+    md, sd = msd([float(r["dz_rel"]) for r in g])
+    same = sum(r["regime_quicksand"] == r["regime_lammps"] for r in g)
+    print(f"| {zeta:g} | {psi:g} | {len(g)} | {mm(mq, sq)} | {mm(ml, sl)} | {pct(ml / mq - 1)} +- "
+          f"{pct(se).lstrip('+')} | {pct(md)} +- {pct(sd).lstrip('+')} | the same in {same} of {len(g)} |")
+EOF
+cat "$out/crosscheck.md"

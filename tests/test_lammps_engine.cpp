@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 #include <tuple>
+#include <vector>
 
 #include "app/h5md.h"
 #include "app/lammps_dump.h"
@@ -260,6 +261,40 @@ TEST_F(LammpsCli, TheDecksContactLawAchievesTheScenesRestitutionInLammps) {
                   100 * (got / e - 1), e);
       EXPECT_NEAR(got, e, 0.01 * e) << what << " at " << v << " m/s";
     }
+}
+
+// examples/lammps-crosscheck.sh, the cross-check of issue 12, on two release positions of the tiny
+// scene: it exports and runs each finished quicksand run in LAMMPS, writes one CSV line per case,
+// skips a case it has (it resumes), and summarises the positions in crosscheck.md. Over these
+// 10 ms the two codes agree within 0.4 % in Z_max (measured +0.32 and -0.15 %); 5 % holds it.
+TEST_F(LammpsCli, TheCrosscheckScriptComparesBothCodesOverTheReleasePositions) {
+  const std::string Q = QS_BINARY, script = std::string(QS_SOURCE_DIR) + "/examples/lammps-crosscheck.sh";
+  ASSERT_EQ(sh(Q + " run tiny.toml -o qs0 -q"), 0) << output();
+  ASSERT_EQ(sh(Q + " run tiny.toml -o qs1 -q --set intruder.offset=0.004"), 0) << output();
+  ASSERT_EQ(sh("QS=" + Q + " sh " + script + " out qs0 qs1"), 0) << output();
+  std::ifstream csv(dir / "out" / "crosscheck.csv");
+  std::string line;
+  std::getline(csv, line);
+  ASSERT_EQ(line.rfind("case,zeta,psi,offset_m,z_max_quicksand_m,z_max_lammps_m,dz_rel,", 0), 0) << line;
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    ASSERT_EQ(f.size(), 14u) << line;
+    EXPECT_EQ(f[0], rows == 0 ? "qs0" : "qs1");
+    EXPECT_DOUBLE_EQ(std::stod(f[3]), rows == 0 ? 0.0 : 0.004) << line;
+    EXPECT_LT(std::abs(std::stod(f[6])), 0.05) << "Z_max, LAMMPS against quicksand: " << line;
+    EXPECT_EQ(f[10], f[11]) << "the same regime: " << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2);
+  std::ifstream md(dir / "out" / "crosscheck.md");
+  const std::string summary(std::istreambuf_iterator<char>(md), {});
+  EXPECT_NE(summary.find("| 2 | 100 | 2 | "), std::string::npos) << summary;
+  EXPECT_NE(summary.find("the same in 2 of 2 |"), std::string::npos) << summary;
+  ASSERT_EQ(sh("QS=" + Q + " sh " + script + " out qs0 qs1"), 0) << output();
+  EXPECT_NE(output().find("qs0: done before\nqs1: done before"), std::string::npos) << output();
 }
 
 // A 3D scene (bed.dimension = 3) is LAMMPS' job: run and bed refuse it, export-scene writes the
