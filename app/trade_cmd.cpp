@@ -77,10 +77,9 @@ std::string spec_text(const TradeVariant& v, const Study& st, const std::string&
   if (v.name == kTradeReference)
     t += quick ? "the reference (the accurate numerics), quick study"
                : "the reference (the accurate numerics) on the three cases (and zeta = 2, psi = 100)";
-  if (!st.axes.empty() && st.axes.front().first == "intruder.offset")
-    t += " x the release positions";
   else
     t += v.lever + " = " + v.label;
+  if (!st.axes.empty() && st.axes.front().first == "intruder.offset") t += " x the release positions";
   t += "\n";
   if (!base.empty()) t += "base = \"" + base + "\"\n";
   t += "[vary]\n";
@@ -98,6 +97,14 @@ std::string spec_text(const TradeVariant& v, const Study& st, const std::string&
 
 std::string trade_spec_text(const TradeVariant& v, const std::string& base, bool quick, int members, double spacing) {
   return spec_text(v, study(quick, members, spacing), base, quick);
+}
+
+bool trade_spec_resumes(const std::string& existing, const std::string& text) {
+  if (existing == text) return true;
+  const std::string head = "# quicksand trade: ";
+  const auto a = existing.find('\n'), b = text.find('\n');
+  return existing.rfind(head, 0) == 0 && text.rfind(head, 0) == 0 && a != std::string::npos && b != std::string::npos &&
+         existing.compare(a, std::string::npos, text, b, std::string::npos) == 0;
 }
 
 std::vector<TradeVariant> trade_variants(bool quick, const Scene& base) {
@@ -254,7 +261,7 @@ int cmd_trade(const TradeOptions& o) {
     if (!selected(v)) continue;
     const fs::path spec = dir / "specs" / (v.name + ".toml");
     const std::string text = trade_spec_text(v, base_path, o.quick, members, spacing);
-    if (fs::exists(spec) && slurp(spec) != text)
+    if (fs::exists(spec) && !trade_spec_resumes(slurp(spec), text))  // an existing spec is kept as it is
       throw ParameterError(spec.string() + " differs from this study's variant '" + v.name +
                            "' (another quicksand, another scene or another --members made it, or this quicksand "
                            "runs the variant at other cases: docs/trade.md); use another -o folder");

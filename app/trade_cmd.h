@@ -55,6 +55,10 @@ bool trade_planned(const TradeVariant& v, const std::string& zeta, const std::st
 /// text DIR/specs/<variant>.toml holds; a changed text is refused on resume). base: the base
 /// scene's absolute path, "" for the built-in quick scene.
 std::string trade_spec_text(const TradeVariant& v, const std::string& base, bool quick, int members, double spacing);
+/// Whether the spec file text `existing` resumes as `text`: the same, or the same but for the
+/// opening "# quicksand trade: ..." comment (a comment; the sweep reads the rest). Specs written
+/// before the header named its lever ("# quicksand trade:  x the release positions") so resume.
+bool trade_spec_resumes(const std::string& existing, const std::string& text);
 
 /// The study's variants, reference first. quick: the reduced list of the CI test. The bed's
 /// width and depth levers are half the base scene's (and, for depth, 1.5x), at the same grain

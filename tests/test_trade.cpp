@@ -355,7 +355,8 @@ TEST(Trade, AVariantStillRunningIsComparedWithTheReferencesSameReleasePositions)
 
 TEST(Trade, TheSpecsOfTheCommittedStudyAreWhatThisQuicksandWritesSoItResumes) {
   // docs/data/trade8k/study/specs holds the sweep files the 8k study was started with; a study
-  // refuses to resume when a variant's text changed, so these must come out byte for byte
+  // refuses to resume when a variant's text changed, so these must come out byte for byte but for
+  // the opening comment (trade_spec_resumes: the specs written before it named the lever)
   const fs::path specs = fs::path(QS_SOURCE_DIR) / "docs" / "data" / "trade8k" / "study" / "specs";
   const Scene base = load_scene((fs::path(QS_SOURCE_DIR) / "examples" / "trade8k.toml").string());
   const auto variants = trade_variants(false, base);
@@ -368,10 +369,27 @@ TEST(Trade, TheSpecsOfTheCommittedStudyAreWhatThisQuicksandWritesSoItResumes) {
     const auto b = text.find("base = \"");
     ASSERT_NE(b, std::string::npos) << name;
     const std::string base_path = text.substr(b + 8, text.find('"', b + 8) - b - 8);  // as recorded
-    EXPECT_EQ(trade_spec_text(*v, base_path, false, 3, 2 * base.bed_diameter), text) << name;
+    const std::string now = trade_spec_text(*v, base_path, false, 3, 2 * base.bed_diameter);
+    EXPECT_TRUE(trade_spec_resumes(text, now)) << name << ":\n" << text << "\nagainst\n" << now;
+    const std::string what = name == "reference"
+                                 ? "the reference (the accurate numerics) on the three cases (and zeta = 2, psi = 100)"
+                                 : v->lever + " = " + v->label;
+    EXPECT_EQ(now.substr(0, now.find('\n')), "# quicksand trade: " + what + " x the release positions")
+        << "the header names the lever";
     ++compared;
   }
   EXPECT_GE(compared, 6);
+}
+
+TEST(Trade, ASpecResumesWhenOnlyItsOpeningCommentDiffers) {
+  const std::string now = "# quicksand trade: time step (x t_R) = 0.5 x the release positions\nbase = \"b\"\n[vary]\n";
+  EXPECT_TRUE(trade_spec_resumes(now, now));
+  EXPECT_TRUE(trade_spec_resumes("# quicksand trade:  x the release positions\nbase = \"b\"\n[vary]\n", now));
+  EXPECT_FALSE(trade_spec_resumes("# quicksand trade:  x the release positions\nbase = \"c\"\n[vary]\n", now))
+      << "another base scene";
+  EXPECT_FALSE(trade_spec_resumes("# another comment\nbase = \"b\"\n[vary]\n", now)) << "not a trade spec's header";
+  EXPECT_FALSE(trade_spec_resumes("base = \"b\"\n[vary]\n", now));
+  EXPECT_FALSE(trade_spec_resumes("# quicksand trade: x", now)) << "no body";
 }
 
 TEST(Trade, TheBedLeversFollowTheBaseSceneAndAreLeftOutForAGivenPacking) {
