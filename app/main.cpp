@@ -288,6 +288,8 @@ int main(int argc, char** argv) {
              "sweep folder (default sweeps/<sweep file name>); never replaced: --resume continues it");
   sweep_cmd->add_option("--resume", swp.resume, "continue the sweep in this folder (its own sweep file)");
   sweep_cmd->add_option("-j,--jobs", swp.jobs, "cases at a time (default: cores / threads per case)");
+  sweep_cmd->add_option("--threads", swp.threads,
+                        "threads per case (default: SLURM_CPUS_PER_TASK, else cores / cases at a time)");
   sweep_cmd->add_option("--refine", swp.refine, "bisect this varied key between cases of different regimes");
   sweep_cmd->add_option("--refine-width", swp.refine_width, "relative width at which a boundary is located")
       ->capture_default_str();
@@ -318,6 +320,8 @@ int main(int argc, char** argv) {
   trade_cmd->add_option("--member-spacing", trd.member_spacing,
                         "m between release positions (0, -s, +s, -2s, ...); default 2 bed diameters");
   trade_cmd->add_option("-j,--jobs", trd.jobs, "cases at a time")->capture_default_str();
+  trade_cmd->add_option("--threads", trd.threads,
+                        "threads per case (default: SLURM_CPUS_PER_TASK, else cores / cases at a time)");
   trade_cmd->add_flag("--retry-failed", trd.retry_failed, "run failed cases again");
   trade_cmd->add_flag("--no-plot", trd.no_plot, "the table only (no GL needed)");
   trade_cmd->add_flag("-q,--quiet", trd.quiet, "no progress lines");

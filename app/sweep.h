@@ -79,6 +79,7 @@ struct SweepOptions {
   std::string outdir;         // DIR; default: sweeps/<sweep file name without extension>
   std::string resume;         // DIR of an existing sweep
   int jobs = 0;               // cases at a time; 0 = cores / threads per case
+  int threads = 0;            // threads per case; 0 = SLURM_CPUS_PER_TASK, else cores / jobs
   std::string refine;         // key to bisect between regimes ("" = none)
   double refine_width = 0.1;  // relative width at which a boundary counts as located
   int refine_max_rounds = 8;  // bisection rounds at most

@@ -151,6 +151,14 @@ class Sweep {
         throw ParameterError("--refine-width must be > 0 and < 10 (a relative width)");
     }
     if (o_.jobs < 0) throw ParameterError("-j must be >= 1 (0: as many as cores / threads per case)");
+    if (o_.threads < 0)
+      throw ParameterError("--threads must be >= 1 (0: SLURM_CPUS_PER_TASK, else cores / cases at a time)");
+    if (o_.threads > 0 && (std::any_of(f_.spec.sets.begin(), f_.spec.sets.end(),
+                                       [](const auto& kv) { return kv.first == "run.threads"; }) ||
+                           std::any_of(f_.spec.axes.begin(), f_.spec.axes.end(),
+                                       [](const SweepAxis& a) { return a.key == "run.threads"; })))
+      throw ParameterError("--threads " + std::to_string(o_.threads) + ": " + f_.file +
+                           " sets run.threads itself; drop one of the two");
 
     const fs::path rec = f_.dir / ".sweep";
     if (fs::exists(f_.dir) && !fs::exists(rec) && !fs::is_empty(f_.dir))
@@ -196,6 +204,7 @@ class Sweep {
       for (const auto& a : f_.spec.axes) set |= a.key == "run.threads";
       if (!set) threads = std::max(1, cores / std::max(1, o_.jobs > 0 ? o_.jobs : cores));
       if (const char* c = std::getenv("SLURM_CPUS_PER_TASK"); !set && c && std::atoi(c) > 0) threads = std::atoi(c);
+      if (!set && o_.threads > 0) threads = o_.threads;
       if (!set) threads_arg_ = "run.threads=" + std::to_string(threads);
     }
     jobs_ = o_.case_index >= 0 ? 1 : (o_.jobs > 0 ? o_.jobs : std::max(1, cores / threads));

@@ -272,6 +272,7 @@ int cmd_trade(const TradeOptions& o) {
     so.file = spec.string();
     so.outdir = (dir / v.name).string();
     so.jobs = o.jobs;
+    so.threads = o.threads;
     so.retry_failed = o.retry_failed;
     so.quiet = o.quiet;
     const int rc = cmd_sweep(so);

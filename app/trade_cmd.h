@@ -114,6 +114,7 @@ struct TradeOptions {
   int members = 0;                // release positions per case; 0: 3 (1 with --quick)
   double member_spacing = 0;      // m between release positions; 0: 2 bed diameters
   int jobs = 1;
+  int threads = 0;  // threads per case; 0 = SLURM_CPUS_PER_TASK, else cores / jobs
   bool retry_failed = false, no_plot = false, quiet = false;
   std::string gl = "osmesa";
 };

@@ -274,6 +274,23 @@ TEST_F(SweepCli, RefusesABadSweepFileBeforeRunningAnything) {
   EXPECT_FALSE(fs::exists(dir / "sw"));
 }
 
+// --threads sets the threads per case (each case's run gets run.threads); a sweep file that sets
+// run.threads itself, or a negative count, is refused before anything is written
+TEST_F(SweepCli, ThreadsPerCaseComeFromTheOptionAndAClashWithTheFileIsRefused) {
+  std::ofstream(dir / "one.toml") << "base = \"tiny.toml\"\n[vary]\nintruder.psi = [50]\n[set]\nrun.max_time = 0.005\n";
+  ASSERT_EQ(run("sweep one.toml -o sw -j 1 --threads 2"), 0) << output();
+  EXPECT_NE(output().find("1 at a time, 2 threads each"), std::string::npos) << output();
+  ASSERT_EQ(run("info --json sw/psi=50/run.h5"), 0) << output();
+  EXPECT_NE(output().find("\"run.threads\": 2"), std::string::npos) << output();
+
+  std::ofstream(dir / "set.toml") << "base = \"tiny.toml\"\n[vary]\nintruder.psi = [50]\n[set]\nrun.threads = 1\n";
+  EXPECT_EQ(run("sweep set.toml -o sw2 --threads 2"), 2);
+  EXPECT_NE(output().find("--threads 2: set.toml sets run.threads itself"), std::string::npos) << output();
+  EXPECT_EQ(run("sweep one.toml -o sw3 --threads -1"), 2);
+  EXPECT_NE(output().find("--threads must be >= 1"), std::string::npos) << output();
+  EXPECT_FALSE(fs::exists(dir / "sw2") || fs::exists(dir / "sw3")) << "nothing written";
+}
+
 TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
   std::ofstream(dir / "s.toml") << "base = \"tiny.toml\"\n[vary]\nintruder.psi = [20, 60, 150]\n";
   ASSERT_EQ(run("sweep s.toml -o whole -j 2"), 0) << output();
