@@ -15,45 +15,6 @@
 namespace qs {
 namespace {
 
-struct CollisionResult {
-  double ratio;     // |v_rel after| / |v_rel before|
-  double duration;  // s, from the interpolated gap crossings
-  double max_overlap;
-};
-
-// Steps a two-body (or body-wall) collision until separation. The gap g(t) = |x_i - x_j| - r_i - r_j
-// (or distance to the wall - r) is interpolated linearly between steps to time the crossings.
-CollisionResult collide(World<2, double>& w, bool wall, double v0) {
-  auto gap = [&] {
-    const auto& p = w.particles();
-    if (wall) return double(p.x[1][0]) - p.radius[0];
-    const double dx = p.x[0][1] - p.x[0][0], dy = p.x[1][1] - p.x[1][0];
-    return std::sqrt(dx * dx + dy * dy) - (p.radius[0] + p.radius[1]);
-  };
-  auto vrel = [&] {
-    const auto& p = w.particles();
-    if (wall) return double(p.v[1][0]);
-    const std::size_t a = w.slot_of(0), b = w.slot_of(1);
-    return double(p.v[0][b] - p.v[0][a]);
-  };
-  double t_in = -1, t_out = -1, max_ovl = 0;
-  double g_prev = gap(), t_prev = w.time();
-  for (int k = 0; k < 10000000; ++k) {
-    w.step();
-    const double g = gap();
-    max_ovl = std::max(max_ovl, -g);
-    if (t_in < 0 && g < 0) t_in = t_prev + (w.time() - t_prev) * g_prev / (g_prev - g);
-    if (t_in >= 0 && g > 0) {
-      t_out = t_prev + (w.time() - t_prev) * g_prev / (g_prev - g);
-      break;
-    }
-    g_prev = g;
-    t_prev = w.time();
-  }
-  EXPECT_GT(t_out, 0) << "the collision never ended";
-  return {std::abs(vrel()) / v0, t_out - t_in, max_ovl};
-}
-
 class Restitution : public ::testing::TestWithParam<std::tuple<NormalLaw, double, double>> {};
 
 // Resolved step: 0.05 t_R for Hertz (about 120 steps per contact at 2 m/s), 0.01 t_R for the
@@ -65,7 +26,7 @@ TEST_P(Restitution, ReboundRatioMatchesEWithin1Percent) {
   auto spec = test::binary_collision(m, m, 2.5e-3, 2.5e-3, v, law);
   spec.config.dt.value = law == NormalLaw::hertz ? 0.05 : 0.01;
   World<2, double> w(spec);
-  const CollisionResult r = collide(w, false, v);
+  const test::CollisionResult r = test::collide(w, false, v);
   std::printf("[measured] Restitution %s e = %g v = %g m/s: rebound ratio %.5f (%+.3f %%)\n",
               law == NormalLaw::hertz ? "hertz" : "linear", e, v, r.ratio, 100 * (r.ratio / e - 1));
   EXPECT_NEAR(r.ratio, e, 0.01 * e) << "law " << (law == NormalLaw::hertz ? "hertz" : "linear") << " v = " << v;
@@ -79,7 +40,7 @@ TEST_P(RestitutionDefaultStep, HertzWithin1Percent) {
   const Material m = test::bed_material(49.0, e, 0.5);
   World<2, double> w(test::binary_collision(m, m, 2.5e-3, 2.5e-3, v, NormalLaw::hertz));
   ASSERT_DOUBLE_EQ(w.dt(), 0.2 * w.limits().rayleigh_min);
-  const CollisionResult r = collide(w, false, v);
+  const test::CollisionResult r = test::collide(w, false, v);
   std::printf("[measured] RestitutionDefaultStep e = %g v = %g m/s: rebound ratio %.5f (%+.3f %%)\n", e, v, r.ratio,
               100 * (r.ratio / e - 1));
   EXPECT_NEAR(r.ratio, e, 0.01 * e) << " v = " << v;
@@ -98,7 +59,7 @@ TEST(Restitution, IntruderBedPairMatchesMixedE) {
   // different materials: e_pair = sqrt(e_a e_b) (stated mixing rule)
   const Material bed = test::bed_material(49.0, 0.4), intr = test::intruder_material(0.9);
   World<2, double> w(test::binary_collision(intr, bed, 5e-3, 2.5e-3, 1.0, NormalLaw::hertz));
-  const CollisionResult r = collide(w, false, 1.0);
+  const test::CollisionResult r = test::collide(w, false, 1.0);
   EXPECT_NEAR(r.ratio, std::sqrt(0.4 * 0.9), 0.01 * std::sqrt(0.36));
 }
 
@@ -151,7 +112,7 @@ TEST_P(Duration, BedBed) {
   const double v = GetParam();
   const Material m = test::bed_material(49.0, 1.0, 0.0);
   World<2, double> w(test::binary_collision(m, m, 2.5e-3, 2.5e-3, v, NormalLaw::hertz));
-  const CollisionResult r = collide(w, false, v);
+  const test::CollisionResult r = test::collide(w, false, v);
   const double mb = test::sphere_mass(2.5e-3, 49.0);
   const double tc = expected_duration(mb, mb, 2.5e-3, 2.5e-3, test::cf::E_star(m.E, m.nu, m.E, m.nu), v);
   std::printf("[measured] Duration.BedBed v = %g m/s: t_c %.4e s vs %.4e s (%+.2f %%)\n", v, r.duration, tc,
@@ -164,7 +125,7 @@ TEST_P(Duration, IntruderBed) {
   const double v = GetParam();
   const Material bed = test::bed_material(14.0, 1.0, 0.0), intr = test::intruder_material(1.0, 0.0);
   World<2, double> w(test::binary_collision(intr, bed, 5e-3, 2.5e-3, v, NormalLaw::hertz));
-  const CollisionResult r = collide(w, false, v);
+  const test::CollisionResult r = test::collide(w, false, v);
   const double tc = expected_duration(test::sphere_mass(5e-3, 4900.0), test::sphere_mass(2.5e-3, 14.0), 5e-3, 2.5e-3,
                                       test::cf::E_star(bed.E, bed.nu, intr.E, intr.nu), v);
   std::printf("[measured] Duration.IntruderBed v = %g m/s: t_c %.4e s vs %.4e s (%+.2f %%)\n", v, r.duration, tc,
@@ -189,7 +150,7 @@ TEST_P(Duration, ParticleWall) {
   s.particles = {p};
   s.walls = {WallSpec<2>{"floor", {0.0, 0.0}, {0.0, 1.0}, 1}};
   World<2, double> w(s);
-  const CollisionResult r = collide(w, true, v);
+  const test::CollisionResult r = test::collide(w, true, v);
   const double tc = expected_duration(test::sphere_mass(2.5e-3, 49.0), 0, 2.5e-3, 0,
                                       test::cf::E_star(bed.E, bed.nu, wall.E, wall.nu), v);
   std::printf("[measured] Duration.ParticleWall v = %g m/s: t_c %.4e s vs %.4e s (%+.2f %%)\n", v, r.duration, tc,
@@ -206,7 +167,7 @@ TEST(Duration, LinearLawMatchesHarmonicHalfPeriod) {
   auto spec = test::binary_collision(m, m, 2.5e-3, 2.5e-3, 0.5, NormalLaw::linear);
   spec.config.linear_kn = 2e4;
   World<2, double> w(spec);
-  const CollisionResult r = collide(w, false, 0.5);
+  const test::CollisionResult r = test::collide(w, false, 0.5);
   const double meff = 0.5 * test::sphere_mass(2.5e-3, 49.0);
   const double tc = std::numbers::pi * std::sqrt(meff / 2e4);
   EXPECT_NEAR(r.duration, tc, 0.01 * tc);
@@ -215,7 +176,7 @@ TEST(Duration, LinearLawMatchesHarmonicHalfPeriod) {
 TEST(Duration, MaxOverlapMatchesHertz) {
   const Material m = test::bed_material(49.0, 1.0, 0.0);
   World<2, double> w(test::binary_collision(m, m, 2.5e-3, 2.5e-3, 1.0, NormalLaw::hertz));
-  const CollisionResult r = collide(w, false, 1.0);
+  const test::CollisionResult r = test::collide(w, false, 1.0);
   const double mb = test::sphere_mass(2.5e-3, 49.0);
   const double dmax = test::cf::hertz_max_overlap(0.5 * mb, 1.25e-3, test::cf::E_star(m.E, m.nu, m.E, m.nu), 1.0);
   std::printf("[measured] Duration.MaxOverlapMatchesHertz: %.5e m vs %.5e m (%+.3f %%)\n", r.max_overlap, dmax,

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -19,6 +20,7 @@
 #include "app/scene.h"
 #include "sim/core.h"
 #include "sim/restitution.h"
+#include "tests/helpers.h"
 
 namespace qs {
 namespace {
@@ -199,10 +201,12 @@ TEST_F(LammpsCli, ExportedSceneRunsInLammpsAndAgreesAtFirstContact) {
 // The restitution LAMMPS actually achieves with the deck's contact law (issue 12 asks for it when
 // the two codes are compared): the deck's own pair_coeff, timestep and floor lines, one head-on
 // collision at a time with no gravity, for the bed-bed pair, the bed-intruder pair and a grain on
-// the floor, at 0.1 and 1 m/s. Tsuji's polynomial is a fit, so the e it achieves is checked, not
-// assumed: within 1 % of the scene's e, the tolerance quicksand's own binary collisions meet at
-// 0.2 t_R (Restitution*, tests/test_collision.cpp). Measured: -0.23 to -0.08 % (bed-bed 0.49916 at
-// 0.1 m/s, 0.49958 at 1 m/s); quicksand's own bed pair at 0.2 t_R gives -0.06 and +0.34 %.
+// the floor, at 0.1 and 1 m/s, with the deck's grain (the median of bed.data), intruder, densities
+// and step, and quicksand's own collision of the same bodies at the same fixed step. Tsuji's
+// polynomial is a fit, so the e it achieves is checked, not assumed: each code within 1 % of the
+// scene's e (the tolerance of quicksand's Restitution* tests), and the two within 0.5 % of each
+// other. Measured: LAMMPS -0.61 to -0.08 %, quicksand -0.32 to +0.20 %; LAMMPS lower by 0.14 to
+// 0.37 % of e in all six.
 TEST_F(LammpsCli, TheDecksContactLawAchievesTheScenesRestitutionInLammps) {
   const std::string Q = QS_BINARY;
   ASSERT_EQ(sh(Q + " export-scene tiny.toml -o deck"), 0) << output();
@@ -216,21 +220,45 @@ TEST_F(LammpsCli, TheDecksContactLawAchievesTheScenesRestitutionInLammps) {
   ASSERT_NE(law.find("pair_coeff 1 2"), std::string::npos) << law;
   ASSERT_NE(floor.find("yplane 0.0"), std::string::npos) << "the deck's floor is the plane y = 0: " << floor;
   const double e = 0.5;  // tiny.toml's restitution (the default), the same for every material
+  // the bodies as the deck has them (bed.data: id type diameter density x y z): a median bed grain
+  // and the intruder, so each contact is resolved by as many of the deck's steps as in the scene
+  std::array<double, 3> diameter{}, density{};  // m and kg/m^3 by atom type (1 bed, 2 intruder)
+  {
+    std::ifstream data(dir / "deck" / "bed.data");
+    std::vector<double> grains;
+    bool atoms = false;
+    while (std::getline(data, line)) {
+      if (line.rfind("Atoms", 0) == 0) atoms = true;
+      std::istringstream f(line);
+      long id = 0;
+      int type = 0;
+      double d = 0, rho = 0;
+      if (!atoms || !(f >> id >> type >> d >> rho) || type < 1 || type > 2) continue;
+      if (type == 1) grains.push_back(d);
+      diameter[type] = d, density[type] = rho;
+    }
+    ASSERT_GT(grains.size(), 100u) << "bed.data's grains";
+    std::nth_element(grains.begin(), grains.begin() + grains.size() / 2, grains.end());
+    diameter[1] = grains[grains.size() / 2];
+    ASSERT_GT(density[1] * density[2] * diameter[2], 0) << "bed.data holds a bed grain and the intruder";
+    ASSERT_NEAR(density[2] / density[1], 100.0, 1e-9) << "tiny.toml's psi (the default)";
+  }
 
   // type b = 0 is the floor; the pair closes at v along x (along y onto the floor), the gap 1 um
   auto measure = [&](int a, int b, double v) {
-    const double r = 2.5e-3, rb = b == 2 ? 5e-3 : r;
+    const double r = diameter[a] / 2, rb = b == 0 ? 0.0 : diameter[b] / 2;
     std::ostringstream in;
     in.precision(17);
     in << "units si\ndimension 2\natom_style sphere\natom_modify map array\nboundary f f p\n"
           "comm_modify vel yes\nregion box block -0.05 0.05 -0.05 0.05 -0.5 0.5\ncreate_box 2 box\n";
     if (b == 0) {
-      in << "create_atoms " << a << " single 0 " << r + 1e-6 << " 0\nset atom 1 diameter " << 2 * r
-         << " density 490\nvelocity all set 0 " << -v << " 0\n";
+      in << "create_atoms " << a << " single 0 " << r + 1e-6 << " 0\nset atom 1 diameter " << 2 * r << " density "
+         << density[a] << "\nvelocity all set 0 " << -v << " 0\n";
     } else {
       in << "create_atoms " << a << " single " << -(r + 5e-7) << " 0.01 0\ncreate_atoms " << b << " single "
-         << rb + 5e-7 << " 0.01 0\nset atom 1 diameter " << 2 * r << " density 490\nset atom 2 diameter " << 2 * rb
-         << " density 4900\nvelocity all set 0 0 0\nset atom 1 vx " << v / 2 << "\nset atom 2 vx " << -v / 2 << "\n";
+         << rb + 5e-7 << " 0.01 0\nset atom 1 diameter " << 2 * r << " density " << density[a]
+         << "\nset atom 2 diameter " << 2 * rb << " density " << density[b]
+         << "\nvelocity all set 0 0 0\nset atom 1 vx " << v / 2 << "\nset atom 2 vx " << -v / 2 << "\n";
     }
     in << law << (b == 0 ? floor : "") << "neighbor 0.001 bin\nfix integ all nve/sphere\nfix 2d all enforce2d\n";
     if (b == 0)
@@ -253,13 +281,38 @@ TEST_F(LammpsCli, TheDecksContactLawAchievesTheScenesRestitutionInLammps) {
     EXPECT_GT(dv, 0) << name << ": the bodies separate";
     return dv / v;
   };
+  // quicksand's own collisions of the same bodies at the same fixed step (tiny.toml's materials)
+  const double dt = std::stod(law.substr(law.find("timestep ") + 9));
+  const Material bed{"bed", 3.37e8, 0.15, density[1], e, 0.5, 0.0},
+      intr{"intruder", 210e9, 0.3, density[2], e, 0.5, 0.0}, wall{"wall", 3.37e8, 0.15, 1.0, e, 0.5, 0.0};
+  auto quicksand = [&](int a, int b, double v) {
+    const double r = diameter[a] / 2;
+    WorldSpec<2> spec;
+    if (b == 0) {
+      spec.config = test::no_gravity();
+      spec.materials = {bed, wall};
+      ParticleSpec<2> p;
+      p.x = {0.0, r + 1e-6};
+      p.v = {0.0, -v};
+      p.radius = r;
+      spec.particles = {p};
+      spec.walls = {WallSpec<2>{"floor", {0.0, 0.0}, {0.0, 1.0}, 1}};
+    } else {
+      spec = test::binary_collision(bed, b == 2 ? intr : bed, r, diameter[b] / 2, v, NormalLaw::hertz);
+    }
+    spec.config.dt = {TimeStepMode::fixed, dt};
+    World<2, double> w(spec);
+    return test::collide(w, b == 0, v).ratio;
+  };
   for (double v : {0.1, 1.0})
     for (auto [a, b, what] :
          {std::tuple{1, 1, "bed-bed"}, std::tuple{1, 2, "bed-intruder"}, std::tuple{1, 0, "grain-floor"}}) {
-      const double got = measure(a, b, v);
-      std::printf("[measured] LAMMPS %s e at %g m/s: %.5f (%+.3f %% of the scene's %g)\n", what, v, got,
-                  100 * (got / e - 1), e);
+      const double got = measure(a, b, v), own = quicksand(a, b, v);
+      std::printf("[measured] %s e at %g m/s, dt %.4g s: LAMMPS %.5f (%+.3f %%), quicksand %.5f (%+.3f %%)\n", what, v,
+                  dt, got, 100 * (got / e - 1), own, 100 * (own / e - 1));
       EXPECT_NEAR(got, e, 0.01 * e) << what << " at " << v << " m/s";
+      EXPECT_NEAR(own, e, 0.01 * e) << what << " at " << v << " m/s";
+      EXPECT_NEAR(got, own, 0.005 * e) << what << " at " << v << " m/s: the two codes' e";
     }
 }
 
