@@ -153,6 +153,9 @@ class Sweep {
     if (o_.jobs < 0) throw ParameterError("-j must be >= 1 (0: as many as cores / threads per case)");
     if (o_.threads < 0)
       throw ParameterError("--threads must be >= 1 (0: SLURM_CPUS_PER_TASK, else cores / cases at a time)");
+    if (o_.threads > 0 && o_.slurm)
+      throw ParameterError("--threads " + std::to_string(o_.threads) +
+                           " with --slurm: a SLURM task's threads are --cpus-per-task (SLURM_CPUS_PER_TASK)");
     if (o_.threads > 0 && (std::any_of(f_.spec.sets.begin(), f_.spec.sets.end(),
                                        [](const auto& kv) { return kv.first == "run.threads"; }) ||
                            std::any_of(f_.spec.axes.begin(), f_.spec.axes.end(),

@@ -196,6 +196,10 @@ int cmd_trade(const TradeOptions& o) {
   const fs::path dir =
       o.outdir.empty() ? fs::path("trade") / (o.quick ? base.name + "-quick" : base.name) : fs::path(o.outdir);
   const std::string base_path = o.scene.empty() ? "" : fs::absolute(o.scene).lexically_normal().string();
+  if (o.jobs < 1) throw ParameterError("-j " + std::to_string(o.jobs) + ": allowed 1 or more cases at a time");
+  if (o.threads < 0)
+    throw ParameterError("--threads " + std::to_string(o.threads) +
+                         ": allowed 1 or more (0: SLURM_CPUS_PER_TASK, else cores / cases at a time)");
   if (o.members < 0 || o.members > 9)
     throw ParameterError("--members " + std::to_string(o.members) + ": allowed 1 to 9 (0: 3, 1 with --quick)");
   if (!(o.member_spacing >= 0) || !std::isfinite(o.member_spacing))

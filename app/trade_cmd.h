@@ -52,7 +52,8 @@ bool trade_same_value(const std::string& a, const std::string& b);
 /// Whether variant v runs the case (zeta, psi): v.axes does not narrow it away.
 bool trade_planned(const TradeVariant& v, const std::string& zeta, const std::string& psi);
 /// The sweep file of variant v in a study of `members` release positions `spacing` m apart (the
-/// text DIR/specs/<variant>.toml holds; a changed text is refused on resume). base: the base
+/// text DIR/specs/<variant>.toml holds; a changed text, but for its opening comment
+/// (trade_spec_resumes), is refused on resume). base: the base
 /// scene's absolute path, "" for the built-in quick scene.
 std::string trade_spec_text(const TradeVariant& v, const std::string& base, bool quick, int members, double spacing);
 /// Whether the spec file text `existing` resumes as `text`: the same, or the same but for the

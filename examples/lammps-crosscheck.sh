@@ -14,8 +14,9 @@
 # zeta, psi, offset, Z_max and peak speed from both codes, their relative differences, the regimes
 # and the wall seconds. A case already in the CSV is skipped, so the script resumes. Then
 # OUT/crosscheck.md summarises each (zeta, psi) over its release positions: both codes' mean Z_max
-# with its standard deviation, the difference of the means with its standard error, and the
-# per-position differences' mean and spread (issue 12 asks for the differences with their spread).
+# with its standard deviation, the difference of the means, the per-position (paired) differences'
+# mean with its standard error and their spread, and how many regimes agree (issue 12 asks for the
+# differences with their spread).
 # Needs: quicksand on PATH (or QS=...), lmp (and mpirun with NP > 1), python3.
 set -eu
 QS=${QS:-quicksand}
@@ -27,10 +28,22 @@ command -v lmp > /dev/null || { echo "$0: lmp (Debian's lammps) is not installed
 mkdir -p "$out"
 csv=$out/crosscheck.csv
 [ -f "$csv" ] || echo "case,zeta,psi,offset_m,z_max_quicksand_m,z_max_lammps_m,dz_rel,v_peak_quicksand,v_peak_lammps,dv_rel,regime_quicksand,regime_lammps,wall_quicksand_s,wall_lammps_s" > "$csv"
+# Each case is named by its folder's name; OUT/<name>.source records the case it came from, so
+# two runs of one name (the same case of two trade variants) cannot share an OUT. Every case is
+# checked before any runs.
+for case in "$@"; do
+  [ -f "$case/scene.toml" ] && [ -f "$case/run.h5" ] || { echo "$0: $case: no scene.toml and run.h5" >&2; exit 2; }
+  name=$(basename "$case")
+  src=$(cd "$case" && pwd -P)
+  if [ -f "$out/$name.source" ] && [ "$(cat "$out/$name.source")" != "$src" ]; then
+    echo "$0: $case: $out already holds a case named $name from $(cat "$out/$name.source"); give another OUT" >&2
+    exit 2
+  fi
+done
 for case in "$@"; do
   name=$(basename "$case")
   if grep -q "^$name," "$csv"; then echo "$name: done before"; continue; fi
-  [ -f "$case/scene.toml" ] && [ -f "$case/run.h5" ] || { echo "$case: no scene.toml and run.h5" >&2; exit 2; }
+  (cd "$case" && pwd -P) > "$out/$name.source"
   "$QS" info --json "$case/run.h5" > "$out/$name.quicksand.json"
   tmax=$(python3 -c 'import json,sys; q=json.load(open(sys.argv[1])); print(round(min(2 * q["result"]["time"] + 0.05, float(q["parameters"].get("run.max_time", 1e9))), 4))' "$out/$name.quicksand.json")
   deck=$out/$name
@@ -55,7 +68,7 @@ print(",".join(str(x) for x in [sys.argv[3], par["intruder.zeta"], par["intruder
 EOF
   tail -n 1 "$csv"
 done
-python3 - "$csv" > "$out/crosscheck.md" << 'EOF'
+python3 - "$csv" > "$out/crosscheck.md.tmp" << 'EOF'
 import csv, math, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 groups = {}
@@ -66,19 +79,22 @@ def msd(x):
     return m, (math.sqrt(sum((v - m) ** 2 for v in x) / (len(x) - 1)) if len(x) > 1 else float("nan"))
 def mm(m, s):
     return f"{m:.1f}" + ("" if math.isnan(s) else f" +- {s:.1f}")
-def pct(x):
-    return "n/a" if math.isnan(x) else f"{100 * x:+.1f} %"
+def pct(x, sign=True):
+    return "n/a" if math.isnan(x) else (f"{100 * x:+.1f} %" if sign else f"{100 * x:.1f} %")
+# The two codes run the same packing from the same release position, so the differences are
+# paired: their SE is sd / sqrt(n) over the positions (n is 2-3 here, so a 95 % interval is
+# 12.7 or 4.3 SE wide either side, not 2).
 print("| zeta | psi | positions | Z_max quicksand (mm, mean +- sd) | Z_max LAMMPS (mm, mean +- sd) "
-      "| difference of the means +- SE | per-position difference, mean +- sd | regimes (quicksand / LAMMPS) |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+      "| difference of the means | per-position difference, mean +- SE | its sd | regimes agree |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 for (zeta, psi), g in sorted(groups.items()):
     q = [1e3 * float(r["z_max_quicksand_m"]) for r in g]
     l = [1e3 * float(r["z_max_lammps_m"]) for r in g]
     (mq, sq), (ml, sl) = msd(q), msd(l)
-    se = math.sqrt((sq ** 2 + sl ** 2) / len(g)) / mq if len(g) > 1 else float("nan")
     md, sd = msd([float(r["dz_rel"]) for r in g])
     same = sum(r["regime_quicksand"] == r["regime_lammps"] for r in g)
-    print(f"| {zeta:g} | {psi:g} | {len(g)} | {mm(mq, sq)} | {mm(ml, sl)} | {pct(ml / mq - 1)} +- "
-          f"{pct(se).lstrip('+')} | {pct(md)} +- {pct(sd).lstrip('+')} | the same in {same} of {len(g)} |")
+    print(f"| {zeta:g} | {psi:g} | {len(g)} | {mm(mq, sq)} | {mm(ml, sl)} | {pct(ml / mq - 1)} | {pct(md)} +- "
+          f"{pct(sd / math.sqrt(len(g)), False)} | {pct(sd, False)} | {same} of {len(g)} |")
 EOF
+mv "$out/crosscheck.md.tmp" "$out/crosscheck.md"
 cat "$out/crosscheck.md"

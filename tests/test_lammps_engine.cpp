@@ -329,23 +329,37 @@ TEST_F(LammpsCli, TheCrosscheckScriptComparesBothCodesOverTheReleasePositions) {
   std::string line;
   std::getline(csv, line);
   ASSERT_EQ(line.rfind("case,zeta,psi,offset_m,z_max_quicksand_m,z_max_lammps_m,dz_rel,", 0), 0) << line;
-  int rows = 0;
+  std::vector<std::vector<std::string>> rows;
   while (std::getline(csv, line)) {
     std::vector<std::string> f;
     std::stringstream ss(line);
     for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
     ASSERT_EQ(f.size(), 14u) << line;
-    EXPECT_EQ(f[0], rows == 0 ? "qs0" : "qs1");
-    EXPECT_DOUBLE_EQ(std::stod(f[3]), rows == 0 ? 0.0 : 0.004) << line;
+    EXPECT_EQ(f[0], rows.empty() ? "qs0" : "qs1");
+    EXPECT_DOUBLE_EQ(std::stod(f[3]), rows.empty() ? 0.0 : 0.004) << line;
+    EXPECT_NEAR(std::stod(f[6]), std::stod(f[5]) / std::stod(f[4]) - 1, 1e-12) << "dz_rel: " << line;
     EXPECT_LT(std::abs(std::stod(f[6])), 0.05) << "Z_max, LAMMPS against quicksand: " << line;
     EXPECT_EQ(f[10], f[11]) << "the same regime: " << line;
-    ++rows;
+    rows.push_back(f);
   }
-  EXPECT_EQ(rows, 2);
+  ASSERT_EQ(rows.size(), 2u);
+  // the summary row, from the two CSV rows: means and sample sds (n - 1), the paired SE sd / sqrt(2)
+  auto col = [&](int k, int c) { return std::stod(rows[k][c]); };
+  const double q0 = 1e3 * col(0, 4), q1 = 1e3 * col(1, 4), l0 = 1e3 * col(0, 5), l1 = 1e3 * col(1, 5);
+  const double d0 = col(0, 6), d1 = col(1, 6), sd = std::abs(d0 - d1) / std::sqrt(2.0);
+  char want[512];
+  std::snprintf(want, sizeof want,
+                "| %g | %g | 2 | %.1f +- %.1f | %.1f +- %.1f | %+.1f %% | %+.1f %% +- %.1f %% | %.1f %% | 2 of 2 |",
+                col(0, 1), col(0, 2), (q0 + q1) / 2, std::abs(q0 - q1) / std::sqrt(2.0), (l0 + l1) / 2,
+                std::abs(l0 - l1) / std::sqrt(2.0), 100 * ((l0 + l1) / (q0 + q1) - 1), 100 * (d0 + d1) / 2,
+                100 * sd / std::sqrt(2.0), 100 * sd);
   std::ifstream md(dir / "out" / "crosscheck.md");
   const std::string summary(std::istreambuf_iterator<char>(md), {});
-  EXPECT_NE(summary.find("| 2 | 100 | 2 | "), std::string::npos) << summary;
-  EXPECT_NE(summary.find("the same in 2 of 2 |"), std::string::npos) << summary;
+  EXPECT_NE(summary.find(std::string("\n") + want + "\n"), std::string::npos) << summary << "\nwanted\n" << want;
+  // a case of the same name from another folder cannot join this OUT (nothing runs)
+  ASSERT_EQ(sh("mkdir -p other && cp -r qs0 other/"), 0);
+  EXPECT_EQ(sh("QS=" + Q + " sh " + script + " out other/qs0"), 2) << output();
+  EXPECT_NE(output().find("already holds a case named qs0 from "), std::string::npos) << output();
   ASSERT_EQ(sh("QS=" + Q + " sh " + script + " out qs0 qs1"), 0) << output();
   EXPECT_NE(output().find("qs0: done before\nqs1: done before"), std::string::npos) << output();
 }

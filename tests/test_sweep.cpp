@@ -288,7 +288,18 @@ TEST_F(SweepCli, ThreadsPerCaseComeFromTheOptionAndAClashWithTheFileIsRefused) {
   EXPECT_NE(output().find("--threads 2: set.toml sets run.threads itself"), std::string::npos) << output();
   EXPECT_EQ(run("sweep one.toml -o sw3 --threads -1"), 2);
   EXPECT_NE(output().find("--threads must be >= 1"), std::string::npos) << output();
-  EXPECT_FALSE(fs::exists(dir / "sw2") || fs::exists(dir / "sw3")) << "nothing written";
+  EXPECT_EQ(run("sweep one.toml -o sw4 --threads 2 --slurm"), 2);
+  EXPECT_NE(output().find("--threads 2 with --slurm: a SLURM task's threads are --cpus-per-task"), std::string::npos)
+      << output();
+  EXPECT_EQ(run("trade tiny.toml --quick -o tr --threads -1"), 2);
+  EXPECT_NE(output().find("--threads -1: allowed 1 or more"), std::string::npos) << output();
+  EXPECT_EQ(run("trade tiny.toml --quick -o tr -j 0"), 2);
+  EXPECT_NE(output().find("-j 0: allowed 1 or more cases at a time"), std::string::npos) << output();
+  // trade hands --threads to its sweeps: the reference's case ran with 2 threads
+  ASSERT_EQ(run("trade tiny.toml --quick -o tr2 --threads 2 --no-plot --only dt=0.35"), 0) << output();
+  ASSERT_EQ(run("info --json tr2/reference/psi=20/run.h5"), 0) << output();
+  EXPECT_NE(output().find("\"run.threads\": 2"), std::string::npos) << output();
+  for (const char* d : {"sw2", "sw3", "sw4", "tr"}) EXPECT_FALSE(fs::exists(dir / d)) << d << ": nothing written";
 }
 
 TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {
