@@ -256,7 +256,7 @@ int cmd_trade(const TradeOptions& o) {
     }
     const auto rows = trade_rows(variants, cases);
     write_atomic(dir / "trade.csv", trade_csv(rows));
-    write_atomic(dir / "trade.md", trade_markdown(rows, variants));
+    write_atomic(dir / "trade.md", trade_markdown(rows, variants, cases));
     return rows;
   };
 

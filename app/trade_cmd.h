@@ -75,6 +75,7 @@ struct TradeCase {
   double particles = 0;      // bed count + 1
   std::string member;        // the ensemble member: its release offset (intruder.offset, m); "" = the only one
   std::string state_hash{};  // the final state's hash (hex) from the case's sweep record; "" = none
+  std::string reason{};      // the sweep's reason for how the run ended (a failed run's error)
 };
 
 /// A row of the table: a variant's ensemble at one zeta and psi against the reference's ensemble
@@ -103,9 +104,12 @@ struct TradeRow {
 /// variant's cases first appear.
 std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, const std::vector<TradeCase>& cases);
 
-/// The table as Markdown (one line per variant and case), then the variants (the reference
-/// included) that have fewer finished runs than they plan, and those of `variants` with none.
-std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<TradeVariant>& variants = {});
+/// The table as Markdown (one line per variant and case), then the runs of `cases` that ended
+/// failed (status "failed": the lever's numerics broke there; they are in no row), per variant and
+/// case with the first one's reason, the variants (the reference included) that have fewer ended
+/// runs (finished or failed) than they plan, and those of `variants` with none.
+std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<TradeVariant>& variants = {},
+                           const std::vector<TradeCase>& cases = {});
 
 struct TradeOptions {
   std::string scene;              // base scene file; empty = the built-in quick scene

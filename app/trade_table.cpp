@@ -206,7 +206,8 @@ std::vector<TradeRow> trade_rows(const std::vector<TradeVariant>& variants, cons
   return rows;
 }
 
-std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<TradeVariant>& variants) {
+std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<TradeVariant>& variants,
+                           const std::vector<TradeCase>& cases) {
   std::ostringstream os;
   os << "| variant | zeta, psi | runs | cost: particle-steps | cost: wall | Z_max | +- SE | resolved | "
         "single-run scatter | peak speed | v_t | stop time | regime |\n"
@@ -239,12 +240,41 @@ std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<
        << (r.has_vt ? pct(r.err_vt) : std::string("-")) << " | " << pct(r.err_stop) << " | " << regime << exact
        << " |\n";
   }
-  // variants with fewer finished runs than they plan: their rows cover only what has run
+  // runs that ended failed, per variant and case in the order they come: in no row above
+  struct Failed {
+    std::string variant, zeta, psi, reason;
+    int n = 0, of = 0;
+  };
+  std::vector<Failed> failed;
+  for (const TradeCase& c : cases) {
+    if (c.status != "failed") continue;
+    auto it = std::find_if(failed.begin(), failed.end(), [&](const Failed& f) {
+      return f.variant == c.variant && f.zeta == c.zeta && f.psi == c.psi;
+    });
+    if (it == failed.end()) it = failed.insert(failed.end(), {c.variant, c.zeta, c.psi, c.reason});
+    ++it->n;
+  }
+  for (Failed& f : failed)
+    f.of = static_cast<int>(std::count_if(cases.begin(), cases.end(), [&](const TradeCase& c) {
+      return c.variant == f.variant && c.zeta == f.zeta && c.psi == f.psi;
+    }));
+  if (!failed.empty()) {
+    os << "\nFailed runs (the lever's numerics broke there; they are in no row above):\n";
+    for (const Failed& f : failed)
+      os << "- " << f.variant << " at zeta " << f.zeta << ", psi " << f.psi << ": " << f.n << " of " << f.of
+         << " runs failed; the first: " << f.reason.substr(0, f.reason.find(';')) << "\n";
+  }
+  // variants with fewer ended runs (finished or failed) than they plan: their rows cover only what has run
   std::vector<std::pair<std::string, int>> runs;  // variant, finished runs, in the table's order
   for (const TradeRow& r : rows) {
     auto it = std::find_if(runs.begin(), runs.end(), [&](const auto& p) { return p.first == r.variant; });
     if (it == runs.end()) it = runs.insert(runs.end(), {r.variant, 0});
     it->second += r.n;
+  }
+  for (const Failed& f : failed) {
+    auto it = std::find_if(runs.begin(), runs.end(), [&](const auto& p) { return p.first == f.variant; });
+    if (it == runs.end()) it = runs.insert(runs.end(), {f.variant, 0});
+    it->second += f.n;
   }
   std::string partial, none;
   for (const auto& [variant, n] : runs)
@@ -254,7 +284,9 @@ std::string trade_markdown(const std::vector<TradeRow>& rows, const std::vector<
   for (const TradeVariant& v : variants)
     if (std::none_of(runs.begin(), runs.end(), [&](const auto& p) { return p.first == v.name; }))
       none += (none.empty() ? "" : ", ") + v.name;
-  if (!partial.empty()) os << "\nNot finished yet (their rows cover the runs that have finished): " << partial << ".\n";
+  if (!partial.empty())
+    os << "\nNot finished yet (their rows cover the runs that have finished; failed runs count as ended): " << partial
+       << ".\n";
   if (!none.empty()) os << "\nNo finished run to compare yet: " << none << ".\n";
   return os.str();
 }
@@ -289,6 +321,7 @@ std::vector<TradeCase> read_trade_cases(const fs::path& dir, const TradeVariant&
     c.psi = f[cp];
     c.regime = f[creg];
     c.status = f[cstat];
+    if (col.count("reason") && col["reason"] < f.size()) c.reason = f[col["reason"]];
     c.z_max = num(f[czm], 0);
     c.v_peak = num(f[cvp], 0);
     c.v_terminal = num(f[cvt], -1);
@@ -367,7 +400,7 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
     if (!narrowed.x.empty()) marks.push_back(narrowed);
     if (!partial.x.empty()) {
       partial.label =
-          lever + ", partial: " + std::to_string(partial_runs) + " of " + std::to_string(partial_of) + " runs so far";
+          lever + ", partial: " + std::to_string(partial_runs) + " of " + std::to_string(partial_of) + " runs finished";
       marks.push_back(partial);
     }
   }

@@ -225,6 +225,36 @@ TEST(Trade, EnsemblesCompareTheirMeansWithTheStandardErrorOfTheDifference) {
   EXPECT_NE(md.find("| yes |"), std::string::npos) << md;  // 20 % against an SE of 8.2 %
 }
 
+// A lever that breaks (E x 0.001 crushes grains under the zeta = 3.5 intruder): its failed runs are
+// in no row, so trade.md lists them per case with the first reason, and they count as ended: a
+// variant whose runs all ended is not "not finished yet"
+TEST(Trade, FailedRunsAreListedPerCaseWithTheirReasonAndCountAsEnded) {
+  const std::vector<TradeVariant> v = {{"reference", "reference", "accurate", {}}, {"E=0.001", "E", "0.001", {}}};
+  std::vector<TradeCase> c;
+  for (const char* zeta : {"2", "3.5"})
+    for (const char* m : {"0", "-0.01"}) {
+      c.push_back({"reference", zeta, "35", "arrested", "finished", 0.10, 0.5, -1, 0.3, 1000, 10, 801, m});
+      TradeCase f{"E=0.001", zeta, "35", "", "failed", 0, 0, -1, 0, 0, 0, 801, m};
+      f.reason = std::string("quicksand: numerical failure: step ") + m + "; the time step is within its limit";
+      if (std::string(zeta) == "2" && std::string(m) == "0")
+        f = {"E=0.001", zeta, "35", "arrested", "finished", 0.12, 0.5, -1, 0.3, 50, 1, 801, m};
+      c.push_back(f);
+    }
+  const auto rows = trade_rows(v, c);
+  ASSERT_EQ(rows.size(), 3u) << "the reference's two cases and E=0.001's one finished run";
+  const std::string md = trade_markdown(rows, v, c);
+  EXPECT_NE(
+      md.find("Failed runs (the lever's numerics broke there; they are in no row above):\n"
+              "- E=0.001 at zeta 2, psi 35: 1 of 2 runs failed; the first: quicksand: numerical failure: step "
+              "-0.01\n"
+              "- E=0.001 at zeta 3.5, psi 35: 2 of 2 runs failed; the first: quicksand: numerical failure: step 0\n"),
+      std::string::npos)
+      << md;
+  EXPECT_EQ(md.find("Not finished yet"), std::string::npos) << "all 4 runs ended: " << md;
+  c.pop_back();  // one run not ended yet
+  EXPECT_NE(trade_markdown(trade_rows(v, c), v, c).find("E=0.001 (3 of 4 runs)"), std::string::npos);
+}
+
 TEST(Trade, AVariantWithFewerRunsThanTheReferenceIsMarkedPartialInTheTableAndDrawnHollow) {
   const std::vector<TradeVariant> v = {
       {"reference", "reference", "accurate", {}}, {"E=0.1", "E", "0.1", {}}, {"E=0.01", "E", "0.01", {}}};
@@ -239,7 +269,8 @@ TEST(Trade, AVariantWithFewerRunsThanTheReferenceIsMarkedPartialInTheTableAndDra
   const auto rows = trade_rows(v, c);
   ASSERT_EQ(rows.size(), 5u);
   const std::string md = trade_markdown(rows);
-  EXPECT_NE(md.find("Not finished yet (their rows cover the runs that have finished): E=0.01 (1 of 4 runs)."),
+  EXPECT_NE(md.find("Not finished yet (their rows cover the runs that have finished; failed runs count as ended): "
+                    "E=0.01 (1 of 4 runs)."),
             std::string::npos)
       << md;
   EXPECT_EQ(md.find("E=0.1 ("), std::string::npos) << "E=0.1 has all 4 runs: " << md;
@@ -250,7 +281,7 @@ TEST(Trade, AVariantWithFewerRunsThanTheReferenceIsMarkedPartialInTheTableAndDra
   const Series* partial = nullptr;
   for (const Series& s : panels[0].series) {
     if (s.label == "E") full = &s;
-    if (s.label == "E, partial: 1 of 4 runs so far") partial = &s;
+    if (s.label == "E, partial: 1 of 4 runs finished") partial = &s;
   }
   ASSERT_NE(full, nullptr);
   ASSERT_NE(partial, nullptr);
