@@ -188,6 +188,12 @@ std::vector<TradeVariant> trade_variants(bool quick, const Scene& base) {
   // the floor case
   add("kinematics=0.001", "output kinematics interval (s)", "0.001", {{"output.kinematics_interval", "0.001"}});
   v.back().axes = {{"intruder.zeta", "[3.5]"}};
+  // appended when dt = 0.5 t_R at the real stiffness came out within the release scatter at 0.36-0.43
+  // of the cost: softening on top of that step, the candidates for a balanced preset within its 1/5
+  // (the cost goes about as E^1/2 at a fixed fraction of t_R)
+  for (const char* e : {"0.25", "0.5"})
+    add(std::string("E=") + e + "_dt=0.5", "stiffness E x (step 0.5 t_R)", e,
+        {{"numerics.stiffness_scale", e}, {"numerics.dt_fraction", "0.5"}});
   return v;
 }
 int cmd_trade(const TradeOptions& o) {

@@ -437,8 +437,9 @@ TEST(Trade, TheBedLeversFollowTheBaseSceneAndAreLeftOutForAGivenPacking) {
   EXPECT_TRUE(has("seed=2"));
   EXPECT_TRUE(has("reequil=0.05") && has("reequil=0.5"));  // the re-equilibration time, either side of 0.2 s
   EXPECT_EQ(v.front().name, "reference");
-  EXPECT_EQ(v[1].name, "preset=balanced");  // the presets run first
-  EXPECT_EQ(v.back().name, "kinematics=0.001");
+  EXPECT_EQ(v[1].name, "preset=balanced");   // the presets run first
+  EXPECT_EQ(v.back().name, "E=0.5_dt=0.5");  // appended last, so the earlier variants keep their order
+  EXPECT_EQ(v[v.size() - 3].name, "kinematics=0.001");
   // the narrowed levers run where docs/trade.md says; the presets and the step halved everywhere
   auto get = [&](const std::string& name) {
     const auto it = std::find_if(v.begin(), v.end(), [&](const TradeVariant& t) { return t.name == name; });
