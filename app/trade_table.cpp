@@ -390,6 +390,7 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
       if (&into == &narrowed && narrowed.label.empty()) narrowed.label = lever + ", at " + cases_of(v) + " only";
       into.x.push_back(x);
       into.y.push_back(100 * worst);
+      into.point_labels.push_back(v.label);  // which setting of the lever: "0.5", "balanced"
       if (se > 0) {
         Series b{"", {x, x}, {100 * std::max(0.0, worst - se), 100 * (worst + se)}};
         b.color = s.color;
@@ -404,6 +405,16 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
       marks.push_back(partial);
     }
   }
+  // points at the same place (a preset and the lever value it is: fast, E x 0.01) share one
+  // label, "0.01, fast", on the first of them
+  for (std::size_t i = 0; i < marks.size(); ++i)
+    for (std::size_t k = 0; k < marks[i].x.size(); ++k)
+      for (std::size_t j = i; j < marks.size(); ++j)
+        for (std::size_t l = j == i ? k + 1 : 0; l < marks[j].x.size(); ++l)
+          if (marks[j].x[l] == marks[i].x[k] && marks[j].y[l] == marks[i].y[k] && !marks[j].point_labels[l].empty()) {
+            marks[i].point_labels[k] += ", " + marks[j].point_labels[l];
+            marks[j].point_labels[l].clear();
+          }
   // the error bars first, so that the markers (hollow ones too) are drawn over them
   a.series = std::move(bars);
   for (auto& m : marks) a.series.push_back(std::move(m));

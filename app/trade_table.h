@@ -30,7 +30,8 @@ std::string trade_csv(const std::vector<TradeRow>& rows);
 /// cost, y = the worst |Z_max error| (%), with a bar of +-1 standard error at that case, and the
 /// reference's largest single-run scatter across the plot. A variant at fewer cases (narrowed) is
 /// its lever's second series, its label naming the cases; one with fewer finished runs than it
-/// plans is drawn hollow, its label saying how many of them it has.
+/// plans is drawn hollow, its label saying how many of them it has. Each point is labelled with
+/// its setting (the variant's label: "0.5", "balanced").
 std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const std::vector<TradeRow>& rows);
 
 }  // namespace qs

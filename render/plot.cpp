@@ -40,6 +40,11 @@ void check_panels(const std::vector<Axes>& panels) {
         throw ParameterError(who + ": x has " + std::to_string(s.x.size()) + " values but y has " +
                              std::to_string(s.y.size()));
       }
+      if (!s.point_labels.empty() && (s.point_labels.size() != s.x.size() || !s.markers)) {
+        throw ParameterError(who + ": " + std::to_string(s.point_labels.size()) + " point labels for " +
+                             std::to_string(s.x.size()) + " points" + (s.markers ? "" : " of a line") +
+                             "; allowed: none, or one per point of a marker series");
+      }
       for (std::size_t i = 0; i < s.x.size(); ++i) {
         if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
           throw ParameterError(who + ": point " + std::to_string(i) + " (x = " + format_number(s.x[i]) +
@@ -379,6 +384,8 @@ DrawList plot_draw_list(const std::vector<Axes>& panels, const PlotOptions& opt)
         const double r = 4 * kLineHalfWidth;
         for (std::size_t i = 0; i < sr.x.size(); ++i) {
           const auto q0 = L.to_pixel(sr.x[i], sr.y[i]);
+          if (i < sr.point_labels.size() && !sr.point_labels[i].empty())  // right of the square, centred on it
+            text(sr.point_labels[i], q0[0] + r + m.pad * 0.4, q0[1] + mid);
           if (!sr.hollow) {
             line.push_back({q0[0] - r, q0[1], q0[0] + r, q0[1], r, 1.0, col});
             continue;

@@ -38,7 +38,9 @@ struct Series {
   std::vector<double> x, y;  // same size, at least 1 point, finite
   bool markers = false;      // draw each point as a filled 8 px square (data) instead of a polyline
   bool hollow = false;       // with markers: the squares' 2 px outlines only (and an outlined legend swatch)
-  int color = -1;            // palette index for plot_color; -1: the series' position in the panel
+  // with markers: a short text right of each point ("" for none); empty, or one per point
+  std::vector<std::string> point_labels{};
+  int color = -1;  // palette index for plot_color; -1: the series' position in the panel
 };
 
 struct Axes {

@@ -219,6 +219,47 @@ TEST(PlotMarkers, FilledSquaresAndHollowOnesWithOutlinedSwatches) {
   EXPECT_EQ(px(img, s1[0], (s1[1] + s1[3]) / 2), c);
 }
 
+// A marker's point label is dark text (the frame colour, antialiased) just right of its square; a point without one
+// has none there. Labels that do not match the points, or on a line, are refused by series.
+TEST(PlotMarkers, APointLabelIsDrawnRightOfItsSquare) {
+  qs::PlotOptions o;
+  o.width = 400, o.height = 300;
+  qs::Axes a;
+  a.series.push_back({"levers", {0.27, 0.27}, {0.27, 0.73}});  // off the grid lines
+  a.series[0].markers = true;
+  a.series[0].point_labels = {"0.5", ""};
+  a.xmin = a.ymin = 0, a.xmax = a.ymax = 1;
+  std::vector<qs::Axes> panels{a};
+  auto bad = panels;
+  bad[0].series[0].point_labels = {"0.5"};
+  try {
+    qs::plot_layout(bad, o);
+    ADD_FAILURE() << "one label for two points was taken";
+  } catch (const qs::ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("series 1 ('levers'): 1 point labels for 2 points"), std::string::npos)
+        << e.what();
+  }
+  bad[0].series[0].point_labels = {"a", "b"};
+  bad[0].series[0].markers = false;
+  EXPECT_THROW(qs::plot_layout(bad, o), qs::ParameterError) << "labels on a line";
+
+  QS_MAKE_OR_SKIP(ctx, first_backend(), o.width, o.height);
+  const auto lay = qs::plot_layout(panels, o);
+  const qs::Image img = qs::plot_panels(*ctx, panels, o);
+  const auto frame_pixels_right_of = [&](double x, double y) {
+    const auto q = lay[0].to_pixel(x, y);
+    int n = 0;
+    for (int dy = -8; dy <= 8; ++dy)
+      for (int dx = 7; dx <= 40; ++dx) {  // dark pixels: the text's (antialiased), not the light grid's
+        const Rgb c = px(img, static_cast<int>(q[0]) + dx, static_cast<int>(q[1]) + dy);
+        n += c[0] + c[1] + c[2] < 3 * 128;
+      }
+    return n;
+  };
+  EXPECT_GT(frame_pixels_right_of(0.27, 0.27), 5) << "the label '0.5'";
+  EXPECT_EQ(frame_pixels_right_of(0.27, 0.73), 0) << "no label";
+}
+
 TEST(PlotInput, RefusedNamingPanelAndSeries) {
   qs::PlotOptions o;
   o.width = 400, o.height = 300;

@@ -255,6 +255,29 @@ TEST(Trade, FailedRunsAreListedPerCaseWithTheirReasonAndCountAsEnded) {
   EXPECT_NE(trade_markdown(trade_rows(v, c), v, c).find("E=0.001 (3 of 4 runs)"), std::string::npos);
 }
 
+// Each Pareto point names its setting; a preset that is a lever's value (fast = E x 0.01) lands on
+// the same place, and the two share one label there instead of overprinting
+TEST(Trade, ParetoPointsAreLabelledAndCoincidingOnesShareOneLabel) {
+  const std::vector<TradeVariant> v = {{"reference", "reference", "accurate", {}},
+                                       {"preset=fast", "presets", "fast", {}},
+                                       {"E=0.01", "stiffness E x", "0.01", {}},
+                                       {"E=0.1", "stiffness E x", "0.1", {}}};
+  std::vector<TradeCase> c;
+  for (const char* m : {"0", "-0.01"}) {
+    c.push_back({"reference", "2", "35", "arrested", "finished", 0.10, 0.5, -1, 0.3, 1000, 10, 801, m});
+    c.push_back({"preset=fast", "2", "35", "arrested", "finished", 0.11, 0.5, -1, 0.3, 100, 1, 801, m});
+    c.push_back({"E=0.01", "2", "35", "arrested", "finished", 0.11, 0.5, -1, 0.3, 100, 1, 801, m});
+    c.push_back({"E=0.1", "2", "35", "arrested", "finished", 0.105, 0.5, -1, 0.3, 300, 3, 801, m});
+  }
+  const auto panels = pareto_panels(v, trade_rows(v, c));
+  ASSERT_EQ(panels.size(), 1u);
+  std::vector<std::string> labels;
+  for (const Series& s : panels[0].series)
+    if (s.markers)
+      for (const std::string& l : s.point_labels) labels.push_back(l);
+  EXPECT_EQ(labels, (std::vector<std::string>{"accurate", "fast, 0.01", "", "0.1"}));
+}
+
 TEST(Trade, AVariantWithFewerRunsThanTheReferenceIsMarkedPartialInTheTableAndDrawnHollow) {
   const std::vector<TradeVariant> v = {
       {"reference", "reference", "accurate", {}}, {"E=0.1", "E", "0.1", {}}, {"E=0.01", "E", "0.01", {}}};
