@@ -388,20 +388,20 @@ int cmd_import_lammps(const ImportLammpsOptions& o) {
   RegimeCriteria rc = s.regime;
   rc.bottom_exclusion = floor_zone(s.bed_d_max(), 0.5 * s.intruder_d());  // as the run's classifier
   const RegimeResult r = classify(run.samples, m.z_surface, run.arrested, run.bottom, rc);
-  auto g = [](double v) { return format_number(v, 4); };
+  auto g = [](double v) { return format_number(v, 4); };  // for the message; the file gets every digit
   H5mdWriter::write_result(
       o.out, std::vector<std::pair<std::string, std::string>>{{"regime", regime_name(r.regime)},
                                                               {"reason", r.reason},
-                                                              {"z_max", g(r.z_max)},
-                                                              {"v_peak", g(r.v_peak)},
-                                                              {"v_terminal", g(r.v_terminal)},
+                                                              {"z_max", num(r.z_max)},
+                                                              {"v_peak", num(r.v_peak)},
+                                                              {"v_terminal", num(r.v_terminal)},
                                                               {"arrested", run.arrested ? "true" : "false"},
                                                               {"reached_bottom", run.bottom ? "true" : "false"},
                                                               {"interrupted", "false"},
                                                               {"steps", std::to_string(run.samples.back().step)},
-                                                              {"time", g(run.t_end)},
-                                                              {"bed_depth", g(m.z_surface)},
-                                                              {"dt", g(ex.dt)},
+                                                              {"time", num(run.t_end)},
+                                                              {"bed_depth", num(m.z_surface)},
+                                                              {"dt", num(ex.dt)},
                                                               {"engine", "LAMMPS"},
                                                               {"bed_dimension", three_d ? "3" : "2"}});
   std::printf("wrote %s: %zu frames (%zu contacts), %zu kinematics samples to t = %s s; regime %s, Z_max = %s mm\n",

@@ -156,6 +156,19 @@ TEST_F(LammpsCli, ExportedSceneRunsInLammpsAndAgreesAtFirstContact) {
   }
   EXPECT_TRUE(some_contact);
   ASSERT_EQ(sh(Q + " info lammps.h5"), 0) << output();
+  // the result keeps every digit (it had 4: dt 4.85e-07, Z_max to 0.01 mm): dt is the deck's step
+  {
+    std::ifstream deck(dir / "deck" / "in.quicksand.lmp");
+    std::string line, dt;
+    while (std::getline(deck, line))
+      if (line.rfind("timestep ", 0) == 0) dt = line.substr(9);
+    std::string stored;
+    for (const auto& [k, v] : rd.result())
+      if (k == "dt") stored = v;
+    ASSERT_FALSE(dt.empty() || stored.empty())
+        << "the deck's timestep '" << dt << "', the result's dt '" << stored << "'";
+    EXPECT_EQ(std::stod(stored), std::stod(dt));
+  }
   // quicksand's own tools take the LAMMPS run: fit (the model to its depth-time curve) and, with
   // GL, render (its frames, force chains from the contact dump)
   ASSERT_EQ(sh(Q + " fit lammps.h5 -o fit.png"), 0) << output();
