@@ -406,7 +406,7 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
     }
   }
   // points at the same place (a preset and the lever value it is: fast, E x 0.01) share one
-  // label, "0.01, fast", on the first of them
+  // label on the first of them ("fast, 0.01": the presets come before the stiffness lever)
   for (std::size_t i = 0; i < marks.size(); ++i)
     for (std::size_t k = 0; k < marks[i].x.size(); ++k)
       for (std::size_t j = i; j < marks.size(); ++j)
