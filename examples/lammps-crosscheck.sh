@@ -17,7 +17,9 @@
 # with its standard deviation, the difference of the means, the per-position (paired) differences'
 # mean with its standard error and their spread, and how many regimes agree (issue 12 asks for the
 # differences with their spread).
-# Needs: quicksand on PATH (or QS=...), lmp (and mpirun with NP > 1), python3.
+# One instance at a time holds OUT (OUT/.lock, flock): a second is refused, as two would run the
+# same case and race on crosscheck.md.
+# Needs: quicksand on PATH (or QS=...), lmp (and mpirun with NP > 1), python3, flock (util-linux).
 set -eu
 QS=${QS:-quicksand}
 NP=${NP:-1}
@@ -26,6 +28,8 @@ out=$1
 shift
 command -v lmp > /dev/null || { echo "$0: lmp (Debian's lammps) is not installed" >&2; exit 2; }
 mkdir -p "$out"
+exec 9> "$out/.lock"
+flock -n 9 || { echo "$0: $out is in use by another lammps-crosscheck.sh (it holds $out/.lock); wait for it or give another OUT" >&2; exit 2; }
 csv=$out/crosscheck.csv
 [ -f "$csv" ] || echo "case,zeta,psi,offset_m,z_max_quicksand_m,z_max_lammps_m,dz_rel,v_peak_quicksand,v_peak_lammps,dv_rel,regime_quicksand,regime_lammps,wall_quicksand_s,wall_lammps_s" > "$csv"
 # Each case is named by its folder's name; OUT/<name>.source records the case it came from, so

@@ -375,6 +375,9 @@ TEST_F(LammpsCli, TheCrosscheckScriptComparesBothCodesOverTheReleasePositions) {
   EXPECT_NE(output().find("already holds a case named qs0 from "), std::string::npos) << output();
   ASSERT_EQ(sh("QS=" + Q + " sh " + script + " out qs0 qs1"), 0) << output();
   EXPECT_NE(output().find("qs0: done before\nqs1: done before"), std::string::npos) << output();
+  // while another instance holds OUT, a second is refused before it touches anything
+  EXPECT_EQ(sh("flock out/.lock env QS=" + Q + " sh " + script + " out qs0 qs1"), 2) << output();
+  EXPECT_NE(output().find("out is in use by another lammps-crosscheck.sh"), std::string::npos) << output();
 }
 
 // A 3D scene (bed.dimension = 3) is LAMMPS' job: run and bed refuse it, export-scene writes the
