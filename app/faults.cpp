@@ -213,7 +213,11 @@ void ClaimedFolder::drop() {
 }
 
 void write_text_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
+  // the temporary is this call's own (host, process, call number): concurrent writers (sweep array
+  // tasks on several nodes, two trade commands on one study, threads) each rename a whole file, the
+  // last one wins
+  static std::atomic<unsigned long> calls{0};
+  const std::string tmp = path + ".tmp" + host_name() + "-" + std::to_string(getpid()) + "-" + std::to_string(calls++);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw IoError(path + ": cannot write (" + errno_text(errno) + ")");
   std::size_t off = 0;

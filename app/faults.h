@@ -97,7 +97,8 @@ class ClaimedFolder {
   bool created_ = false, kept_ = false;
 };
 
-/// Writes `text` to `path` (temporary file, then rename); IoError naming the path on failure.
+/// Writes `text` to `path` (a temporary of this host, process and call, then rename), so a reader sees
+/// the old file or the new one whole and concurrent writers cannot mix; IoError naming the path.
 void write_text_file(const std::string& path, const std::string& text);
 
 /// "pid 1234 on host h" of a lock file (empty if it holds nothing readable).

@@ -1,8 +1,6 @@
 // The records of a sweep folder (see app/sweep_folder.h).
 #include "app/sweep_folder.h"
 
-#include <unistd.h>
-
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "app/faults.h"
 #include "app/fit_cmd.h"
 #include "app/h5md.h"
 
@@ -35,19 +34,7 @@ std::map<std::string, std::string> read_record(const fs::path& p, bool* opened) 
   return out;
 }
 
-void write_text_atomic(const fs::path& p, const std::string& text) {
-  char host[256] = "";
-  gethostname(host, sizeof host - 1);
-  // concurrent writers: array tasks, on one node or several sharing the file system
-  const fs::path tmp = p.string() + ".tmp" + std::string(host) + "-" + std::to_string(getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, p);
-}
+void write_text_atomic(const fs::path& p, const std::string& text) { write_text_file(p.string(), text); }
 
 std::string fmt6(double v) {
   char b[64];

@@ -1,5 +1,7 @@
 #include "app/trade_cmd.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -29,16 +31,6 @@ std::string slurp(const fs::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-void write_atomic(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw IoError(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, p);
 }
 
 // a TOML value of a variant's sets as `--set` text (strings unquoted)
@@ -261,8 +253,8 @@ int cmd_trade(const TradeOptions& o) {
       cases.insert(cases.end(), c.begin(), c.end());
     }
     const auto rows = trade_rows(variants, cases);
-    write_atomic(dir / "trade.csv", trade_csv(rows));
-    write_atomic(dir / "trade.md", trade_markdown(rows, variants, cases));
+    write_text_file((dir / "trade.csv").string(), trade_csv(rows));
+    write_text_file((dir / "trade.md").string(), trade_markdown(rows, variants, cases));
     return rows;
   };
 
@@ -275,7 +267,7 @@ int cmd_trade(const TradeOptions& o) {
       throw ParameterError(spec.string() + " differs from this study's variant '" + v.name +
                            "' (another quicksand, another scene or another --members made it, or this quicksand "
                            "runs the variant at other cases: docs/trade.md); use another -o folder");
-    if (!fs::exists(spec)) write_atomic(spec, text);
+    if (!fs::exists(spec)) write_text_file(spec.string(), text);
     if (!o.quiet) std::printf("trade: variant %s (%s = %s)\n", v.name.c_str(), v.lever.c_str(), v.label.c_str());
     std::fflush(stdout);
     SweepOptions so;
@@ -296,7 +288,7 @@ int cmd_trade(const TradeOptions& o) {
   if (!o.no_plot && !rows.empty()) {
     if (!kWithGl) throw ParameterError("the Pareto plot needs GL (-DQS_WITH_GL=OFF build): pass --no-plot");
     const fs::path png = dir / "pareto.png";
-    const fs::path tmp = dir / "pareto.tmp.png";
+    const fs::path tmp = dir / ("pareto.tmp" + std::to_string(::getpid()) + ".png");  // own temporary
     write_plot_png(pareto_panels(variants, rows), tmp.string(), o.gl, 1400, 800, "quicksand trade");
     fs::rename(tmp, png);
     std::printf("wrote %s\n", png.string().c_str());

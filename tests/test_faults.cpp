@@ -510,6 +510,33 @@ TEST_F(Faults, KillNineAtTenRandomMomentsLeavesReadableFilesEqualToTheUninterrup
 
 // ---- claimed folders and the bed-cache lock -----------------------------------------------------
 
+// Concurrent writers of one file (sweep array tasks, two trade commands on one study) each leave
+// it whole: 2 threads x 200 writes of 64 KiB, never a failure, the file all one writer's, and no
+// temporary left behind. With one shared temporary name this failed (a rename of a file the other
+// writer had already moved).
+TEST_F(Faults, ConcurrentWritersOfOneFileLeaveItWholeAndNoTemporary) {
+  const std::string path = (dir / "table.md").string();
+  std::atomic<int> failures{0};
+  auto writer = [&](char c) {
+    const std::string text(65536, c);
+    for (int i = 0; i < 200; ++i) try {
+        write_text_file(path, text);
+      } catch (const std::exception&) {
+        ++failures;
+      }
+  };
+  std::thread a(writer, 'a'), b(writer, 'b');
+  a.join();
+  b.join();
+  EXPECT_EQ(failures.load(), 0);
+  std::ifstream in(path, std::ios::binary);
+  const std::string got(std::istreambuf_iterator<char>(in), {});
+  ASSERT_EQ(got.size(), 65536u);
+  EXPECT_TRUE(got == std::string(65536, 'a') || got == std::string(65536, 'b')) << "mixed content";
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
 TEST_F(Faults, TwoRunsOnOneFolderTheSecondIsRefusedAtOnce) {
   // Found 2: both exited 0 and one silently replaced (or mixed into) the other
   const fs::path out = dir / "o";
