@@ -221,19 +221,19 @@ void write_text_file(const std::string& path, const std::string& text) {
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw IoError(path + ": cannot write (" + errno_text(errno) + ")");
   std::size_t off = 0;
-  bool ok = true;
+  int e = 0;  // the errno of the first failure: write, close or rename
   while (off < text.size()) {
     const ssize_t w = ::write(fd, text.data() + off, text.size() - off);
     if (w < 0 && errno == EINTR) continue;
     if (w <= 0) {
-      ok = false;
+      e = w < 0 ? errno : ENOSPC;  // a write of 0 bytes: no room
       break;
     }
     off += static_cast<std::size_t>(w);
   }
-  const int e = errno;
-  if (::close(fd) != 0) ok = false;
-  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (::close(fd) != 0 && e == 0) e = errno;
+  if (e == 0 && std::rename(tmp.c_str(), path.c_str()) != 0) e = errno;
+  if (e != 0) {
     std::remove(tmp.c_str());
     throw IoError(path + ": write failed (" + errno_text(e) + ")");
   }

@@ -287,10 +287,8 @@ int cmd_trade(const TradeOptions& o) {
               (dir / "trade.md").string().c_str());
   if (!o.no_plot && !rows.empty()) {
     if (!kWithGl) throw ParameterError("the Pareto plot needs GL (-DQS_WITH_GL=OFF build): pass --no-plot");
-    const fs::path png = dir / "pareto.png";
-    const fs::path tmp = dir / ("pareto.tmp" + std::to_string(::getpid()) + ".png");  // own temporary
-    write_plot_png(pareto_panels(variants, rows), tmp.string(), o.gl, 1400, 800, "quicksand trade");
-    fs::rename(tmp, png);
+    const fs::path png = dir / "pareto.png";  // written whole (a temporary of its own, renamed)
+    write_plot_png(pareto_panels(variants, rows), png.string(), o.gl, 1400, 800, "quicksand trade");
     std::printf("wrote %s\n", png.string().c_str());
   }
   return status;
