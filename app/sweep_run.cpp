@@ -87,6 +87,14 @@ double tidy(double mid, double lo, double hi) {
 class Sweep {
  public:
   Sweep(const SweepOptions& o) : o_(o) {}
+  // the folder's lock goes with the sweep: a trade runs its variants' sweeps in one process, and
+  // kept the reference's lock (an fd never closed) while the next variants ran, so a second trade
+  // on the same study (other --only variants) was refused
+  ~Sweep() {
+    if (lock_fd_ >= 0) ::close(lock_fd_);
+  }
+  Sweep(const Sweep&) = delete;
+  Sweep& operator=(const Sweep&) = delete;
 
   int main() {
     open();

@@ -361,14 +361,16 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
   };
   // Per lever: the variants complete at every case; those complete at the fewer cases they keep
   // (their label says which); and those with fewer finished runs than they plan, still running or
-  // failed in part, drawn hollow (the worst over the cases they have).
+  // failed in part, drawn hollow (the worst over the cases they have). A lever takes the next
+  // palette colour only when it draws something, so levers without runs yet leave no gap and the
+  // first 10 drawn (the scatter line included) are told apart.
   int color = 0;
   std::vector<Series> bars, marks;
   for (const std::string& lever : levers) {
     Series s, narrowed, partial;
     s.label = lever;
     s.markers = narrowed.markers = partial.markers = partial.hollow = true;
-    s.color = narrowed.color = partial.color = color++;
+    s.color = narrowed.color = partial.color = color;
     int partial_runs = 0, partial_of = 0;
     for (const auto& v : variants) {
       if (v.lever != lever) continue;
@@ -397,6 +399,7 @@ std::vector<Axes> pareto_panels(const std::vector<TradeVariant>& variants, const
         bars.push_back(std::move(b));
       }
     }
+    if (!s.x.empty() || !narrowed.x.empty() || !partial.x.empty()) ++color;
     if (!s.x.empty()) marks.push_back(s);
     if (!narrowed.x.empty()) marks.push_back(narrowed);
     if (!partial.x.empty()) {

@@ -2,8 +2,10 @@
 // function, and `quicksand sweep` end to end on the tiny bed: skip finished, resume interrupted
 // (equal to an uninterrupted sweep), a failing case that does not stop the others, one sweep per
 // folder.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -300,6 +302,23 @@ TEST_F(SweepCli, ThreadsPerCaseComeFromTheOptionAndAClashWithTheFileIsRefused) {
   ASSERT_EQ(run("info --json tr2/reference/psi=20/run.h5"), 0) << output();
   EXPECT_NE(output().find("\"run.threads\": 2"), std::string::npos) << output();
   for (const char* d : {"sw2", "sw3", "sw4", "tr"}) EXPECT_FALSE(fs::exists(dir / d)) << d << ": nothing written";
+}
+
+// A sweep lets go of its folder's lock when it ends, also inside a longer process: trade runs its
+// variants' sweeps one after another in one process, and kept each finished one's lock (the
+// reference's among them), so a second trade on the same study was refused while the first ran
+TEST_F(SweepCli, ASweepReleasesItsFolderLockWhenItEndsInTheSameProcess) {
+  std::ofstream(dir / "one.toml") << "base = \"tiny.toml\"\n[vary]\nintruder.psi = [50]\n[set]\nrun.max_time = 0.005\n";
+  ASSERT_EQ(run("sweep one.toml -o sw -j 1 -q"), 0) << output();
+  qs::SweepOptions so;
+  so.file = (dir / "one.toml").string();
+  so.outdir = (dir / "sw").string();
+  so.quiet = true;
+  ASSERT_EQ(qs::cmd_sweep(so), 0) << "the case is finished: nothing runs";
+  const int fd = ::open((dir / "sw" / ".sweep" / "lock").c_str(), O_RDWR | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  EXPECT_EQ(flock(fd, LOCK_EX | LOCK_NB), 0) << "the ended sweep still holds its lock";
+  ::close(fd);
 }
 
 TEST_F(SweepCli, SkipsFinishedResumesInterruptedAndEqualsAnUninterruptedSweep) {

@@ -278,6 +278,33 @@ TEST(Trade, ParetoPointsAreLabelledAndCoincidingOnesShareOneLabel) {
   EXPECT_EQ(labels, (std::vector<std::string>{"accurate", "fast, 0.01", "", "0.1"}));
 }
 
+// Levers without runs yet take no colour: with the study's 17 levers of which a few have runs,
+// the drawn ones (and the scatter line) are all told apart (the 8k Pareto drew the frame interval
+// in the stiffness's green while eight levers had no rows)
+TEST(Trade, LeversWithoutRunsTakeNoColourSoTheDrawnOnesDiffer) {
+  std::vector<TradeVariant> v = {{"reference", "reference", "accurate", {}}};
+  const auto name = [](int k) { return std::string(1, char('a' + k)); };  // (no "v" + to_string: GCC 12's -Wrestrict)
+  for (int k = 0; k < 16; ++k) v.push_back({name(k), "lever " + name(k), "1", {}});
+  std::vector<TradeCase> c;
+  for (const char* m : {"0", "-0.01"}) {
+    c.push_back(
+        {"reference", "2", "35", "arrested", "finished", m[0] == '0' ? 0.10 : 0.11, 0.5, -1, 0.3, 1000, 10, 801, m});
+    for (int k : {1, 5, 9, 13, 15})  // every fourth lever has runs, the last ones beyond the palette's 10
+      c.push_back({name(k), "2", "35", "arrested", "finished", 0.11 + 0.002 * k, 0.5, -1, 0.3, 500, 5, 801, m});
+  }
+  const auto panels = pareto_panels(v, trade_rows(v, c));
+  ASSERT_EQ(panels.size(), 1u);
+  std::map<int, std::string> by_color;
+  int drawn = 0;
+  for (const Series& s : panels[0].series) {
+    if (s.label.empty()) continue;  // error bars take their lever's colour
+    ++drawn;
+    const auto [it, fresh] = by_color.emplace(s.color % 10, s.label);
+    EXPECT_TRUE(fresh) << s.label << " has the colour of " << it->second;
+  }
+  EXPECT_EQ(drawn, 7) << "the reference, 5 levers and the scatter line";
+}
+
 TEST(Trade, AVariantWithFewerRunsThanTheReferenceIsMarkedPartialInTheTableAndDrawnHollow) {
   const std::vector<TradeVariant> v = {
       {"reference", "reference", "accurate", {}}, {"E=0.1", "E", "0.1", {}}, {"E=0.01", "E", "0.01", {}}};
