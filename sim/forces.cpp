@@ -401,7 +401,8 @@ bool pair_forces(const ForceInput<T>& in, ContactList<2, T>& cl, ForceScratch<T>
     using Normal = decltype(normal);
     constexpr bool kRolling = decltype(rolling)::value;
     // a recorded step evaluates every contact (the records are complete; the forces between
-    // sleeping particles do not change, so this changes nothing else)
+    // sleeping particles do not change, yet a frozen run's bits depend on which steps are
+    // recorded: measured, cause not traced, docs/trade.md)
     if (in.asleep && !in.record) {
       if (in.threads > 1) return pair_threaded<T, Normal, kRolling, false, true>(in, cl, s);
       return pair_serial<T, Normal, kRolling, false, true>(in, cl, s);

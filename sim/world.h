@@ -74,8 +74,10 @@ struct WallSpec {
 /// A sleeper wakes when it comes within awake_distance of an anchor, or when a touching awake
 /// partner moves faster than speed (a moving neighbour, hence a force change, reached it); until it
 /// wakes (at most check_every steps) it acts on its awake partners as a fixed body. Recorded steps
-/// evaluate every contact, so written contacts are complete. The decisions depend on the state
-/// alone, so the trajectory stays bitwise independent of the thread count.
+/// evaluate every contact with the full kernel, so written contacts are complete; a frozen run's
+/// bits depend on which steps are recorded, i.e. on the frame interval (measured, cause not traced:
+/// docs/trade.md). The decisions depend on the state alone, so the trajectory stays bitwise
+/// independent of the thread count.
 struct SleepConfig {
   bool enabled = false;
   int anchor_material = 1;
