@@ -34,8 +34,6 @@ std::map<std::string, std::string> read_record(const fs::path& p, bool* opened) 
   return out;
 }
 
-void write_text_atomic(const fs::path& p, const std::string& text) { write_text_file(p.string(), text); }
-
 std::string fmt6(double v) {
   char b[64];
   std::snprintf(b, sizeof b, "%.6g", v);
@@ -80,7 +78,7 @@ void SweepFolder::keep_result(const SweepCase& c) const {
       if (ch == '\n' || ch == '\r') ch = ' ';
     text += k + " = " + v + "\n";
   }
-  write_text_atomic(rec, text);
+  write_text_file(rec, text);
 }
 
 void SweepFolder::write_status(const SweepCase& c, const CaseStatus& s) const {
@@ -91,8 +89,8 @@ void SweepFolder::write_status(const SweepCase& c, const CaseStatus& s) const {
     keep_result(c);
   else
     fs::remove(result_path(c));
-  write_text_atomic(status_path(c),
-                    "exit = " + std::to_string(s.exit) + "\nreason = " + s.reason + "\nwall = " + fmt6(s.wall) + "\n");
+  write_text_file(status_path(c),
+                  "exit = " + std::to_string(s.exit) + "\nreason = " + s.reason + "\nwall = " + fmt6(s.wall) + "\n");
 }
 
 std::map<std::string, std::string> SweepFolder::result_of(const SweepCase& c) const {

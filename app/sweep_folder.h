@@ -26,8 +26,6 @@ struct CaseStatus {
   double wall = 0;  // s, over every attempt (interrupted ones included)
 };
 
-/// Writes `text` to `p` atomically: write_text_file (app/faults.h), for the sweep code's paths.
-void write_text_atomic(const std::filesystem::path& p, const std::string& text);
 std::string read_text(const std::filesystem::path& p);
 /// The "key = value" lines of a record file (the first " = " splits; other lines are skipped); empty
 /// when the file cannot be opened, `opened` (if given) then false.

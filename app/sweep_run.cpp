@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "app/faults.h"
 #include "app/h5md.h"
 #include "app/scene.h"
 #include "app/sweep.h"
@@ -193,9 +194,9 @@ class Sweep {
                            (o_.case_index >= 0 ? ": case " + std::to_string(o_.case_index) + " is being run already"
                                                : std::string(": another `quicksand sweep` is running on this folder")));
     if (!fs::exists(rec / "sweep.toml")) {
-      write_text_atomic(rec / "sweep.toml", text);
-      write_text_atomic(rec / "base_path", f_.spec.base_scene);
-      if (!f_.spec.base_scene.empty()) write_text_atomic(rec / "base.toml", read_text(f_.spec.base_scene));
+      write_text_file(rec / "sweep.toml", text);
+      write_text_file(rec / "base_path", f_.spec.base_scene);
+      if (!f_.spec.base_scene.empty()) write_text_file(rec / "base.toml", read_text(f_.spec.base_scene));
     } else if (!f_.spec.base_scene.empty() && fs::exists(rec / "base.toml") &&
                read_text(rec / "base.toml") != read_text(f_.spec.base_scene)) {
       throw ParameterError("the base scene " + f_.spec.base_scene + " changed since the sweep in " + f_.dir.string() +
@@ -255,7 +256,7 @@ class Sweep {
       for (const auto& [k, v] : f_.cases[i].values) text += "\t" + k + "=" + v;
       text += "\n";
     }
-    write_text_atomic(f_.dir / ".sweep" / "refined.tsv", text);
+    write_text_file(f_.dir / ".sweep" / "refined.tsv", text);
   }
   std::size_t grid_size() const { return grid_n_; }  // the product's cases, less the skipped ones
 
@@ -275,7 +276,7 @@ class Sweep {
     return before;
   }
   void add_partial_wall(const SweepCase& c, double wall) {
-    write_text_atomic(partial_path(c), fmt6(partial_wall(c) + wall) + "\n");
+    write_text_file(partial_path(c), fmt6(partial_wall(c) + wall) + "\n");
   }
 
   // The cases still to run, in order: not finished, and not failed unless --retry-failed.

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "app/faults.h"
 #include "app/sweep_folder.h"
 #include "sim/core.h"
 
@@ -68,7 +69,7 @@ int write_sbatch(const SweepFolder& f, const SweepOptions& o, const Say& say) {
   t += "exec '" + exe + "' sweep '" + abs_dir.string() + "' --case \"$SLURM_ARRAY_TASK_ID\"" +
        (o.retry_failed ? " --retry-failed" : "") + "\n";
   const fs::path script = f.dir / "sweep.sbatch";
-  write_text_atomic(script, t);
+  write_text_file(script, t);
   fs::permissions(script, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
   const std::string cmd = "sbatch --parsable '" + fs::absolute(script).string() + "'";
   if (!o.submit) {
@@ -85,7 +86,7 @@ int write_sbatch(const SweepFolder& f, const SweepOptions& o, const Say& say) {
   if (st != 0) throw std::runtime_error("sbatch failed: " + outp);
   say("submitted job array " + outp + " (" + std::to_string(todo.size()) + " tasks) from " + script.string() +
       "; collect with `quicksand sweep " + f.dir.string() + " --collect`");
-  write_text_atomic(f.records() / "slurm" / "last_job", outp + "\n");
+  write_text_file(f.records() / "slurm" / "last_job", outp + "\n");
   return 0;
 }
 

@@ -1,6 +1,7 @@
 // DIR/sweep.csv and `sweep DIR --collect` (see app/sweep_folder.h).
 #include <cstdlib>
 
+#include "app/faults.h"
 #include "app/sweep_folder.h"
 
 namespace qs {
@@ -51,7 +52,7 @@ void write_summary(const SweepFolder& f) {
            "," + ((fs::exists(f.dir / c.name / "run.h5")) ? csv_field((fs::path(c.name) / "run.h5").string()) : "") +
            "," + csv_field(c.name) + "\n";
   }
-  write_text_atomic(f.dir / "sweep.csv", out);
+  write_text_file(f.dir / "sweep.csv", out);
 }
 
 int collect_sweep(const SweepFolder& f, const Say& say) {

@@ -1,7 +1,5 @@
 #include "app/trade_cmd.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
